@@ -1,0 +1,1 @@
+"""gcs_cli: see README.md."""

@@ -1,0 +1,1 @@
+"""offboard: see README.md."""

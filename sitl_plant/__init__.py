@@ -1,0 +1,1 @@
+"""Simulated PX4-like quadrotor: physics, environment, firmware and MAVLink links."""

@@ -1,0 +1,1 @@
+"""Pure environment models: wind, gusts, turbulence, additive disturbances, scenarios (no I/O)."""

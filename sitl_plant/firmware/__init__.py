@@ -1,0 +1,1 @@
+"""PX4-like firmware: commander, parameters, onboard control, offboard handling, links."""

@@ -1,0 +1,1 @@
+"""PX4-like onboard control cascade (position -> velocity -> attitude -> rate) and mixer; pure."""
