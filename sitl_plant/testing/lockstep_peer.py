@@ -226,6 +226,23 @@ class LockstepPeer:
             seen = len(self.acks)
         return None
 
+    def collect(self, duration_s: float) -> list[tuple[float, object]]:
+        """Decode every frame received for duration_s of wall time: [(monotonic_s, msg)]."""
+        out = []
+        deadline = time.monotonic() + duration_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            self.sock.settimeout(remaining)
+            try:
+                data = self.sock.recv(2048)
+            except socket.timeout:
+                break
+            now = time.monotonic()
+            for msg in self.mav.parse_buffer(data) or ():
+                if msg.get_msgId() == _ID_STATUSTEXT:
+                    self.statustexts.append(msg.text)
+                out.append((now, msg))
+        return out
+
     # -- lockstep ----------------------------------------------------------------------------
     def enable(self, period_us: int = 10000, timeout_s: float = 3.0) -> int | None:
         """Send HEARTBEAT and the lockstep enable command; return the ack result (0 = ACCEPTED).

@@ -1,0 +1,95 @@
+"""Lockstep round trip: the real `sitl-plant` process and the minimal peer, both on loopback.
+
+The plant is started with sitl_plant.pytest_plugin.start_plant (free ports, ready line, first
+HEARTBEATs), the peer (sitl_plant.testing.lockstep_peer) binds the plant's API remote port, enables
+lockstep with the given period, arms and switches to OFFBOARD after 0.2 simulated seconds and holds
+1 m altitude.  Result: simulated seconds per wall second over the whole run (rtf), and where a
+period's wall time goes: the peer's own code (decode, law, encode + send) versus the time it sits
+in recv waiting for the plant (plant processing + kernel + scheduling).
+
+``--profile DIR`` also samples the plant with py-spy (if on PATH or given by $PY_SPY) and writes
+DIR/plant-<rate>hz.txt (py-spy's collapsed stacks), and profiles the peer with cProfile into
+DIR/peer-<rate>hz.pstats.  Prints one JSON line.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from benchmarks.common import emit
+
+TARGET_RTF = {100: 100.0, 250: 50.0}
+
+
+def _hover_throttle(airframe: str) -> float:
+    from sitl_plant.physics.airframe import load_airframe
+
+    return load_airframe(airframe).hover_throttle
+
+
+def _start_py_spy(pid: int, out: Path) -> subprocess.Popen | None:
+    exe = os.environ.get("PY_SPY") or shutil.which("py-spy")
+    if not exe:
+        return None
+    return subprocess.Popen([exe, "record", "--pid", str(pid), "--rate", "500", "--format", "raw",
+                             "--nonblocking", "-o", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
+        airframe: str = "x500", profile_dir: Path | None = None) -> dict:
+    from sitl_plant.pytest_plugin import start_plant, stop_plant
+    from sitl_plant.testing.lockstep_peer import LockstepError, LockstepPeer
+
+    period_us = 1_000_000 // rate_hz
+    hover = _hover_throttle(airframe)
+    with tempfile.TemporaryDirectory(prefix="bench-lockstep-") as tmp:
+        plant = start_plant(Path(tmp), airframe=airframe, scenario=scenario, seed=seed,
+                            extra_args=["--lockstep-timeout", "5"])
+        spy = prof = None
+        try:
+            with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port)) as peer:
+                result = peer.enable(period_us)
+                if result != 0:
+                    raise LockstepError(f"lockstep enable at {period_us} us: ack {result}")
+                if profile_dir is not None:
+                    profile_dir.mkdir(parents=True, exist_ok=True)
+                    spy = _start_py_spy(plant.process.pid, profile_dir / f"plant-{rate_hz}hz.txt")
+                    time.sleep(0.5 if spy else 0.0)  # py-spy attaches; lockstep waits for us
+                    prof = cProfile.Profile()
+                    prof.enable()
+                rep = peer.run(periods, period_us, hover, arm_at_s=0.2)
+                if prof is not None:
+                    prof.disable()
+                    prof.dump_stats(str(profile_dir / f"peer-{rate_hz}hz.pstats"))
+                peer.disable()
+        finally:
+            if spy is not None:
+                spy.terminate()     # py-spy writes its output on SIGTERM/SIGINT
+                spy.wait(10)
+            failure = stop_plant(plant)
+    out = rep._asdict()
+    out.pop("acks")
+    out.update(rate_hz=rate_hz, scenario=scenario, target_rtf=TARGET_RTF.get(rate_hz),
+               plant_stop=failure, profiled=profile_dir is not None)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rate-hz", type=int, default=100)
+    ap.add_argument("--periods", type=int, default=2000)
+    ap.add_argument("--scenario", default="constant_wind")
+    ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
+    args = ap.parse_args()
+    emit(run(args.rate_hz, args.periods, args.scenario, profile_dir=args.profile))
+
+
+if __name__ == "__main__":
+    main()

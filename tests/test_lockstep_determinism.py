@@ -1,0 +1,100 @@
+"""Lockstep with the real plant process: determinism of the state log, fallback, bad period.
+
+docs/CONTRACTS.md "Lockstep handshake" and "State log": same scenario + seed + lockstep peer =>
+byte-identical state log; no setpoint within --lockstep-timeout => the plant leaves lockstep and
+runs on in real time; a period that is not a multiple of the physics step is DENIED.
+"""
+from __future__ import annotations
+
+import math
+import struct
+from pathlib import Path
+
+import pytest
+
+from sitl_plant.testing.lockstep_peer import LOCKSTEP_CMD, LockstepPeer
+
+RECORD = struct.Struct("<q17d")       # sim time µs, pos(3), vel(3), q(4), omega(3), rotors(4)
+PERIOD_US = 10_000                    # 100 Hz
+PERIODS = 300                         # 3 simulated seconds
+SCENARIO = "dryden_light"             # turbulence from a seeded random generator
+
+
+def _hover_throttle() -> float:
+    from sitl_plant.physics.airframe import load_airframe
+
+    return load_airframe("x500").hover_throttle
+
+
+def _peer(plant) -> LockstepPeer:
+    return LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port))
+
+
+def _fly(factory, tmp_path: Path, seed: int, tag: str) -> bytes:
+    """One plant, one lockstep run: arm + OFFBOARD at 0.2 s, climb to 1 m, step 0.5 m north."""
+    from sitl_plant.pytest_plugin import stop_plant
+
+    log = tmp_path / f"state-{tag}.bin"
+    plant = factory(scenario=SCENARIO, seed=seed,
+                    extra_args=["--state-log", str(log), "--lockstep-timeout", "10"])
+    with _peer(plant) as peer:
+        assert peer.enable(PERIOD_US) == 0
+        rep = peer.run(PERIODS, PERIOD_US, _hover_throttle(), arm_at_s=0.2, step_at_s=1.5)
+        # Stop while the plant still waits for the setpoint of the last period, so that the
+        # log ends at the same step in every run.
+        assert stop_plant(plant) is None
+    assert (400, 0) in rep.acks and (176, 0) in rep.acks, rep.acks
+    return log.read_bytes()
+
+
+def _records(blob: bytes) -> list[tuple]:
+    assert blob and len(blob) % RECORD.size == 0
+    return list(RECORD.iter_unpack(blob))
+
+
+def test_same_seed_gives_byte_identical_state_log(sitl_plant_factory, tmp_path):
+    first = _fly(sitl_plant_factory, tmp_path, seed=7, tag="a")
+    second = _fly(sitl_plant_factory, tmp_path, seed=7, tag="b")
+    other = _fly(sitl_plant_factory, tmp_path, seed=8, tag="c")
+    recs = _records(first)
+    times = [r[0] for r in recs]
+    assert times == sorted(times) and times[-1] - times[0] >= (PERIODS - 1) * PERIOD_US
+    # Non-trivial: the vehicle climbed and moved north, every value finite.
+    assert all(math.isfinite(v) for r in recs for v in r[1:])
+    assert min(r[3] for r in recs) < -0.5, "never climbed above 0.5 m"
+    assert max(r[1] for r in recs) > 0.1, "never moved north"
+    assert first == second
+    assert len(other) == len(first) and other != first
+
+
+def test_plant_leaves_lockstep_after_timeout_and_runs_in_real_time(sitl_plant_factory):
+    plant = sitl_plant_factory(extra_args=["--lockstep-timeout", "0.3"])
+    with _peer(plant) as peer:
+        assert peer.enable(PERIOD_US) == 0
+        peer.run(20, PERIOD_US, _hover_throttle())
+        # The peer stops answering.  Within the timeout (plus slack for a loaded machine) the
+        # plant must say so, then keep streaming in real time.
+        first = peer.collect(1.5)
+        assert any("lockstep" in t.lower() for t in peer.statustexts), peer.statustexts
+        after = peer.collect(2.0)
+    heartbeats = [m for _, m in after if m.get_type() == "HEARTBEAT"]
+    assert len(heartbeats) >= 1
+    att = [(t, m.time_boot_ms) for t, m in after if m.get_type() == "ATTITUDE"]
+    assert len(att) >= 10, [m.get_type() for _, m in first + after][:20]
+    wall_s = att[-1][0] - att[0][0]
+    sim_s = (att[-1][1] - att[0][1]) * 1e-3
+    # Real time, not stalled and not running free: a wide band, this is not a timing test.
+    assert 0.5 * wall_s < sim_s < 2.0 * wall_s, (sim_s, wall_s)
+
+
+@pytest.mark.parametrize("period_us", [12_345, 1_500])
+def test_lockstep_enable_with_bad_period_is_denied(sitl_plant_factory, period_us):
+    plant = sitl_plant_factory()
+    with _peer(plant) as peer:
+        assert peer.enable(period_us) == 2          # MAV_RESULT_DENIED
+        # Still in real time: telemetry keeps coming although we answer nothing.
+        att = [m for _, m in peer.collect(0.5) if m.get_type() == "ATTITUDE"]
+        assert len(att) >= 5
+        # And a good period is still accepted afterwards.
+        assert peer.enable(PERIOD_US) == 0
+        assert peer.acks.count((LOCKSTEP_CMD, 2)) == 1
