@@ -1,0 +1,134 @@
+"""``python -m benchmarks``: every benchmark in one run, printed as one table (docs/benchmarks.md).
+
+Each measurement runs in a fresh interpreter (benchmarks.common.run_module), one after the other
+so that they do not compete for the CPU.  Columns:
+
+- value: the absolute number (RTF = simulated seconds per wall second, or as the unit says);
+- target: the project's target for that number, and value / target;
+- vs RotorPy: value / RotorPy's RTF on the circle job, measured in this same run;
+- per baseline: value / (baseline M steps/s), a machine-independent figure: on a machine twice
+  as fast both scale together and this column stays put.
+
+Options: --quick (shorter runs, for a smoke check), --only NAME[,NAME] (a subset), --json FILE
+(also write all raw results), --profile DIR (lockstep runs also write py-spy / cProfile output).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+from benchmarks.common import run_module
+
+
+class Job(NamedTuple):
+    name: str
+    module: str
+    args: tuple[str, ...]
+    quick_args: tuple[str, ...]
+    env: dict
+    metric: str          # key of the JSON result shown in the value column
+    unit: str
+    target: float | None
+
+
+JOBS = (
+    Job("baseline", "benchmarks.baseline", (), (), {}, "steps_per_s", "steps/s", None),
+    Job("physics_c", "benchmarks.physics", ("--sim-s", "60"), ("--sim-s", "5"), {},
+        "rtf", "x real time", 300.0),
+    Job("physics_python", "benchmarks.physics", ("--sim-s", "20"), ("--sim-s", "2"),
+        {"SITL_PURE_PYTHON": "1"}, "rtf", "x real time", 300.0),
+    Job("lockstep_100hz", "benchmarks.lockstep", ("--rate-hz", "100", "--periods", "3000"),
+        ("--rate-hz", "100", "--periods", "300"), {}, "rtf", "x real time", 100.0),
+    Job("lockstep_250hz", "benchmarks.lockstep", ("--rate-hz", "250", "--periods", "5000"),
+        ("--rate-hz", "250", "--periods", "500"), {}, "rtf", "x real time", 50.0),
+    Job("rotorpy_circle", "benchmarks.rotorpy_circle", (), ("--duration-s", "5"), {},
+        "rtf", "x real time", None),
+    Job("ours_circle", "benchmarks.circle", (), ("--duration-s", "5"), {},
+        "rtf", "x real time", None),
+)
+# Extra figures printed under the table: (job, key, label, unit).
+DETAILS = (
+    ("physics_c", "us_per_step", "physics C backend", "us per 1 kHz step"),
+    ("physics_python", "us_per_step", "physics Python backend", "us per 1 kHz step"),
+    ("lockstep_100hz", "peer_us_per_period", "lockstep 100 Hz peer code", "us per period"),
+    ("lockstep_100hz", "wait_us_per_period", "lockstep 100 Hz waiting for the plant",
+     "us per period"),
+    ("lockstep_250hz", "peer_us_per_period", "lockstep 250 Hz peer code", "us per period"),
+    ("lockstep_250hz", "wait_us_per_period", "lockstep 250 Hz waiting for the plant",
+     "us per period"),
+    ("rotorpy_circle", "rmse_m", "RotorPy circle position RMSE", "m"),
+    ("ours_circle", "rmse_m", "ours circle position RMSE", "m"),
+    ("rotorpy_circle", "us_per_step", "RotorPy", "us per control step"),
+    ("ours_circle", "us_per_step", "ours", "us per control step"),
+)
+
+
+def _fmt(x: float | None, width: int, spec: str) -> str:
+    return ("-" if x is None else format(x, spec)).rjust(width)
+
+
+def table(results: dict[str, dict]) -> str:
+    base = results.get("baseline", {}).get("steps_per_s")
+    rotorpy = results.get("rotorpy_circle", {}).get("rtf")
+    head = f"{'benchmark':<16} {'value':>10} {'unit':<12} {'target':>7} {'/target':>8} " \
+           f"{'vs RotorPy':>10} {'per baseline':>12}"
+    lines = [head, "-" * len(head)]
+    for job in JOBS:
+        res = results.get(job.name)
+        if res is None:
+            continue
+        if "error" in res:
+            lines.append(f"{job.name:<16} ERROR {res['error'][:100]}")
+            continue
+        v = res[job.metric]
+        per_target = v / job.target if job.target else None
+        vs_rp = v / rotorpy if rotorpy and job.unit.startswith("x real") else None
+        per_base = v / (base / 1e6) if base and job.name != "baseline" else None
+        lines.append(f"{job.name:<16} {_fmt(v, 10, '.4g')} {job.unit:<12} "
+                     f"{_fmt(job.target, 7, '.0f')} {_fmt(per_target, 8, '.2f')} "
+                     f"{_fmt(vs_rp, 10, '.2f')} {_fmt(per_base, 12, '.3g')}")
+    lines.append("")
+    for name, key, label, unit in DETAILS:
+        value = results.get(name, {}).get(key)
+        if value is not None:
+            lines.append(f"  {label}: {value:.4g} {unit}")
+    if rotorpy and results.get("ours_circle", {}).get("rtf"):
+        lines.append(f"  circle job RTF ours / RotorPy: "
+                     f"{results['ours_circle']['rtf'] / rotorpy:.2f}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--only", default=None, help="comma-separated job names")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
+    args = ap.parse_args(argv)
+    wanted = set(args.only.split(",")) | {"baseline"} if args.only else None
+    results: dict[str, dict] = {}
+    t0 = time.perf_counter()
+    for job in JOBS:
+        if wanted is not None and job.name not in wanted:
+            continue
+        job_args = job.quick_args if args.quick else job.args
+        if args.profile is not None and job.module == "benchmarks.lockstep":
+            job_args = (*job_args, "--profile", str(args.profile))
+        print(f"... {job.name}", file=sys.stderr, flush=True)
+        results[job.name] = run_module(job.module, *job_args, env=job.env)
+    total = time.perf_counter() - t0
+    print(f"python {platform.python_version()} on {platform.machine()}, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}, total {total:.0f} s")
+    print(table(results))
+    if args.json is not None:
+        args.json.write_text(json.dumps(results, indent=1))
+    return 1 if any("error" in r for r in results.values()) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
