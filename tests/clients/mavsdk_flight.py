@@ -1,0 +1,138 @@
+"""MAVSDK (4.x native binding) flight against a PX4-like vehicle, written as for PX4 SITL.
+
+    python mavsdk_flight.py udpin://0.0.0.0:14540
+
+Arm, take off to MIS_TAKEOFF_ALT, fly offboard with attitude then position setpoints, land and
+wait for the auto-disarm. Prints "-- ..." progress lines and "PASS" at the end; exits 0 on
+success and non-zero (with the reason on stderr) on the first failed step or time-out.
+"""
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import sys
+
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.offboard import Attitude, OffboardAsync, PositionNedYaw
+from mavsdk.asyncio.plugins.param import ParamAsync, ParamError
+from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+
+ALT_TOLERANCE_M = 0.2
+ARRIVAL_RADIUS_M = 0.3
+ROLL_DEG = 5.0
+
+
+class StepFailed(Exception):
+    """A flight step did not reach its condition in time."""
+
+
+def log(text: str) -> None:
+    print(f"-- {text}", flush=True)
+
+
+async def first(subscription, predicate, timeout_s: float, what: str):
+    """First item of a telemetry subscription satisfying predicate, within timeout_s."""
+    async def scan():
+        async with contextlib.aclosing(subscription) as updates:
+            async for item in updates:
+                if predicate(item):
+                    return item
+    try:
+        return await asyncio.wait_for(scan(), timeout_s)
+    except asyncio.TimeoutError:
+        raise StepFailed(f"no {what} within {timeout_s} s") from None
+
+
+async def fly(url: str) -> None:
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(config) as mavsdk:
+        await mavsdk.add_any_connection(url)
+        log(f"waiting for an autopilot on {url}")
+        drone = await mavsdk.first_autopilot(timeout_s=15.0)
+        if drone is None:
+            raise StepFailed("no autopilot discovered")
+        telemetry, action = TelemetryAsync(drone), ActionAsync(drone)
+        offboard, param = OffboardAsync(drone), ParamAsync(drone)
+
+        await first(telemetry.subscribe_health(),
+                    lambda h: h.is_global_position_ok and h.is_local_position_ok
+                    and h.is_home_position_ok and h.is_armable, 15.0, "healthy, armable state")
+        log("health ok (global/local position, home, armable)")
+        takeoff_alt_m = await action.get_takeoff_altitude()
+        log(f"takeoff altitude {takeoff_alt_m:.2f} m")
+        try:
+            hover_thrust = await param.get_param_float("MPC_THR_HOVER")
+        except ParamError:
+            hover_thrust = 0.5  # PX4's default; only used for the short attitude segment
+        log(f"hover thrust {hover_thrust:.2f}")
+
+        await action.arm()
+        await first(telemetry.subscribe_armed(), bool, 5.0, "armed state")
+        log("armed")
+        await action.takeoff()
+        await first(telemetry.subscribe_in_air(), bool, 10.0, "in-air state")
+        await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
+                    20.0, "Hold after takeoff")
+        await asyncio.sleep(1.0)
+        position = await first(telemetry.subscribe_position(), lambda p: True, 2.0, "position")
+        alt_m = position.relative_altitude_m
+        log(f"takeoff done, relative altitude {alt_m:.2f} m")
+        if abs(alt_m - takeoff_alt_m) > ALT_TOLERANCE_M:
+            raise StepFailed(f"altitude {alt_m:.2f} m not {takeoff_alt_m} +- {ALT_TOLERANCE_M}")
+
+        pv = await first(telemetry.subscribe_position_velocity_ned(), lambda p: True, 2.0, "NED")
+        start_ned = pv.position
+        euler = await first(telemetry.subscribe_attitude_euler(), lambda e: True, 2.0, "attitude")
+        yaw_deg = euler.yaw_deg
+
+        await offboard.set_attitude(Attitude(0.0, 0.0, yaw_deg, hover_thrust))
+        await offboard.start()
+        await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.OFFBOARD,
+                    5.0, "Offboard mode")
+        log("offboard started (attitude)")
+        await offboard.set_attitude(Attitude(ROLL_DEG, 0.0, yaw_deg, hover_thrust))
+        euler = await first(telemetry.subscribe_attitude_euler(),
+                            lambda e: abs(e.roll_deg - ROLL_DEG) < 2.0, 5.0,
+                            f"roll {ROLL_DEG} +- 2 deg")
+        log(f"rolled to {euler.roll_deg:.1f} deg")
+        await asyncio.sleep(2.0)
+
+        target = PositionNedYaw(start_ned.north_m + 2.0, start_ned.east_m + 1.0,
+                                start_ned.down_m, yaw_deg)
+        await offboard.set_position_ned(target)
+        log(f"position setpoint N {target.north_m:.2f} E {target.east_m:.2f} "
+            f"D {target.down_m:.2f}")
+        arrived = await first(
+            telemetry.subscribe_position_velocity_ned(),
+            lambda p: math.dist((p.position.north_m, p.position.east_m, p.position.down_m),
+                                (target.north_m, target.east_m, target.down_m))
+            < ARRIVAL_RADIUS_M, 20.0, f"arrival within {ARRIVAL_RADIUS_M} m")
+        log(f"arrived at N {arrived.position.north_m:.2f} E {arrived.position.east_m:.2f} "
+            f"D {arrived.position.down_m:.2f}")
+        await offboard.stop()
+        await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
+                    5.0, "Hold after offboard stop")
+        log("offboard stopped")
+
+        await action.land()
+        await first(telemetry.subscribe_in_air(), lambda in_air: not in_air, 30.0, "landing")
+        log("landed")
+        await first(telemetry.subscribe_armed(), lambda armed: not armed, 10.0, "auto-disarm")
+        log("disarmed")
+
+
+def main() -> int:
+    url = sys.argv[1] if len(sys.argv) > 1 else "udpin://0.0.0.0:14540"
+    try:
+        asyncio.run(asyncio.wait_for(fly(url), 120.0))
+    except (StepFailed, asyncio.TimeoutError) as exc:
+        print(f"FAIL: {exc or 'flight did not finish within 120 s'}", file=sys.stderr, flush=True)
+        return 1
+    print("PASS", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""Shared fixtures for the link-level tests: pymavlink peers and bounded client processes.
+
+The plant itself comes from the package's pytest plugin (sitl_plant.pytest_plugin: fixtures
+``sitl_plant`` and ``sitl_plant_factory``), which is registered by entry point, not here.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Iterator
+
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2 only
+from pymavlink import mavutil  # noqa: E402
+
+CLIENTS_DIR = Path(__file__).parent / "clients"
+PLANT_ID = (1, 1)  # sysid instance+1, compid 1 (px4-wire-contract §1)
+
+
+class MavPeer:
+    """A pymavlink endpoint on one plant link, with bounded waits.
+
+    Sends go to the address the last frame came from (pymavlink ``udpin``), so the peer must have
+    heard the plant first: the fixture waits for the plant's HEARTBEAT before handing it out.
+    """
+
+    def __init__(self, url: str, source_system: int, source_component: int):
+        self.conn = mavutil.mavlink_connection(url, source_system=source_system,
+                                               source_component=source_component)
+        self.mav = self.conn.mav
+
+    def wait(self, msg_type: str | None, timeout_s: float,
+             predicate: Callable[[object], bool] = lambda m: True, src=PLANT_ID):
+        """First message of msg_type (any if None) from src (any if None) satisfying predicate,
+        or None after timeout_s seconds of wall time."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(blocking=True, timeout=min(remaining, 0.2))
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            if msg_type is not None and msg.get_type() != msg_type:
+                continue
+            if src is not None and (msg.get_srcSystem(), msg.get_srcComponent()) != src:
+                continue
+            if predicate(msg):
+                return msg
+        return None
+
+    def collect(self, duration_s: float) -> list:
+        """All valid messages received during duration_s seconds."""
+        out, deadline = [], time.monotonic() + duration_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(blocking=True, timeout=min(remaining, 0.2))
+            if msg is not None and msg.get_type() != "BAD_DATA":
+                out.append(msg)
+        return out
+
+    def send_raw(self, data: bytes) -> None:
+        """Send bytes as one datagram to the plant, bypassing the encoder."""
+        self.conn.write(data)
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+@pytest.fixture
+def mavlink_peer() -> Iterator[Callable[..., MavPeer]]:
+    """Factory ``(url, source_system=255, source_component=190) -> MavPeer``, connected: it has
+    received a HEARTBEAT from the plant (1, 1). All peers are closed at teardown."""
+    peers: list[MavPeer] = []
+
+    def connect(url: str, source_system: int = 255, source_component: int = 190) -> MavPeer:
+        peer = MavPeer(url, source_system, source_component)
+        peers.append(peer)
+        if peer.wait("HEARTBEAT", 5.0) is None:
+            pytest.fail(f"no HEARTBEAT from the plant on {url} within 5 s")
+        return peer
+
+    yield connect
+    for peer in peers:
+        peer.close()
+
+
+def run_client(args: list[str], timeout_s: float, cwd: Path | None = None,
+               stdin_text: str | None = None) -> subprocess.CompletedProcess:
+    """Run a client process to completion; fail the test (with its output) if it outlives
+    timeout_s, so that a hung client cannot hang CI."""
+    try:
+        return subprocess.run(args, capture_output=True, text=True, timeout=timeout_s,
+                              cwd=cwd, input=stdin_text)
+    except subprocess.TimeoutExpired as exc:
+        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else exc.stdout
+        err = exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr
+        pytest.fail(f"{args[:3]} did not finish within {timeout_s} s\n--- stdout ---\n{out}\n"
+                    f"--- stderr ---\n{err}", pytrace=False)
+
+
+@pytest.fixture
+def python_client() -> Callable[..., subprocess.CompletedProcess]:
+    """``(script_name, *args, timeout_s) -> CompletedProcess`` for a script in tests/clients/."""
+    def run(script: str, *args: str, timeout_s: float) -> subprocess.CompletedProcess:
+        return run_client([sys.executable, str(CLIENTS_DIR / script), *args], timeout_s)
+    return run
