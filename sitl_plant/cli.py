@@ -1,0 +1,110 @@
+"""`sitl-plant`: run the simulated PX4-like quadrotor on PX4 SITL's MAVLink ports."""
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+
+from sitl_plant.firmware.geo import DEFAULT_HOME
+from sitl_plant.firmware.links import Endpoint
+
+
+def _endpoint(text: str) -> Endpoint:
+    try:
+        return Endpoint.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    try:
+        lat, lon, alt = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"bad home {text!r}: expected LAT,LON,ALT_M "
+                                         "e.g. 47.397742,8.545594,489.4") from None
+    return lat, lon, alt
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="sitl-plant",
+        description="Simulated quadrotor that PX4 clients (MAVSDK, MAVProxy, QGroundControl) "
+                    "accept as PX4 SITL. GCS link: binds 18570+N, sends to 127.0.0.1:14550. "
+                    "API/offboard link: binds 14580+N, sends to 127.0.0.1:14540+N.")
+    ap.add_argument("--instance", type=int, default=0, metavar="N",
+                    help="instance number: sysid N+1 and PX4's port offsets (default 0)")
+    ap.add_argument("--airframe", default="x500", metavar="NAME|FILE",
+                    help="airframe name (x500, seed000..seed004) or a TOML file (default x500)")
+    ap.add_argument("--scenario", default="calm", metavar="NAME|FILE",
+                    help="disturbance/wind scenario name or TOML file (default calm)")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="random seed for the scenario's random elements (default: the file's)")
+    ap.add_argument("--speed-factor", type=float, default=1.0, metavar="F",
+                    help="real-time speed factor, as PX4_SIM_SPEED_FACTOR (default 1)")
+    ap.add_argument("--physics-rate-hz", type=float, default=1000.0, metavar="HZ",
+                    help="RK4 physics rate (default 1000)")
+    ap.add_argument("--control-rate-hz", type=float, default=250.0, metavar="HZ",
+                    help="onboard attitude/rate controller rate (default 250)")
+    ap.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
+                    help="leave lockstep after S wall seconds without a setpoint (default 1)")
+    ap.add_argument("--gcs-bind", type=_endpoint, metavar="[HOST:]PORT",
+                    help="GCS link local port (default 18570+N)")
+    ap.add_argument("--gcs-remote", type=_endpoint, metavar="[HOST:]PORT",
+                    help="GCS link default peer (default 127.0.0.1:14550)")
+    ap.add_argument("--api-bind", type=_endpoint, metavar="[HOST:]PORT",
+                    help="API/offboard link local port (default 14580+N)")
+    ap.add_argument("--api-remote", type=_endpoint, metavar="[HOST:]PORT",
+                    help="API/offboard link default peer (default 127.0.0.1:14540+N)")
+    ap.add_argument("--home", type=_home, default=DEFAULT_HOME, metavar="LAT,LON,ALT_M",
+                    help="home position (default PX4 SIH's 47.397742,8.545594,489.4)")
+    ap.add_argument("--state-log", metavar="FILE",
+                    help="write the binary state log (docs/architecture.md) to FILE")
+    ap.add_argument("--duration", type=float, metavar="S",
+                    help="stop after S seconds of wall time (default: run until signalled)")
+    ap.add_argument("--log-file", metavar="FILE", help="write the plant's log to FILE")
+    ap.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        filename=args.log_file,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from sitl_plant.simulator import Plant, PlantConfig
+
+    if args.speed_factor <= 0 or args.physics_rate_hz <= 0 or args.control_rate_hz <= 0:
+        print("sitl-plant: --speed-factor, --physics-rate-hz and --control-rate-hz must be > 0",
+              file=sys.stderr)
+        return 2
+    cfg = PlantConfig(instance=args.instance, airframe=args.airframe, scenario=args.scenario,
+                      seed=args.seed, speed_factor=args.speed_factor,
+                      physics_rate_hz=args.physics_rate_hz, control_rate_hz=args.control_rate_hz,
+                      lockstep_timeout_s=args.lockstep_timeout, gcs_bind=args.gcs_bind,
+                      gcs_remote=args.gcs_remote, api_bind=args.api_bind,
+                      api_remote=args.api_remote, home=args.home, state_log=args.state_log,
+                      duration_s=args.duration)
+    try:
+        plant = Plant(cfg)
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"sitl-plant: {exc}", file=sys.stderr)
+        return 2
+
+    def stop(_sig, _frame):
+        plant.running = False
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    gcs, api = plant.links
+    print(f"sitl-plant ready instance={cfg.instance} gcs_bind={gcs.bind.port} "
+          f"gcs_remote={gcs.remote[0]}:{gcs.remote[1]} api_bind={api.bind.port} "
+          f"api_remote={api.remote[0]}:{api.remote[1]}", flush=True)
+    try:
+        plant.run()
+    finally:
+        plant.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,228 @@
+"""Arming, mode switching, auto-disarm and failsafes, as PX4's commander does them.
+
+Pure state machine: no I/O. The simulator calls it with the sim time and a VehicleView of what
+the firmware knows, and it reports user-visible events through `notify(severity, text)`.
+Sources: PX4 src/modules/commander/Commander.cpp, UserModeIntention.cpp,
+ModeUtil/mode_requirements.cpp, failsafe/failsafe.cpp; ../shared/reference/px4-wire-contract.md
+sections 2, 3 and 8.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+from sitl_plant.firmware import modes as M
+from sitl_plant.firmware.modes import Mode
+from sitl_plant.firmware.params import ParamStore
+
+MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_TEMPORARILY_REJECTED = 1
+MAV_RESULT_DENIED = 2
+MAV_RESULT_UNSUPPORTED = 3
+MAV_RESULT_FAILED = 4
+MAV_RESULT_IN_PROGRESS = 5
+
+SEVERITY_CRITICAL = 2
+SEVERITY_WARNING = 4
+SEVERITY_NOTICE = 5
+SEVERITY_INFO = 6
+
+FORCE_MAGIC = 21196  # PX4's force value for ARM_DISARM param2
+
+# Lockdown/termination keep the motors off until disarmed.
+_FAILSAFE_ACTIONS = {1: Mode.AUTO_LOITER, 2: Mode.AUTO_RTL, 3: Mode.AUTO_LAND,
+                     5: Mode.TERMINATION, 6: Mode.TERMINATION}
+
+
+class VehicleView(NamedTuple):
+    """What the commander needs from the rest of the firmware at one instant."""
+
+    landed: bool                 # land detector: on the ground and at rest
+    offboard_fresh: bool         # a setpoint younger than COM_OF_LOSS_T
+    offboard_is_position: bool   # the newest setpoint needs a local position
+    manual_fresh: bool           # MANUAL_CONTROL received recently
+    local_position_ok: bool
+    global_position_ok: bool
+    home_ok: bool
+    battery_ok: bool
+    sensors_ok: bool             # no injected gyro/accel failure
+    sensor_reason: str = ""
+
+
+class Commander:
+    def __init__(self, params: ParamStore, notify: Callable[[int, str], None]):
+        self.params = params
+        self.notify = notify
+        self.armed = False
+        self.mode = Mode.AUTO_LOITER          # PX4 boots in Hold
+        self.last_armable_mode = Mode.AUTO_LOITER
+        self.terminated = False
+        self.failsafe = False
+        self.killed = False
+        self.armed_at_us = 0
+        self.landed_since_us: int | None = None
+        self.has_flown = False
+        self._failsafe_hold_until_us: int | None = None
+        self.mode_changed = False  # set on every change; the simulator clears it
+
+    # --- what the heartbeat shows -------------------------------------------------------
+    def system_status(self, view: VehicleView) -> int:
+        if self.terminated or self.killed:
+            return M.MAV_STATE_FLIGHT_TERMINATION
+        if self.failsafe:
+            return M.MAV_STATE_CRITICAL
+        if self.armed:
+            return M.MAV_STATE_ACTIVE
+        return M.MAV_STATE_STANDBY if not self.arming_problem(view) else M.MAV_STATE_UNINIT
+
+    def _set_mode(self, mode: Mode) -> None:
+        if mode is not self.mode:
+            self.mode = mode
+            self.mode_changed = True
+            if mode not in M.ARMING_BLOCKED and mode is not Mode.AUTO_TAKEOFF:
+                self.last_armable_mode = mode
+
+    # --- mode requirements (PX4 mode_requirements.cpp, simplified to what we simulate) ---
+    def mode_problem(self, mode: Mode, view: VehicleView) -> str:
+        if mode is Mode.AUTO_LAND or mode is Mode.TERMINATION:
+            return ""
+        if mode.is_manual and not view.manual_fresh:
+            return "manual control lost"
+        if mode is Mode.OFFBOARD:
+            if not view.offboard_fresh:
+                return "no offboard signal"
+            if view.offboard_is_position and not view.local_position_ok:
+                return "no local position"
+        if mode in (Mode.AUTO_LOITER, Mode.AUTO_MISSION) and not view.global_position_ok:
+            return "no global position"
+        if mode is Mode.AUTO_TAKEOFF and not view.local_position_ok:
+            return "no local position"
+        if mode is Mode.AUTO_RTL and not view.home_ok:
+            return "no home position"
+        if mode is Mode.AUTO_MISSION:
+            return "no mission available"
+        if mode in (Mode.AUTO_FOLLOW_TARGET, Mode.AUTO_PRECLAND, Mode.AUTO_READY):
+            return "mode not available in this simulator"
+        return ""
+
+    def arming_problem(self, view: VehicleView) -> str:
+        if self.terminated:
+            return "flight termination active"
+        if self.mode in M.ARMING_BLOCKED:
+            return f"{self.mode.label} mode does not allow arming"
+        if not view.sensors_ok:
+            return view.sensor_reason or "sensor failure"
+        if not view.battery_ok:
+            return "low battery"
+        if not view.landed:
+            return "vehicle is not landed"
+        return self.mode_problem(self.mode, view)
+
+    # --- commands -------------------------------------------------------------------------
+    def arm_disarm(self, arm: bool, force: bool, now_us: int, view: VehicleView) -> int:
+        if arm:
+            if self.armed:
+                return MAV_RESULT_ACCEPTED
+            problem = "" if force else self.arming_problem(view)
+            if problem:
+                self.notify(SEVERITY_CRITICAL, f"Arming denied: {problem}")
+                return MAV_RESULT_TEMPORARILY_REJECTED
+            self.armed, self.armed_at_us, self.has_flown = True, now_us, not view.landed
+            self.killed = False
+            self.landed_since_us = now_us if view.landed else None
+            self.notify(SEVERITY_INFO, "Armed by external command")
+            return MAV_RESULT_ACCEPTED
+        if not self.armed:
+            return MAV_RESULT_ACCEPTED
+        if not view.landed and not force and not self.terminated:
+            self.notify(SEVERITY_CRITICAL, "Disarming denied: not landed")
+            return MAV_RESULT_TEMPORARILY_REJECTED
+        self.disarm("external command", killed=force and not view.landed)
+        return MAV_RESULT_ACCEPTED
+
+    def disarm(self, why: str, killed: bool = False) -> None:
+        self.armed = False
+        self.killed = killed
+        self.failsafe = False
+        self._failsafe_hold_until_us = None
+        self.notify(SEVERITY_INFO, f"Disarmed by {why}")
+        if self.mode in (Mode.AUTO_LAND, Mode.AUTO_RTL, Mode.AUTO_TAKEOFF):
+            self._set_mode(self.last_armable_mode)
+
+    def request_mode(self, mode: Mode | None, view: VehicleView) -> int:
+        """DO_SET_MODE / SET_MODE: always accepted while disarmed (PX4 UserModeIntention)."""
+        if mode is None:
+            return MAV_RESULT_DENIED
+        if self.terminated and mode is not Mode.TERMINATION:
+            self.notify(SEVERITY_CRITICAL, "Mode change denied: flight terminated")
+            return MAV_RESULT_TEMPORARILY_REJECTED
+        if self.armed:
+            problem = self.mode_problem(mode, view)
+            if problem:
+                self.notify(SEVERITY_CRITICAL, f"Switching to {mode.label} is currently not "
+                            f"possible: {problem}")
+                return MAV_RESULT_TEMPORARILY_REJECTED
+        if mode is Mode.TERMINATION:
+            return self.terminate()
+        self.failsafe = False
+        self._failsafe_hold_until_us = None
+        self._set_mode(mode)
+        return MAV_RESULT_ACCEPTED
+
+    def terminate(self) -> int:
+        if not self.armed:
+            return MAV_RESULT_DENIED
+        self.terminated = True
+        self._set_mode(Mode.TERMINATION)
+        self.notify(SEVERITY_CRITICAL, "Flight termination active")
+        return MAV_RESULT_ACCEPTED
+
+    # --- periodic -------------------------------------------------------------------------
+    def update(self, now_us: int, view: VehicleView) -> None:
+        p = self.params
+        if not self.armed:
+            return
+        if view.landed:
+            if self.landed_since_us is None:
+                self.landed_since_us = now_us
+        else:
+            self.landed_since_us = None
+            self.has_flown = True
+        landed_for_s = (now_us - self.landed_since_us) * 1e-6 if self.landed_since_us else 0.0
+        if self.has_flown and view.landed and self.mode in (Mode.AUTO_LAND, Mode.AUTO_RTL,
+                                                             Mode.TERMINATION):
+            if p["COM_DISARM_LAND"] >= 0 and landed_for_s >= p["COM_DISARM_LAND"]:
+                self.disarm("auto disarm on land")
+                return
+        if not self.has_flown and p["COM_DISARM_PRFLT"] > 0 and self.mode not in (
+                Mode.AUTO_TAKEOFF, Mode.OFFBOARD):
+            if (now_us - self.armed_at_us) * 1e-6 >= p["COM_DISARM_PRFLT"]:
+                self.disarm("auto preflight disarming")
+                return
+        self._offboard_failsafe(now_us, view)
+
+    def _offboard_failsafe(self, now_us: int, view: VehicleView) -> None:
+        if self.mode is Mode.OFFBOARD and not view.offboard_fresh:
+            self.failsafe = True
+            self._set_mode(Mode.AUTO_LOITER)
+            delay = self.params["COM_FAIL_ACT_T"]
+            self._failsafe_hold_until_us = now_us + int(delay * 1e6)
+            self.notify(SEVERITY_CRITICAL, "Failsafe activated: offboard control lost, "
+                        f"holding {delay:g} s")
+        hold_until = self._failsafe_hold_until_us
+        if hold_until is not None and now_us >= hold_until:
+            self._failsafe_hold_until_us = None
+            action = int(self.params["NAV_RCL_ACT"])  # no RC in SITL: COM_OBL_RC_ACT unused
+            target = _FAILSAFE_ACTIONS.get(action)
+            if target is Mode.TERMINATION:
+                self.terminate()
+            elif target is Mode.AUTO_RTL and not view.home_ok:
+                self._set_mode(Mode.AUTO_LAND)
+            elif target is not None:
+                self._set_mode(target)
+            if target is not None:
+                self.notify(SEVERITY_WARNING, f"Failsafe: switching to {self.mode.label}")
+
+
+def finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)

@@ -1,0 +1,332 @@
+"""Incoming MAVLink: commands with truthful acks, parameters, offboard setpoints, and the rest.
+
+Every rejected input (unparseable frame, unknown message, non-finite or out-of-range field,
+unknown command) is counted in plant.rx_rejected and logged; nothing here may raise into the loop.
+Sources: PX4 src/modules/mavlink/mavlink_receiver.cpp, mavlink_parameters.cpp, commander/
+Commander.cpp; ../shared/reference/px4-wire-contract.md sections 2, 4 and 5.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant.firmware import commander as C
+from sitl_plant.firmware.modes import Mode
+from sitl_plant.firmware.params import PARAM_ERROR_DOES_NOT_EXIST
+from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
+    TorqueSetpoint, TrajectorySetpoint
+from sitl_plant.firmware.telemetry import BUILDERS
+
+if TYPE_CHECKING:
+    from sitl_plant.firmware.links import Link
+    from sitl_plant.simulator import Plant
+
+log = logging.getLogger("sitl_plant.rx")
+
+CMD_RESET = 31010      # MAV_CMD_USER_1: reset the vehicle state (docs/architecture.md)
+CMD_LOCKSTEP = 31011   # MAV_CMD_USER_2: lockstep enable/disable
+MAV_FRAME_LOCAL_NED = 1
+MAV_FRAME_BODY_NED = 8
+
+
+class Rejected(Exception):
+    """Input refused: args = (reason, MAV_RESULT to ack with)."""
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+class Handlers:
+    def __init__(self, plant: "Plant"):
+        self.p = plant
+        self.by_type = {
+            "COMMAND_LONG": self.command_long, "COMMAND_INT": self.command_int,
+            "SET_MODE": self.set_mode, "PARAM_REQUEST_LIST": self.param_request_list,
+            "PARAM_REQUEST_READ": self.param_request_read, "PARAM_SET": self.param_set,
+            "MISSION_REQUEST_LIST": self.mission_request_list, "PING": self.ping,
+            "TIMESYNC": self.timesync, "SET_ATTITUDE_TARGET": self.set_attitude_target,
+            "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
+            "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
+            "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
+        }
+
+    # ---- dispatch ---------------------------------------------------------------------------
+    def handle(self, msg, link: "Link") -> None:
+        mtype = msg.get_type()
+        if mtype in self.by_type:
+            fn = self.by_type[mtype]
+            if fn is not None:
+                try:
+                    fn(msg, link)
+                except Rejected as exc:
+                    self.p.reject(f"{mtype} from {msg.get_srcSystem()}/"
+                                  f"{msg.get_srcComponent()}: {exc.args[0]}")
+                except Exception:  # a bug must not stop the plant; it is logged and counted
+                    log.exception("handler for %s failed", mtype)
+                    self.p.reject(f"{mtype}: internal error")
+        elif mtype == "BAD_DATA" or mtype.startswith("UNKNOWN"):
+            self.p.reject(f"{link.name}: {mtype}")
+
+    def ack(self, link: "Link", msg, command: int, result: int, progress: int = 0) -> None:
+        link.send(link.mav.command_ack_encode(command, result, progress, 0,
+                                              msg.get_srcSystem(), msg.get_srcComponent()))
+
+    # ---- commands ---------------------------------------------------------------------------
+    def command_long(self, msg, link) -> None:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
+                  msg.param7)
+        self._command(msg, link, msg.command, params)
+
+    def command_int(self, msg, link) -> None:
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7,
+                  msg.z)
+        self._command(msg, link, msg.command, params)
+
+    def _command(self, msg, link, command: int, prm: tuple) -> None:
+        fn = getattr(self, f"cmd_{command}", None)
+        if fn is None:
+            self.p.reject(f"unsupported command {command}")
+            self.ack(link, msg, command, C.MAV_RESULT_UNSUPPORTED)
+            return
+        try:
+            result = fn(prm, msg, link)
+        except Rejected as exc:
+            self.p.reject(f"command {command}: {exc.args[0]}")
+            self.p.notify(C.SEVERITY_WARNING, f"Command {command} rejected: {exc.args[0]}")
+            result = exc.args[1]
+        if result is not None:
+            self.ack(link, msg, command, result)
+
+    @staticmethod
+    def _need(value: float, name: str) -> float:
+        if not math.isfinite(value):
+            raise Rejected(f"{name} is {value}", C.MAV_RESULT_DENIED)
+        return value
+
+    def cmd_400(self, prm, msg, link):  # MAV_CMD_COMPONENT_ARM_DISARM
+        arm = self._need(prm[0], "param1 (arm)")
+        if arm not in (0.0, 1.0):
+            raise Rejected(f"param1 must be 0 or 1, got {arm:g}", C.MAV_RESULT_DENIED)
+        force = prm[1] == C.FORCE_MAGIC
+        return self.p.commander.arm_disarm(arm == 1.0, force, self.p.sim_us, self.p.view())
+
+    def cmd_176(self, prm, msg, link):  # MAV_CMD_DO_SET_MODE
+        base = self._need(prm[0], "param1 (base mode)")
+        if not int(base) & 1:
+            raise Rejected("only custom modes (base_mode bit 0) are supported",
+                           C.MAV_RESULT_DENIED)
+        main = self._need(prm[1], "param2 (main mode)")
+        sub = prm[2] if math.isfinite(prm[2]) else 0
+        return self.p.request_mode(Mode.from_main_sub(int(main), int(sub)))
+
+    def cmd_22(self, prm, msg, link):  # MAV_CMD_NAV_TAKEOFF: p7 = AMSL altitude, NaN = default
+        down = None
+        if math.isfinite(prm[6]):
+            down = -(prm[6] - self.p.geo.alt_mm * 1e-3)
+            if down > -0.5:
+                raise Rejected(f"takeoff altitude {prm[6]:g} m AMSL is below home + 0.5 m",
+                               C.MAV_RESULT_DENIED)
+        return self.p.request_mode(Mode.AUTO_TAKEOFF, takeoff_down_m=down)
+
+    def cmd_21(self, prm, msg, link):  # MAV_CMD_NAV_LAND
+        return self.p.request_mode(Mode.AUTO_LAND)
+
+    def cmd_20(self, prm, msg, link):  # MAV_CMD_NAV_RETURN_TO_LAUNCH
+        return self.p.request_mode(Mode.AUTO_RTL)
+
+    def cmd_185(self, prm, msg, link):  # MAV_CMD_DO_FLIGHTTERMINATION
+        if self._need(prm[0], "param1") > 0.5:
+            return self.p.commander.terminate()
+        return C.MAV_RESULT_ACCEPTED
+
+    def cmd_192(self, prm, msg, link):  # MAV_CMD_DO_REPOSITION: lat, lon, alt AMSL (NaN keep)
+        return self.p.reposition(prm[4], prm[5], prm[6], prm[3])
+
+    def cmd_511(self, prm, msg, link):  # MAV_CMD_SET_MESSAGE_INTERVAL
+        msg_id = int(self._need(prm[0], "param1 (message id)"))
+        interval = self._need(prm[1], "param2 (interval)")
+        ok = self.p.streams[link.name].set_interval(msg_id, interval)
+        return C.MAV_RESULT_ACCEPTED if ok else C.MAV_RESULT_FAILED
+
+    def cmd_512(self, prm, msg, link):  # MAV_CMD_REQUEST_MESSAGE
+        return self._request(int(self._need(prm[0], "param1 (message id)")), link)
+
+    def cmd_520(self, prm, msg, link):  # MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+        return self._request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link)
+
+    def cmd_410(self, prm, msg, link):  # MAV_CMD_GET_HOME_POSITION
+        return self._request(mavlink.MAVLINK_MSG_ID_HOME_POSITION, link)
+
+    def _request(self, msg_id: int, link) -> int:
+        builder = BUILDERS.get(msg_id)
+        if builder is None:
+            return C.MAV_RESULT_DENIED
+        link.send(builder(self.p, link.mav))
+        return C.MAV_RESULT_ACCEPTED
+
+    def cmd_420(self, prm, msg, link):  # MAV_CMD_INJECT_FAILURE
+        if self.p.params["SYS_FAILURE_EN"] == 0:
+            return C.MAV_RESULT_DENIED
+        return self.p.inject_failure(prm)
+
+    def cmd_31010(self, prm, msg, link):  # reset
+        vals = [v if math.isfinite(v) else 0.0 for v in prm[:4]]
+        if any(math.isinf(v) for v in prm[:4]):
+            raise Rejected("reset position/yaw must be finite or NaN", C.MAV_RESULT_DENIED)
+        return self.p.reset(tuple(vals[:3]), vals[3])
+
+    def cmd_31011(self, prm, msg, link):  # lockstep
+        enable = self._need(prm[0], "param1 (enable)")
+        if enable == 0:
+            self.p.lockstep.disable("peer request")
+            return C.MAV_RESULT_ACCEPTED
+        period = prm[1] if math.isfinite(prm[1]) and prm[1] > 0 else 10000
+        dt_us = self.p.physics_dt_us
+        if period != int(period) or int(period) % dt_us or not dt_us <= period <= 1_000_000:
+            raise Rejected(f"lockstep period {period:g} us must be a multiple of the physics "
+                           f"step {dt_us} us, at most 1 s", C.MAV_RESULT_DENIED)
+        self.ack(link, msg, CMD_LOCKSTEP, C.MAV_RESULT_ACCEPTED)
+        self.p.lockstep.enable(link, int(period))
+        return None
+
+    # ---- modes ------------------------------------------------------------------------------
+    def set_mode(self, msg, link) -> None:
+        if msg.target_system not in (0, self.p.sysid):
+            return
+        if not msg.base_mode & 1:
+            raise Rejected("SET_MODE without custom mode flag")
+        self.p.request_mode(Mode.from_custom_mode(msg.custom_mode))
+
+    # ---- parameters -------------------------------------------------------------------------
+    def _param_value(self, link, name: str) -> None:
+        link.send(link.mav.param_value_encode(*self.p.params.wire(name)))
+
+    def _param_error(self, link, msg, name: bytes, index: int, code: int) -> None:
+        link.send(link.mav.param_error_encode(msg.get_srcSystem(), msg.get_srcComponent(),
+                                              name, index, code))
+
+    def param_request_list(self, msg, link) -> None:
+        self.p.param_list_queue[link.name] = list(self.p.params.names)
+
+    def param_request_read(self, msg, link) -> None:
+        store = self.p.params
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        name = name.rstrip("\x00")
+        if msg.param_index >= 0:
+            if msg.param_index >= len(store):
+                self._param_error(link, msg, name.encode(), msg.param_index,
+                                  PARAM_ERROR_DOES_NOT_EXIST)
+                raise Rejected(f"no parameter index {msg.param_index}")
+            name = store.names[msg.param_index]
+        if name not in store.defs:
+            self._param_error(link, msg, name.encode(), -1, PARAM_ERROR_DOES_NOT_EXIST)
+            raise Rejected(f"unknown parameter {name!r}")
+        self._param_value(link, name)
+
+    def param_set(self, msg, link) -> None:
+        from sitl_plant.firmware.params import decode_value
+        store = self.p.params
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        name = name.rstrip("\x00")
+        pdef = store.defs.get(name)
+        if pdef is None:
+            self._param_error(link, msg, name.encode(), -1, PARAM_ERROR_DOES_NOT_EXIST)
+            raise Rejected(f"unknown parameter {name!r}")
+        try:
+            store.set(name, decode_value(pdef, msg.param_value, msg.param_type))
+        except ValueError as exc:
+            self._param_error(link, msg, name.encode(), store.index_of[name], exc.args[1])
+            self.p.notify(C.SEVERITY_WARNING, f"Param {exc.args[0]}"[:50])
+            raise Rejected(exc.args[0]) from None
+        for lnk in self.p.links:  # PX4 broadcasts every change
+            self._param_value(lnk, name)
+
+    # ---- misc -------------------------------------------------------------------------------
+    def mission_request_list(self, msg, link) -> None:
+        link.send(link.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0,
+                                                msg.mission_type))
+
+    def ping(self, msg, link) -> None:
+        if msg.target_system == 0 and msg.target_component == 0:
+            link.send(link.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
+                                           msg.get_srcComponent()))
+
+    def timesync(self, msg, link) -> None:
+        if msg.tc1 == 0:
+            link.send(link.mav.timesync_encode(self.p.time_usec * 1000, msg.ts1))
+
+    def manual_control(self, msg, link) -> None:
+        if msg.target in (0, self.p.sysid):
+            self.p.manual_control_us = self.p.sim_us
+
+    # ---- offboard setpoints -----------------------------------------------------------------
+    def _for_us(self, msg) -> bool:
+        return msg.target_system in (0, self.p.sysid) and msg.target_component in (0, 1)
+
+    def set_attitude_target(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        mask = msg.type_mask
+        thrust = self.p.last_thrust_norm
+        if not mask & 64:
+            thrust = msg.thrust
+            if not (math.isfinite(thrust) and 0.0 <= thrust <= 1.0):
+                raise Rejected(f"thrust {thrust} outside 0..1")
+        if not mask & 128:
+            q = tuple(msg.q)
+            n = math.sqrt(sum(c * c for c in q))
+            if not (_finite(*q) and n > 0.5):
+                raise Rejected(f"attitude quaternion {q} is not finite/unit")
+            q = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+            ff = msg.body_yaw_rate if not mask & 4 and math.isfinite(msg.body_yaw_rate) else 0.0
+            sp = AttitudeSetpoint(q, thrust, ff)
+        elif not mask & 1 and not mask & 2:
+            rates = (msg.body_roll_rate, msg.body_pitch_rate,
+                     msg.body_yaw_rate if not mask & 4 else 0.0)
+            if not _finite(*rates):
+                raise Rejected(f"body rates {rates} not finite")
+            sp = RatesSetpoint(rates, thrust)
+        else:
+            raise Rejected(f"type_mask {mask:#x} selects neither attitude nor rates")
+        self.p.offboard_setpoint(sp, msg.time_boot_ms * 1000)
+
+    def set_position_target(self, msg, link) -> None:
+        if not self._for_us(msg):
+            return
+        m = msg.type_mask
+        if m & 512:
+            raise Rejected("force setpoints are not supported")
+
+        def pick(bits, vals):
+            out = tuple(NAN if m & b else v for b, v in zip(bits, vals))
+            if any(math.isinf(v) for v in out):
+                raise Rejected(f"infinite setpoint component {out}")
+            return out
+        pos = pick((1, 2, 4), (msg.x, msg.y, msg.z))
+        vel = pick((8, 16, 32), (msg.vx, msg.vy, msg.vz))
+        acc = pick((64, 128, 256), (msg.afx, msg.afy, msg.afz))
+        yaw = NAN if m & 1024 else msg.yaw
+        yaw_rate = NAN if m & 2048 else msg.yaw_rate
+        if all(math.isnan(v) for v in pos + vel + acc):
+            raise Rejected("no position, velocity or acceleration given")
+        if msg.coordinate_frame == MAV_FRAME_BODY_NED:
+            if not all(math.isnan(v) for v in pos):
+                raise Rejected("position in BODY_NED frame is not supported")
+            vel = self.p.body_yaw_to_ned(vel)
+            acc = self.p.body_to_ned(acc)
+        elif msg.coordinate_frame != MAV_FRAME_LOCAL_NED:
+            raise Rejected(f"coordinate frame {msg.coordinate_frame} not supported")
+        self.p.offboard_setpoint(TrajectorySetpoint(pos, vel, acc, yaw, yaw_rate),
+                                 msg.time_boot_ms * 1000)
+
+    def set_actuator_control_target(self, msg, link) -> None:
+        if not self._for_us(msg) or msg.group_mlx != 0:
+            return
+        c = [0.0 if math.isnan(v) else v for v in msg.controls[:4]]
+        if not (_finite(*c) and all(-1.0 <= v <= 1.0 for v in c[:3]) and 0.0 <= c[3] <= 1.0):
+            raise Rejected(f"actuator controls {c} outside -1..1 (torque) / 0..1 (thrust)")
+        self.p.offboard_setpoint(TorqueSetpoint((c[0], c[1], c[2]), c[3]), msg.time_usec)

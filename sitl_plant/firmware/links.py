@@ -1,0 +1,141 @@
+"""UDP MAVLink links of the plant, as PX4 SITL sets them up, and routing between them.
+
+Each link binds its own port and sends from that bound socket (PX4 px4-rc.mavlink), to a default
+remote until it hears a peer, then to the peer it heard (PX4 mavlink_receiver.cpp adopts the first
+peer; on localhost at once). Each link has its own sequence numbers and its own parser.
+
+Routing follows the MAVLink routing rules (mavlink.io/en/guide/routing.html): a message addressed
+to a system/component seen on another link is forwarded there unchanged; broadcasts go to every
+other link; nothing goes back out of the link it came from; messages for the plant itself (sysid,
+compid 1) are not forwarded.
+"""
+from __future__ import annotations
+
+import logging
+import socket
+from typing import Callable, NamedTuple
+
+from pymavlink.dialects.v20 import common as mavlink
+
+log = logging.getLogger("sitl_plant.links")
+
+
+class Endpoint(NamedTuple):
+    host: str
+    port: int
+
+    @classmethod
+    def parse(cls, text: str, default_host: str = "127.0.0.1") -> "Endpoint":
+        """'HOST:PORT' or 'PORT'. Raises ValueError naming the expected form."""
+        host, _, port = text.rpartition(":")
+        try:
+            value = int(port)
+        except ValueError:
+            raise ValueError(f"bad endpoint {text!r}: expected HOST:PORT or PORT") from None
+        if not 0 <= value < 65536:
+            raise ValueError(f"bad endpoint {text!r}: port must be 0..65535 (0: any free port)")
+        return cls(host or default_host, value)
+
+
+class Link:
+    """One UDP link: a bound socket, a remote, an encoder (own sequence) and a parser."""
+
+    def __init__(self, name: str, bind: Endpoint, remote: Endpoint, sysid: int, compid: int):
+        self.name = name
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self.sock.bind(bind)
+        self.sock.setblocking(False)
+        self.bind = Endpoint(*self.sock.getsockname())
+        self.remote = (remote.host, remote.port)
+        self.peer_heard = False
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.parser = mavlink.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.tx_errors = 0
+
+    def fileno(self) -> int:
+        return self.sock.fileno()
+
+    def send(self, msg) -> None:
+        self.send_bytes(msg.pack(self.mav))
+
+    def send_bytes(self, buf: bytes) -> None:
+        try:
+            self.sock.sendto(buf, self.remote)
+        except OSError as exc:  # nobody listening (ICMP refused) is normal for UDP
+            self.tx_errors += 1
+            if self.tx_errors == 1:
+                log.debug("%s: send to %s failed: %s", self.name, self.remote, exc)
+
+    def receive(self) -> list[tuple[bytes, tuple[str, int]]]:
+        """Every datagram waiting on the socket, with its source address."""
+        out = []
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return out
+            except OSError:  # ICMP port unreachable reported on a later recv
+                continue
+            if not self.peer_heard or addr != self.remote:
+                if addr != self.remote:
+                    log.info("%s: peer %s:%d", self.name, *addr)
+                self.remote = addr
+                self.peer_heard = True
+            out.append((data, addr))
+
+    def parse(self, data: bytes) -> list:
+        """Messages in one datagram; bad frames come back as BAD_DATA messages."""
+        try:
+            return self.parser.parse_buffer(data) or []
+        except Exception as exc:  # pymavlink raises on some malformed input despite robust mode
+            log.debug("%s: parse error %s", self.name, exc)
+            self.parser = mavlink.MAVLink(None)
+            self.parser.robust_parsing = True
+            return [None]
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class Router:
+    """Forwarding between links by the MAVLink routing rules; the plant is (sysid, own_compid)."""
+
+    def __init__(self, links: list[Link], sysid: int, own_compid: int = 1):
+        self.links = links
+        self.sysid = sysid
+        self.own_compid = own_compid
+        self.seen: dict[tuple[int, int], Link] = {}
+
+    def learn(self, msg, link: Link) -> None:
+        key = (msg.get_srcSystem(), msg.get_srcComponent())
+        if self.seen.get(key) is not link:
+            self.seen[key] = link
+
+    def route(self, msg, link: Link) -> bool:
+        """Forward msg from link; return True if the plant itself should handle it."""
+        tsys = getattr(msg, "target_system", 0) or 0
+        tcomp = getattr(msg, "target_component", 0) or 0
+        if tsys == self.sysid and tcomp == self.own_compid:
+            return True
+        buf = msg.get_msgbuf()
+        if tsys == 0:
+            for other in self.links:
+                if other is not link:
+                    other.send_bytes(buf)
+            return True
+        if tcomp == 0:
+            sent = set()
+            for (s, _c), other in self.seen.items():
+                if s == tsys and other is not link and id(other) not in sent:
+                    sent.add(id(other))
+                    other.send_bytes(buf)
+            return tsys == self.sysid
+        target = self.seen.get((tsys, tcomp))
+        if target is not None and target is not link:
+            target.send_bytes(buf)
+        return False
+
+
+SendFn = Callable[[object], None]

@@ -1,0 +1,69 @@
+"""Lockstep with an offboard peer: the plant advances one period per setpoint received.
+
+Handshake (docs/architecture.md "Lockstep"): the peer enables it with COMMAND_LONG 31011
+(param1 1, param2 period µs); the plant acks, then for each period k sends ODOMETRY stamped
+t_k = sim time (µs) to the peer and waits for a setpoint stamped t_k (time_boot_ms == t_k // 1000,
+or time_usec == t_k) before advancing to t_k + period. No setpoint within the timeout (wall
+seconds): the plant leaves lockstep, says so, and runs on in real time.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from typing import TYPE_CHECKING
+
+from sitl_plant.firmware.commander import SEVERITY_WARNING, SEVERITY_INFO
+
+if TYPE_CHECKING:
+    from sitl_plant.firmware.links import Link
+    from sitl_plant.simulator import Plant
+
+log = logging.getLogger("sitl_plant.lockstep")
+
+
+class Lockstep:
+    def __init__(self, plant: "Plant", timeout_s: float):
+        self.plant = plant
+        self.timeout_s = timeout_s
+        self.active = False
+        self.link: "Link | None" = None
+        self.period_us = 10000
+        self.waiting_for_us: int | None = None
+        self.arrived = False
+        self.periods = 0
+
+    def enable(self, link: "Link", period_us: int) -> None:
+        self.active, self.link, self.period_us = True, link, period_us
+        self.waiting_for_us, self.arrived = None, False
+        self.plant.notify(SEVERITY_INFO, f"Lockstep on: period {period_us} us")
+
+    def disable(self, why: str) -> None:
+        if self.active:
+            self.active = False
+            self.plant.notify(SEVERITY_WARNING, f"Lockstep off ({why}); real time")
+        self.waiting_for_us = None
+
+    def setpoint_arrived(self, stamp_us: int) -> None:
+        t = self.waiting_for_us
+        if t is not None and (stamp_us == t or stamp_us // 1000 == t // 1000):
+            self.arrived = True
+
+    def cycle(self) -> None:
+        """One lockstep period: send the state, wait for its setpoint, advance."""
+        p = self.plant
+        if self.waiting_for_us is None:
+            self.waiting_for_us, self.arrived = p.sim_us, False
+            self.link.send(p.odometry_msg(self.link.mav))
+            self._deadline = time.monotonic() + self.timeout_s
+        while not self.arrived and self.active and p.running:
+            remaining = self._deadline - time.monotonic()
+            if remaining <= 0:
+                self.disable(f"no setpoint for {self.timeout_s:g} s")
+                return
+            p.poll(remaining)
+        if not self.active or not self.arrived:
+            return
+        p.advance_to(self.waiting_for_us + self.period_us)
+        self.periods += 1
+        p.send_telemetry()
+        self.waiting_for_us = None

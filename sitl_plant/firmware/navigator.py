@@ -1,0 +1,106 @@
+"""Setpoints for the auto modes (takeoff, hold, land, RTL), as PX4's navigator + flight tasks.
+
+Pure: given the mode, the vehicle state and parameters, produce a TrajectorySetpoint for the
+onboard position controller, or None for "motors at idle" (landed). Sources: PX4
+src/modules/navigator/takeoff.cpp, loiter.cpp, land.cpp, rtl.cpp and
+src/modules/flight_mode_manager/tasks/Auto*; simplified to straight-line legs at the cruise,
+climb and landing speeds, which is what a SITL user observes.
+"""
+from __future__ import annotations
+
+import math
+
+from sitl_plant.firmware.modes import Mode
+from sitl_plant.firmware.params import ParamStore
+from sitl_plant.firmware.setpoints import NAN, TrajectorySetpoint
+from sitl_plant.physics.state import VehicleState, Vec3
+
+TAKEOFF_ACCEPT_M = 0.1     # altitude error at which takeoff is complete
+ARRIVE_M = 0.3
+
+
+def yaw_of(q: tuple[float, float, float, float]) -> float:
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class Navigator:
+    def __init__(self, params: ParamStore):
+        self.params = params
+        self.hold_ned_m: Vec3 = (0.0, 0.0, 0.0)
+        self.hold_yaw_rad = 0.0
+        self.takeoff_down_m = -2.5
+        self.rtl_phase = "climb"
+        self.takeoff_done = False
+        self._carrot: Vec3 | None = None
+
+    def enter(self, mode: Mode, state: VehicleState, takeoff_down_m: float | None = None) -> None:
+        """Capture what the new mode needs from the state at entry."""
+        self.hold_ned_m = state.pos_ned_m
+        self.hold_yaw_rad = yaw_of(state.q_wxyz)
+        self._carrot = state.pos_ned_m
+        self.takeoff_done = False
+        if mode is Mode.AUTO_TAKEOFF:
+            alt = self.params["MIS_TAKEOFF_ALT"]
+            self.takeoff_down_m = (takeoff_down_m if takeoff_down_m is not None
+                                   else state.pos_ned_m[2] - alt)
+        if mode is Mode.AUTO_RTL:
+            self.rtl_phase = "climb"
+
+    def hold_at(self, pos_ned_m: Vec3, yaw_rad: float) -> None:
+        self.hold_ned_m, self.hold_yaw_rad, self._carrot = pos_ned_m, yaw_rad, pos_ned_m
+
+    def _toward(self, target: Vec3, speed_m_s: float, dt_s: float) -> TrajectorySetpoint:
+        """Move a carrot toward target at speed; position + velocity feed-forward."""
+        c = self._carrot or target
+        d = (target[0] - c[0], target[1] - c[1], target[2] - c[2])
+        dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        step = speed_m_s * dt_s
+        if dist <= step or dist < 1e-9:
+            self._carrot = target
+            return TrajectorySetpoint(target, (0.0, 0.0, 0.0), yaw_rad=self.hold_yaw_rad)
+        k = step / dist
+        self._carrot = (c[0] + d[0] * k, c[1] + d[1] * k, c[2] + d[2] * k)
+        v = (d[0] / dist * speed_m_s, d[1] / dist * speed_m_s, d[2] / dist * speed_m_s)
+        return TrajectorySetpoint(self._carrot, v, yaw_rad=self.hold_yaw_rad)
+
+    def setpoint(self, mode: Mode, state: VehicleState, landed: bool,
+                 dt_s: float) -> TrajectorySetpoint | None:
+        p = self.params
+        pos = state.pos_ned_m
+        if mode is Mode.AUTO_TAKEOFF:
+            target = (self.hold_ned_m[0], self.hold_ned_m[1], self.takeoff_down_m)
+            sp = self._toward(target, p["MPC_TKO_SPEED"], dt_s)
+            if abs(pos[2] - target[2]) < TAKEOFF_ACCEPT_M and abs(state.vel_ned_m_s[2]) < 0.3:
+                self.takeoff_done = True
+            return sp
+        if mode is Mode.AUTO_LAND:
+            return None if landed else self._land()
+        if mode is Mode.AUTO_RTL:
+            return self._rtl(state, landed, dt_s)
+        if landed:
+            return None  # Hold (and the rest) on the ground: stay landed at idle
+        return TrajectorySetpoint(self.hold_ned_m, (0.0, 0.0, 0.0), yaw_rad=self.hold_yaw_rad)
+
+    def _land(self) -> TrajectorySetpoint:
+        return TrajectorySetpoint((self.hold_ned_m[0], self.hold_ned_m[1], NAN),
+                                  (NAN, NAN, self.params["MPC_LAND_SPEED"]),
+                                  yaw_rad=self.hold_yaw_rad)
+
+    def _rtl(self, state: VehicleState, landed: bool, dt_s: float) -> TrajectorySetpoint | None:
+        p = self.params
+        pos = state.pos_ned_m
+        return_down = min(pos[2], -p["RTL_RETURN_ALT"]) if self.rtl_phase == "climb" else None
+        if self.rtl_phase == "climb":
+            self.hold_ned_m = (self.hold_ned_m[0], self.hold_ned_m[1], return_down)
+            if abs(pos[2] - return_down) < ARRIVE_M:
+                self.rtl_phase = "return"
+            return self._toward(self.hold_ned_m, p["MPC_TKO_SPEED"] * 2, dt_s)
+        if self.rtl_phase == "return":
+            target = (0.0, 0.0, self.hold_ned_m[2])
+            sp = self._toward(target, p["MPC_XY_CRUISE"], dt_s)
+            if math.hypot(pos[0], pos[1]) < ARRIVE_M:
+                self.rtl_phase = "land"
+                self.hold_ned_m = (0.0, 0.0, pos[2])
+            return sp
+        return None if landed else self._land()

@@ -1,0 +1,258 @@
+"""Telemetry streams: PX4's default message set and rates per link, and the message builders.
+
+Rates are PX4's defaults for the onboard (API) and normal (GCS) link modes
+(src/modules/mavlink/mavlink_main.cpp configure_streams_to_default); field conventions are PX4's
+streams/*.hpp. See ../shared/reference/px4-wire-contract.md section 1.
+
+Streams are scheduled in simulated time. When the simulation runs faster than real time
+(speed factor or lockstep) each stream is also capped at its nominal rate in wall time, so a
+100x lockstep run does not flood a ground station; the lockstep ODOMETRY is sent separately.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING, Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant.firmware.modes import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
+    LANDED_TAKEOFF, Mode
+
+if TYPE_CHECKING:
+    from sitl_plant.simulator import Plant
+
+# message id -> (API link Hz, GCS link Hz); 0 = not streamed by default.
+DEFAULT_RATES_HZ: dict[int, tuple[float, float]] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: (1, 1),
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: (5, 1),
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: (1, 1),
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: (5, 5),
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: (100, 15),
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: (50, 10),
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: (30, 1),
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: (50, 5),
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: (0.5, 0.5),
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: (5, 1),
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: (0.5, 0.5),
+    mavlink.MAVLINK_MSG_ID_ODOMETRY: (30, 0),
+    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: (50, 0),
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: (10, 2),
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: (10, 1),
+    mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: (10, 0),
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: (10, 1),
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: (4, 4),
+    mavlink.MAVLINK_MSG_ID_TIMESYNC: (10, 0),
+    mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: (1, 1),  # the RX_REJECT counter
+}
+
+SENSORS = 1 | 2 | 4 | 8 | 32  # gyro, accel, mag, baro, GPS (MAV_SYS_STATUS_SENSOR_*)
+PREARM_CHECK = 0x10000000
+INT16_MAX = 32767
+UINT16_MAX = 65535
+
+
+class StreamSet:
+    """Per-link stream schedule: interval in µs of sim time per message id."""
+
+    def __init__(self, api_link: bool):
+        col = 0 if api_link else 1
+        self.interval_us: dict[int, int] = {
+            mid: int(1e6 / hz[col]) for mid, hz in DEFAULT_RATES_HZ.items() if hz[col] > 0}
+        self.defaults = dict(self.interval_us)
+        self.next_sim_us: dict[int, int] = {mid: 0 for mid in self.interval_us}
+        self.next_wall_s: dict[int, float] = {mid: 0.0 for mid in self.interval_us}
+
+    def set_interval(self, msg_id: int, interval_us: float) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: 0 = default, -1 = off. False if unknown."""
+        if interval_us == 0:
+            if msg_id not in self.defaults:
+                return msg_id in BUILDERS
+            self.interval_us[msg_id] = self.defaults[msg_id]
+        elif interval_us < 0:
+            self.interval_us.pop(msg_id, None)
+            return True
+        else:
+            if msg_id not in BUILDERS:
+                return False
+            self.interval_us[msg_id] = max(int(interval_us), 1000)
+        self.next_sim_us.setdefault(msg_id, 0)
+        self.next_wall_s.setdefault(msg_id, 0.0)
+        return True
+
+    def due(self, sim_us: int, wall_s: float, cap_wall: bool) -> list[int]:
+        out = []
+        for mid, interval in self.interval_us.items():
+            if sim_us >= self.next_sim_us[mid] and (not cap_wall or
+                                                    wall_s >= self.next_wall_s[mid]):
+                nxt = self.next_sim_us[mid] + interval  # keep the average rate exact
+                self.next_sim_us[mid] = nxt if nxt > sim_us else sim_us + interval
+                self.next_wall_s[mid] = wall_s + interval * 0.9e-6
+                out.append(mid)
+        return out
+
+
+# ---- builders: (plant, mav) -> message ------------------------------------------------------
+def _heartbeat(p: "Plant", mav):
+    c = p.commander
+    return mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
+                                c.mode.base_mode(c.armed), c.mode.custom_mode,
+                                c.system_status(p.view()), 3)
+
+
+def _sys_status(p: "Plant", mav):
+    healthy = SENSORS & ~p.failed_sensor_bits
+    view = p.view()
+    if not p.commander.arming_problem(view) or p.commander.armed:
+        healthy |= PREARM_CHECK
+    b = p.battery
+    return mav.sys_status_encode(SENSORS | PREARM_CHECK, SENSORS | PREARM_CHECK, healthy,
+                                 int(min(1000, p.load_permille)), int(b.voltage_v * 1000),
+                                 int(b.current_a * 100), int(b.remaining * 100), 0,
+                                 min(p.rx_rejected, UINT16_MAX), 0, 0, 0, 0)
+
+
+def _system_time(p: "Plant", mav):
+    return mav.system_time_encode(int(time.time() * 1e6), p.time_boot_ms)
+
+
+def _gps_raw_int(p: "Plant", mav):
+    lat, lon, alt_mm = p.geo.to_global(p.state.pos_ned_m)
+    v = p.state.vel_ned_m_s
+    gs = math.hypot(v[0], v[1])
+    cog = int(math.degrees(math.atan2(v[1], v[0])) % 360 * 100) if gs > 0.1 else UINT16_MAX
+    fix = 0 if p.gps_failed else 3
+    return mav.gps_raw_int_encode(p.time_usec, fix, lat, lon, alt_mm, 80, 120, int(gs * 100),
+                                  cog, 0 if p.gps_failed else 14)
+
+
+def _attitude(p: "Plant", mav):
+    r, pi, y = p.euler_rad
+    w = p.state.omega_frd_rad_s
+    return mav.attitude_encode(p.time_boot_ms, r, pi, y, w[0], w[1], w[2])
+
+
+def _attitude_quaternion(p: "Plant", mav):
+    q, w = p.state.q_wxyz, p.state.omega_frd_rad_s
+    return mav.attitude_quaternion_encode(p.time_boot_ms, q[0], q[1], q[2], q[3],
+                                          w[0], w[1], w[2])
+
+
+def _local_position_ned(p: "Plant", mav):
+    x, v = p.state.pos_ned_m, p.state.vel_ned_m_s
+    return mav.local_position_ned_encode(p.time_boot_ms, x[0], x[1], x[2], v[0], v[1], v[2])
+
+
+def _global_position_int(p: "Plant", mav):
+    lat, lon, alt_mm = p.geo.to_global(p.state.pos_ned_m)
+    v = p.state.vel_ned_m_s
+    hdg = int(math.degrees(p.euler_rad[2]) % 360 * 100)
+    return mav.global_position_int_encode(p.time_boot_ms, lat, lon, alt_mm,
+                                          int(-p.state.pos_ned_m[2] * 1000), int(v[0] * 100),
+                                          int(v[1] * 100), int(v[2] * 100), hdg)
+
+
+def _home_position(p: "Plant", mav):
+    g = p.geo
+    return mav.home_position_encode(g.lat_e7, g.lon_e7, g.alt_mm, 0.0, 0.0, 0.0,
+                                    (1.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0, p.time_usec)
+
+
+def _extended_sys_state(p: "Plant", mav):
+    c = p.commander
+    if p.landed:
+        landed = LANDED_ON_GROUND
+    elif c.mode is Mode.AUTO_TAKEOFF:
+        landed = LANDED_TAKEOFF
+    elif c.mode is Mode.AUTO_LAND or (c.mode is Mode.AUTO_RTL and p.navigator.rtl_phase
+                                      == "land"):
+        landed = LANDED_LANDING
+    else:
+        landed = LANDED_IN_AIR
+    return mav.extended_sys_state_encode(0, landed)
+
+
+def _battery_status(p: "Plant", mav):
+    b = p.battery
+    volts = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
+    return mav.battery_status_encode(0, 1, 1, INT16_MAX, volts, int(b.current_a * 100),
+                                     int(b.consumed_mah), -1, int(b.remaining * 100))
+
+
+def _odometry(p: "Plant", mav):
+    return p.odometry_msg(mav)
+
+
+def _highres_imu(p: "Plant", mav):
+    a, w = p.specific_force_frd, p.state.omega_frd_rad_s
+    alt = p.geo.alt_mm * 1e-3 - p.state.pos_ned_m[2]
+    pressure_hpa = 1013.25 * (1.0 - 2.25577e-5 * alt) ** 5.25588
+    return mav.highres_imu_encode(p.time_usec, a[0], a[1], a[2], w[0], w[1], w[2],
+                                  0.21, 0.0, 0.42, pressure_hpa, 0.0, alt, 25.0, 0x1FFF)
+
+
+def _attitude_target(p: "Plant", mav):
+    q, thrust = p.attitude_target
+    return mav.attitude_target_encode(p.time_boot_ms, 0, q, 0.0, 0.0, 0.0, thrust)
+
+
+def _position_target(p: "Plant", mav):
+    sp = p.trajectory_target
+    x, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2
+    return mav.position_target_local_ned_encode(p.time_boot_ms, 1, 0, *x, *v, *a, sp.yaw_rad,
+                                                sp.yawspeed_rad_s)
+
+
+def _actuator_output_status(p: "Plant", mav):
+    u = list(p.motor_cmd) + [0.0] * 28
+    return mav.actuator_output_status_encode(p.time_usec, 4, u)
+
+
+def _servo_output_raw(p: "Plant", mav):
+    pwm = [int(1000 + 1000 * u) if p.commander.armed else 900 for u in p.motor_cmd]
+    return mav.servo_output_raw_encode(p.time_usec & 0xFFFFFFFF, 0, *pwm, 0, 0, 0, 0)
+
+
+def _vfr_hud(p: "Plant", mav):
+    v = p.state.vel_ned_m_s
+    gs = math.hypot(v[0], v[1])
+    throttle = int(100 * sum(p.motor_cmd) / 4)
+    return mav.vfr_hud_encode(gs, gs, int(math.degrees(p.euler_rad[2]) % 360), throttle,
+                              p.geo.alt_mm * 1e-3 - p.state.pos_ned_m[2], -v[2])
+
+
+def _timesync(p: "Plant", mav):
+    return mav.timesync_encode(0, p.time_usec * 1000)
+
+
+def _named_value_int(p: "Plant", mav):
+    return mav.named_value_int_encode(p.time_boot_ms, b"RX_REJECT", p.rx_rejected)
+
+
+def _autopilot_version(p: "Plant", mav):
+    return p.autopilot_version_msg(mav)
+
+
+BUILDERS: dict[int, Callable] = {
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: _sys_status,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: _system_time,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: _gps_raw_int,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: _attitude,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: _attitude_quaternion,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: _local_position_ned,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: _global_position_int,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,
+    mavlink.MAVLINK_MSG_ID_ODOMETRY: _odometry,
+    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: _highres_imu,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: _attitude_target,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: _position_target,
+    mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: _actuator_output_status,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: _servo_output_raw,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: _vfr_hud,
+    mavlink.MAVLINK_MSG_ID_TIMESYNC: _timesync,
+    mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: _named_value_int,
+    mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
+}

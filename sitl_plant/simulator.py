@@ -1,0 +1,369 @@
+"""The plant process: physics + environment + PX4-like firmware behind two MAVLink links.
+
+The loop advances simulated time in physics steps (1 kHz default) with the onboard controller
+running at its own rate (250 Hz default), either paced by the wall clock (times a speed factor,
+as PX4_SIM_SPEED_FACTOR) or in lockstep with an offboard peer (docs/architecture.md).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import select
+import struct
+import time
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant.environment import load_scenario
+from sitl_plant.firmware import commander as C
+from sitl_plant.firmware.commander import Commander, VehicleView
+from sitl_plant.firmware.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
+from sitl_plant.firmware.handlers import Handlers
+from sitl_plant.firmware.links import Endpoint, Link, Router
+from sitl_plant.firmware.lockstep import Lockstep
+from sitl_plant.firmware.modes import Mode
+from sitl_plant.firmware.navigator import Navigator, yaw_of
+from sitl_plant.firmware.onboard import Onboard
+from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
+from sitl_plant.firmware.setpoints import NAN3, AttitudeSetpoint, TrajectorySetpoint
+from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
+from sitl_plant.physics import quaternion as Q
+from sitl_plant.physics.airframe import load_airframe
+from sitl_plant.physics.dynamics import step_n
+from sitl_plant.physics.state import VehicleState
+
+log = logging.getLogger("sitl_plant")
+
+STATE_LOG_RECORD = struct.Struct("<q17d")
+GRAVITY = 9.80665
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    instance: int = 0
+    airframe: str = "x500"
+    scenario: str = "calm"
+    seed: int | None = None
+    speed_factor: float = 1.0
+    physics_rate_hz: float = 1000.0
+    control_rate_hz: float = 250.0
+    lockstep_timeout_s: float = 1.0
+    gcs_bind: Endpoint | None = None
+    gcs_remote: Endpoint | None = None
+    api_bind: Endpoint | None = None
+    api_remote: Endpoint | None = None
+    home: tuple[float, float, float] = DEFAULT_HOME
+    state_log: str | None = None
+    duration_s: float | None = None
+
+    def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
+        """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
+        n = self.instance
+        api_remote_port = 14540 + n if n <= 9 else 14549
+        return {
+            "gcs": (self.gcs_bind or Endpoint("0.0.0.0", 18570 + n),
+                    self.gcs_remote or Endpoint("127.0.0.1", 14550)),
+            "api": (self.api_bind or Endpoint("0.0.0.0", 14580 + n),
+                    self.api_remote or Endpoint("127.0.0.1", api_remote_port)),
+        }
+
+
+class Plant:
+    def __init__(self, cfg: PlantConfig):
+        self.cfg = cfg
+        self.sysid = cfg.instance + 1
+        self.airframe = load_airframe(cfg.airframe)       # what the firmware believes
+        self.scenario = load_scenario(cfg.scenario, cfg.seed)
+        self.model = self.scenario.apply_mismatch(self.airframe)  # what the physics flies
+        self.physics_dt_us = int(round(1e6 / cfg.physics_rate_hz))
+        self.control_dt_us = max(self.physics_dt_us, int(round(1e6 / cfg.control_rate_hz)))
+        self.params = ParamStore(PLANT_PARAMS + Onboard.param_defs(), self.airframe.params)
+        self.params.set("MAV_SYS_ID", self.sysid)
+        self.geo = Geo(*cfg.home)
+        self.commander = Commander(self.params, self.notify)
+        self.navigator = Navigator(self.params)
+        self.onboard = Onboard(self.airframe, self.params)
+        self.links: list[Link] = []
+        self.streams: dict[str, StreamSet] = {}
+        for name, (bind, remote) in cfg.endpoints().items():
+            self.links.append(Link(name, bind, remote, self.sysid, 1))
+            self.streams[name] = StreamSet(api_link=name == "api")
+        self.router = Router(self.links, self.sysid)
+        self.handlers = Handlers(self)
+        self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
+        self.param_list_queue: dict[str, list[str]] = {}
+        self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
+        self.running = True
+        self.rx_rejected = 0
+        self.load_permille = 0.0
+        self.failed_sensor_bits = 0
+        self.gps_failed = False
+        self._init_vehicle()
+
+    def _init_vehicle(self) -> None:
+        self.sim_us = 0
+        self.reset_us = 0
+        self.next_control_us = 0
+        self.state = VehicleState.at_rest()
+        self.prev_vel = self.state.vel_ned_m_s
+        self.specific_force_frd = (0.0, 0.0, -GRAVITY)
+        self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
+        self.battery = BatteryState(4 * 4.2, 0.0, 0.0, 1.0)
+        self.offboard_sp = None
+        self.offboard_us: int | None = None
+        self.offboard_stamp_us = -1
+        self.last_thrust_norm = 0.0
+        self.manual_control_us: int | None = None
+        self.attitude_target = ((1.0, 0.0, 0.0, 0.0), 0.0)
+        self.trajectory_target = TrajectorySetpoint()
+        self._euler_at = -1
+        self._euler = (0.0, 0.0, 0.0)
+
+    # ---- derived views ----------------------------------------------------------------------
+    @property
+    def time_usec(self) -> int:
+        return self.sim_us
+
+    @property
+    def time_boot_ms(self) -> int:
+        return (self.sim_us // 1000) & 0xFFFFFFFF
+
+    @property
+    def euler_rad(self) -> tuple[float, float, float]:
+        if self._euler_at != self.sim_us:
+            self._euler, self._euler_at = Q.quat_to_euler(self.state.q_wxyz), self.sim_us
+        return self._euler
+
+    @property
+    def landed(self) -> bool:
+        """Land detector: on the ground and nearly at rest (PX4 land_detector, simplified)."""
+        s = self.state
+        v = s.vel_ned_m_s
+        return s.pos_ned_m[2] > -0.05 and v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 0.09
+
+    def view(self) -> VehicleView:
+        fresh = (self.offboard_us is not None and
+                 self.sim_us - self.offboard_us <= self.params["COM_OF_LOSS_T"] * 1e6)
+        manual = (self.manual_control_us is not None and
+                  self.sim_us - self.manual_control_us < 1_000_000)
+        return VehicleView(
+            landed=self.landed, offboard_fresh=fresh,
+            offboard_is_position=isinstance(self.offboard_sp, TrajectorySetpoint),
+            manual_fresh=manual, local_position_ok=not self.gps_failed,
+            global_position_ok=not self.gps_failed, home_ok=True,
+            battery_ok=self.battery.remaining > self.params["BAT_LOW_THR"],
+            sensors_ok=self.failed_sensor_bits == 0)
+
+    def body_yaw_to_ned(self, v):
+        yaw = yaw_of(self.state.q_wxyz)
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
+
+    def body_to_ned(self, v):
+        if any(math.isnan(x) for x in v):
+            return v
+        return Q.rotate_frd_to_ned(self.state.q_wxyz, v)
+
+    # ---- events -----------------------------------------------------------------------------
+    def notify(self, severity: int, text: str) -> None:
+        log.info("STATUSTEXT %d %s", severity, text)
+        for link in self.links:
+            link.send(link.mav.statustext_encode(severity, text.encode()[:50]))
+
+    def reject(self, reason: str) -> None:
+        self.rx_rejected += 1
+        log.warning("rejected input #%d: %s", self.rx_rejected, reason)
+
+    def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
+        before = self.commander.mode
+        result = self.commander.request_mode(mode, self.view())
+        if result == C.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
+                                                mode is Mode.AUTO_TAKEOFF):
+            self.navigator.enter(self.commander.mode, self.state, takeoff_down_m)
+            self.commander.mode_changed = False
+        return result
+
+    def offboard_setpoint(self, sp, stamp_us: int) -> None:
+        self.offboard_sp = sp
+        self.offboard_us = self.sim_us
+        self.offboard_stamp_us = stamp_us
+        if hasattr(sp, "thrust_norm"):
+            self.last_thrust_norm = sp.thrust_norm
+        self.lockstep.setpoint_arrived(stamp_us)
+
+    def reposition(self, lat: float, lon: float, alt: float, yaw_deg: float) -> int:
+        if not self.commander.armed or self.landed:
+            return C.MAV_RESULT_TEMPORARILY_REJECTED
+        here = self.state.pos_ned_m
+        target = self.geo.to_local(lat if math.isfinite(lat) else 0.0,
+                                   lon if math.isfinite(lon) else 0.0,
+                                   alt if math.isfinite(alt) else 0.0)
+        target = (target[0] if math.isfinite(lat) else here[0],
+                  target[1] if math.isfinite(lon) else here[1],
+                  target[2] if math.isfinite(alt) else here[2])
+        result = self.request_mode(Mode.AUTO_LOITER)
+        if result == C.MAV_RESULT_ACCEPTED:
+            yaw = math.radians(yaw_deg) if math.isfinite(yaw_deg) else yaw_of(self.state.q_wxyz)
+            self.navigator.hold_at(target, yaw)
+            self.navigator._carrot = here  # fly there at cruise speed
+        return result
+
+    def inject_failure(self, prm) -> int:
+        return C.MAV_RESULT_UNSUPPORTED  # failure injection lands with its own issue
+
+    def reset(self, pos_ned_m, yaw_rad: float) -> int:
+        airborne = pos_ned_m[2] < -0.05
+        rotor = self.model.hover_rotor_rad_s if airborne else 0.0
+        self.state = VehicleState.at_rest(pos_ned_m, yaw_rad, (rotor,) * 4)
+        self.prev_vel = self.state.vel_ned_m_s
+        self.reset_us = self.sim_us
+        self.scenario.reset(self.cfg.seed)
+        self.onboard.reset()
+        self.navigator.hold_at(pos_ned_m, yaw_rad)
+        self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
+                    f" D{pos_ned_m[2]:.2f}")
+        return C.MAV_RESULT_ACCEPTED
+
+    # ---- messages built on demand -----------------------------------------------------------
+    def odometry_msg(self, mav):
+        """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD."""
+        s = self.state
+        v_frd = Q.rotate_ned_to_frd(s.q_wxyz, s.vel_ned_m_s)
+        nan21 = [math.nan] + [0.0] * 20
+        return mav.odometry_encode(self.sim_us, mavlink.MAV_FRAME_LOCAL_NED,
+                                   mavlink.MAV_FRAME_BODY_FRD, *s.pos_ned_m, s.q_wxyz, *v_frd,
+                                   *s.omega_frd_rad_s, nan21, nan21, 0, 0, 100)
+
+    def autopilot_version_msg(self, mav):
+        return mav.autopilot_version_encode(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0,
+                                            [0] * 8, [0] * 8, [0] * 8, 0x26ac, 0x11,
+                                            0x5349544c00000000 + self.sysid)
+
+    # ---- the simulation step ----------------------------------------------------------------
+    def _control(self, dt_s: float) -> None:
+        view = self.view()
+        cmdr = self.commander
+        cmdr.update(self.sim_us, view)
+        if cmdr.mode_changed:
+            cmdr.mode_changed = False
+            self.navigator.enter(cmdr.mode, self.state)
+        if not cmdr.armed or cmdr.terminated:
+            self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
+            self.onboard.reset()
+            return
+        if cmdr.mode is Mode.OFFBOARD:
+            sp = self.offboard_sp
+        else:
+            sp = self.navigator.setpoint(cmdr.mode, self.state, view.landed, dt_s)
+            if cmdr.mode is Mode.AUTO_TAKEOFF and self.navigator.takeoff_done:
+                target = self.navigator._carrot
+                cmdr.request_mode(Mode.AUTO_LOITER, view)
+                cmdr.mode_changed = False
+                self.navigator.hold_at(target, self.navigator.hold_yaw_rad)
+        if isinstance(sp, TrajectorySetpoint):
+            self.trajectory_target = sp
+        self.motor_cmd = self.onboard.update(sp, self.state, dt_s)
+        if isinstance(sp, AttitudeSetpoint):
+            self.attitude_target = (sp.q_wxyz, sp.thrust_norm)
+        else:
+            self.attitude_target = self.onboard.attitude_target
+
+    def advance_to(self, target_us: int) -> None:
+        """Step physics (and the controller when due) until sim time reaches target_us."""
+        while self.sim_us < target_us:
+            if self.sim_us >= self.next_control_us:
+                self._control(self.control_dt_us * 1e-6)
+                self.next_control_us += self.control_dt_us
+            end = min(self.next_control_us, target_us)
+            n = max(1, (end - self.sim_us) // self.physics_dt_us)
+            dt = self.physics_dt_us * 1e-6
+            ext = self.scenario.sample((self.sim_us - self.reset_us) * 1e-6, n * dt, self.state)
+            self.state = step_n(self.state, self.motor_cmd, dt, n, self.model, ext)
+            self.sim_us += n * self.physics_dt_us
+            self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
+                                        int(self.params["BAT1_N_CELLS"]),
+                                        self.params["BAT1_CAPACITY"])
+            self._update_imu(n * dt)
+            if self.state_log is not None:
+                s = self.state
+                self.state_log.write(STATE_LOG_RECORD.pack(
+                    self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
+                    *s.rotor_rad_s))
+
+    def _update_imu(self, dt_s: float) -> None:
+        v, pv = self.state.vel_ned_m_s, self.prev_vel
+        a = ((v[0] - pv[0]) / dt_s, (v[1] - pv[1]) / dt_s, (v[2] - pv[2]) / dt_s - GRAVITY)
+        self.specific_force_frd = Q.rotate_ned_to_frd(self.state.q_wxyz, a)
+        self.prev_vel = v
+
+    # ---- I/O --------------------------------------------------------------------------------
+    def poll(self, timeout_s: float) -> None:
+        """Wait up to timeout_s for input and handle everything that arrived."""
+        try:
+            ready, _, _ = select.select(self.links, [], [], max(0.0, timeout_s))
+        except InterruptedError:
+            return
+        for link in ready:
+            for data, _addr in link.receive():
+                for msg in link.parse(data):
+                    if msg is None or msg.get_type() == "BAD_DATA":
+                        self.reject(f"{link.name}: malformed frame ({len(data)} bytes)")
+                        continue
+                    self.router.learn(msg, link)
+                    if self.router.route(msg, link):
+                        self.handlers.handle(msg, link)
+
+    def send_telemetry(self) -> None:
+        wall = time.monotonic()
+        cap = self.lockstep.active or self.cfg.speed_factor > 1.05
+        for link in self.links:
+            for mid in self.streams[link.name].due(self.sim_us, wall, cap):
+                link.send(BUILDERS[mid](self, link.mav))
+            queue = self.param_list_queue.get(link.name)
+            if queue:
+                for name in queue[:10]:
+                    link.send(link.mav.param_value_encode(*self.params.wire(name)))
+                del queue[:10]
+
+    def run(self) -> None:
+        """The main loop; returns when stopped or after cfg.duration_s of wall time."""
+        wall0, sim0 = time.monotonic(), self.sim_us
+        end_wall = wall0 + self.cfg.duration_s if self.cfg.duration_s else math.inf
+        speed = self.cfg.speed_factor
+        while self.running and time.monotonic() < end_wall:
+            if self.lockstep.active:
+                self.lockstep.cycle()
+                wall0, sim0 = time.monotonic(), self.sim_us
+                continue
+            target = self.sim_us + self.control_dt_us - (self.sim_us % self.control_dt_us)
+            wall_target = wall0 + (target - sim0) * 1e-6 / speed
+            while True:
+                remaining = wall_target - time.monotonic()
+                self.poll(remaining)
+                if remaining <= 0 or self.lockstep.active or not self.running:
+                    break
+            if self.lockstep.active:
+                continue
+            busy0 = time.monotonic()
+            self.advance_to(target)
+            self.send_telemetry()
+            now = time.monotonic()
+            self.load_permille = 0.99 * self.load_permille + 0.01 * 1000 * min(
+                1.0, (now - busy0) * 1e6 * speed / self.control_dt_us)
+            if now - wall_target > 0.25:  # fell behind: do not try to catch up in a burst
+                wall0, sim0 = now, self.sim_us
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+        if self.state_log is not None:
+            self.state_log.close()
