@@ -38,10 +38,13 @@ class Job(NamedTuple):
 
 JOBS = (
     Job("baseline", "benchmarks.baseline", (), (), {}, "steps_per_s", "steps/s", None),
-    Job("physics_c", "benchmarks.physics", ("--sim-s", "60"), ("--sim-s", "5"), {},
+    Job("physics_c", "benchmarks.physics", ("--sim-s", "60", "--scenario", "constant_wind"),
+        ("--sim-s", "5", "--scenario", "constant_wind"), {}, "rtf", "x real time", 300.0),
+    Job("physics_c_dryden", "benchmarks.physics", ("--sim-s", "60", "--scenario", "dryden_light"),
+        ("--sim-s", "5", "--scenario", "dryden_light"), {}, "rtf", "x real time", 300.0),
+    Job("physics_python", "benchmarks.physics", ("--sim-s", "20", "--scenario", "constant_wind"),
+        ("--sim-s", "2", "--scenario", "constant_wind"), {"SITL_PURE_PYTHON": "1"},
         "rtf", "x real time", 300.0),
-    Job("physics_python", "benchmarks.physics", ("--sim-s", "20"), ("--sim-s", "2"),
-        {"SITL_PURE_PYTHON": "1"}, "rtf", "x real time", 300.0),
     Job("lockstep_100hz", "benchmarks.lockstep", ("--rate-hz", "100", "--periods", "3000"),
         ("--rate-hz", "100", "--periods", "300"), {}, "rtf", "x real time", 100.0),
     Job("lockstep_250hz", "benchmarks.lockstep", ("--rate-hz", "250", "--periods", "5000"),
@@ -53,8 +56,11 @@ JOBS = (
 )
 # Extra figures printed under the table: (job, key, label, unit).
 DETAILS = (
-    ("physics_c", "us_per_step", "physics C backend", "us per 1 kHz step"),
-    ("physics_python", "us_per_step", "physics Python backend", "us per 1 kHz step"),
+    ("physics_c", "physics_us_per_step", "physics step, C backend", "us per 1 kHz step"),
+    ("physics_python", "physics_us_per_step", "physics step, Python backend",
+     "us per 1 kHz step"),
+    ("physics_c", "env_us_per_step", "constant_wind sample", "us per step"),
+    ("physics_c_dryden", "env_us_per_step", "dryden_light sample", "us per step"),
     ("lockstep_100hz", "peer_us_per_period", "lockstep 100 Hz peer code", "us per period"),
     ("lockstep_100hz", "wait_us_per_period", "lockstep 100 Hz waiting for the plant",
      "us per period"),
@@ -75,7 +81,7 @@ def _fmt(x: float | None, width: int, spec: str) -> str:
 def table(results: dict[str, dict]) -> str:
     base = results.get("baseline", {}).get("steps_per_s")
     rotorpy = results.get("rotorpy_circle", {}).get("rtf")
-    head = f"{'benchmark':<16} {'value':>10} {'unit':<12} {'target':>7} {'/target':>8} " \
+    head = f"{'benchmark':<18} {'value':>10} {'unit':<12} {'target':>7} {'/target':>8} " \
            f"{'vs RotorPy':>10} {'per baseline':>12}"
     lines = [head, "-" * len(head)]
     for job in JOBS:
@@ -83,13 +89,13 @@ def table(results: dict[str, dict]) -> str:
         if res is None:
             continue
         if "error" in res:
-            lines.append(f"{job.name:<16} ERROR {res['error'][:100]}")
+            lines.append(f"{job.name:<18} ERROR {res['error'][:100]}")
             continue
         v = res[job.metric]
         per_target = v / job.target if job.target else None
         vs_rp = v / rotorpy if rotorpy and job.unit.startswith("x real") else None
         per_base = v / (base / 1e6) if base and job.name != "baseline" else None
-        lines.append(f"{job.name:<16} {_fmt(v, 10, '.4g')} {job.unit:<12} "
+        lines.append(f"{job.name:<18} {_fmt(v, 10, '.4g')} {job.unit:<12} "
                      f"{_fmt(job.target, 7, '.0f')} {_fmt(per_target, 8, '.2f')} "
                      f"{_fmt(vs_rp, 10, '.2f')} {_fmt(per_base, 12, '.3g')}")
     lines.append("")
