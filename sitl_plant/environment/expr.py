@@ -129,6 +129,9 @@ class Expression:
         name = node.func.id if isinstance(node.func, ast.Name) else None
         if node.keywords or name is None:
             raise ExpressionError(f"in {self.text!r}: only plain calls like sin(x) are allowed")
+        if name not in _NOISE and name not in _FUNCS_1 and name not in _FUNCS_2:
+            raise ExpressionError(f"in {self.text!r}: unknown function {name!r}; use one of "
+                                  f"{', '.join(sorted(_FUNCS_1 | _FUNCS_2))}, rand, randn")
         args = [self._compile(a) for a in node.args]
         if name in _NOISE:
             if args:
@@ -136,11 +139,7 @@ class Expression:
             stream = NoiseStream(_NOISE[name])
             self.noise.append(stream)
             return (lambda t, s: stream.next()), None
-        arity, func = ((1, _FUNCS_1[name]) if name in _FUNCS_1 else
-                       (2, _FUNCS_2[name]) if name in _FUNCS_2 else (0, None))
-        if func is None:
-            raise ExpressionError(f"in {self.text!r}: unknown function {name!r}; use one of "
-                                  f"{', '.join(sorted(_FUNCS_1 | _FUNCS_2))}, rand, randn")
+        arity, func = (1, _FUNCS_1[name]) if name in _FUNCS_1 else (2, _FUNCS_2[name])
         if len(args) != arity:
             raise ExpressionError(f"in {self.text!r}: {name}() takes {arity} argument(s), "
                                   f"got {len(args)}")

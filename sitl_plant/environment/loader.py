@@ -98,7 +98,8 @@ class _Builder:
             return default
         v = table.get(key)
         if scalar_ok and isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = [v, v, v]
+            x = self.number(table, key, where, positive=positive)
+            return (x, x, x)
         if not isinstance(v, list) or len(v) != 3:
             self.fail(where + key, f"{v!r} is not a list of 3 numbers",
                       "write e.g. [1.0, 0.0, 0.0]" + (" or one number" if scalar_ok else ""))
