@@ -69,6 +69,8 @@ DETAILS = (
      "us per period"),
     ("rotorpy_circle", "rmse_m", "RotorPy circle position RMSE", "m"),
     ("ours_circle", "rmse_m", "ours circle position RMSE", "m"),
+    ("rotorpy_circle", "rmse_after_5s_m", "RotorPy circle position RMSE after 5 s", "m"),
+    ("ours_circle", "rmse_after_5s_m", "ours circle position RMSE after 5 s", "m"),
     ("rotorpy_circle", "us_per_step", "RotorPy", "us per control step"),
     ("ours_circle", "us_per_step", "ours", "us per control step"),
 )

@@ -3,7 +3,7 @@
 RotorPy's own stock pieces: ``Environment`` with the crazyflie ``Multirotor``, ``SE3Control`` and
 ``ThreeDCircularTraj``; default sim_rate 100 Hz (physics and control at the same rate).  Wall time
 covers ``Environment.run`` only (the stepping loop plus RotorPy's own result merging), not imports
-or construction.  Prints one JSON line: rtf, us_per_step, rmse_m.
+or construction.  Prints one JSON line: rtf, us_per_step, rmse_m, rmse_after_5s_m (without the start transient).
 """
 from __future__ import annotations
 
@@ -39,7 +39,9 @@ def run(sim_rate_hz: int = 100, duration_s: float = CIRCLE_DURATION_S) -> dict:
     steps = len(result["time"]) - 1
     sim_s = float(result["time"][-1])
     return {"rtf": sim_s / wall, "us_per_step": wall / steps * 1e6, "sim_s": sim_s,
-            "rmse_m": float(np.sqrt(np.mean(err ** 2))), "rate_hz": sim_rate_hz,
+            "rmse_m": float(np.sqrt(np.mean(err ** 2))),
+            "rmse_after_5s_m": float(np.sqrt(np.mean(err[result["time"] >= 5.0] ** 2))),
+            "rate_hz": sim_rate_hz,
             "exit": str(result["exit"].value)}
 
 
