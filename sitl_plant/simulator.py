@@ -35,6 +35,15 @@ from sitl_plant.physics.state import VehicleState
 
 log = logging.getLogger("sitl_plant")
 
+
+def euler_zyx(q) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) in rad, ZYX (Tait-Bryan) as MAVLink ATTITUDE reports them."""
+    w, x, y, z = q
+    sinp = 2.0 * (w * y - z * x)
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(max(-1.0, min(1.0, sinp))),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
 STATE_LOG_RECORD = struct.Struct("<q17d")
 GRAVITY = 9.80665
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -140,7 +149,7 @@ class Plant:
     @property
     def euler_rad(self) -> tuple[float, float, float]:
         if self._euler_at != self.sim_us:
-            self._euler, self._euler_at = Q.quat_to_euler(self.state.q_wxyz), self.sim_us
+            self._euler, self._euler_at = euler_zyx(self.state.q_wxyz), self.sim_us
         return self._euler
 
     @property
