@@ -6,6 +6,7 @@ import pytest
 
 from sitl_plant.environment import load_scenario
 from sitl_plant.environment import processes as proc
+from sitl_plant.environment.noise import NoiseStream
 from sitl_plant.physics.state import VehicleState
 
 STATE = VehicleState.at_rest((0.0, 0.0, -10.0))
@@ -85,3 +86,15 @@ def test_dryden_low_altitude_scales():
     assert su == pytest.approx(sw, rel=1e-3) and sw == pytest.approx(0.1 * 15 * 0.514444)
     (lu, _, lw), (su, _, sw) = proc.dryden_low_altitude(10.0, 15 * proc.KT_M_S)
     assert lw == 10.0 and lu > 5 * lw and su > 1.5 * sw
+
+
+def test_zero_dt_holds_the_state_and_jittered_dt_reuses_coefficients():
+    f = proc.gauss_markov(sigma=1.0, tau_s=1.0)
+    s = NoiseStream("normal")
+    s.reset(np.random.SeedSequence(1))
+    f.reset(s)
+    y0 = f.step(0.0, s)
+    assert f.step(0.0, s) == y0 and f.step(0.01, s) == y0   # returns y_k, then advances
+    coef = f._coef
+    f.step(0.01 * (1 + 1e-13), s)
+    assert f._coef is coef

@@ -85,7 +85,9 @@ class Filter:
         y = float(c[0]) * x[0] if len(x) == 1 else float(c[0]) * x[0] + float(c[1]) * x[1]
         if dt_s <= 0.0:
             return y
-        if dt_s != self._dt:
+        # Tolerant compare: a dt recomputed from float times jitters in the last bits, and a
+        # fresh expm per step would cost ~100 us.
+        if self._dt is None or abs(dt_s - self._dt) > 1e-9 * self._dt:
             ad, lq = self.discretise(dt_s)
             self._dt = dt_s
             self._coef = (ad.tolist(), lq.tolist(), c.tolist())
