@@ -94,18 +94,26 @@ def test_seed002_step_gust_and_fault_record():
     assert s.faults == (Fault(time_s=10.0, channel="roll", type="bias", value=0.2, unit="rad"),)
 
 
-def test_seed003_drag_opposes_air_relative_motion():
-    out = load_scenario("seed003_case1").sample(1.0, DT, MOVING)
-    k = 5.567e-4
-    assert out.force_ned_n == pytest.approx((-k * 2.0, k * 1.0, -k * 0.5))
-    assert out.torque_frd_nm == pytest.approx((-k * 0.3, k * 0.2, -k * 0.1))
+def test_linear_drag_opposes_air_relative_motion(tmp_path):
+    path = tmp_path / "drag.toml"
+    path.write_text('description = "drag"\n[[wind]]\nkind = "constant"\nned_m_s = [1.0, 0, 0]\n'
+                    '[[disturbance]]\nkind = "linear_drag"\nforce_n_per_m_s = [0.1, 0.2, 0.3]\n'
+                    'torque_nm_per_rad_s = 0.01\n')
+    out = load_scenario(path).sample(1.0, DT, MOVING)   # air-relative velocity (1, -1, 0.5)
+    assert out.force_ned_n == pytest.approx((-0.1 * 1.0, 0.2 * 1.0, -0.3 * 0.5))
+    assert out.torque_frd_nm == pytest.approx((-0.003, 0.002, -0.001))
+
+
+def test_seed003_case1_leaves_drag_to_the_airframe():
+    s = load_scenario("seed003_case1")
+    assert s.airframe == "seed003" and s.is_empty
 
 
 @pytest.mark.parametrize("name, scale", [("seed003_case2", 1.3), ("seed003_case2_minus30", 0.7)])
 @pytest.mark.parametrize("t", [0.0, 3.0, 17.5])
 def test_seed003_case2_accelerations_on_the_true_plant(name, scale, t):
     s = load_scenario(name)
-    out = s.sample(t, DT, HOVER)                     # at rest: drag is zero
+    out = s.sample(t, DT, MOVING)                    # no drag block: state does not matter
     m, inertia = 0.486 * scale, [i * scale for i in (3.827e-3, 3.827e-3, 7.6566e-3)]
     a, alpha = 0.01 * math.cos(0.1 * t), 0.5 * math.cos(0.7 * t)
     assert out.force_ned_n == pytest.approx((m * a, -m * a, -m * a), abs=1e-15)
@@ -147,3 +155,13 @@ def test_apply_mismatch_scales_a_frozen_dataclass():
     assert load_scenario("calm").apply_mismatch(nominal) is nominal
     with pytest.raises(TypeError, match="dataclass"):
         load_scenario("seed003_case2").apply_mismatch({"mass_kg": 1.0})
+
+
+def test_apply_mismatch_on_the_project_airframe():
+    airframe = pytest.importorskip("sitl_plant.physics.airframe")
+    nominal = airframe.load_airframe("seed003")
+    true = load_scenario("seed003_case2_minus30").apply_mismatch(nominal)
+    assert type(true) is type(nominal)
+    assert true.mass_kg == pytest.approx(0.7 * nominal.mass_kg)
+    assert true.inertia_kg_m2 == pytest.approx(tuple(0.7 * i for i in nominal.inertia_kg_m2))
+    assert true.k_thrust_n_s2 == nominal.k_thrust_n_s2
