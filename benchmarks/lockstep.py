@@ -5,7 +5,8 @@ HEARTBEATs), the peer (sitl_plant.testing.lockstep_peer) binds the plant's API r
 lockstep with the given period, arms and switches to OFFBOARD after 0.2 simulated seconds and holds
 1 m altitude.  Result: simulated seconds per wall second over the whole run (rtf), and where a
 period's wall time goes: the peer's own code (decode, law, encode + send) versus the time it sits
-in recv waiting for the plant (plant processing + kernel + scheduling).
+in recv waiting for the plant (plant processing + kernel + scheduling), and the CPU time each
+process used per period (plant from /proc/<pid>/stat, so 10 ms tick resolution over the run).
 
 ``--profile DIR`` also samples the plant with py-spy (if on PATH or given by $PY_SPY) and writes
 DIR/plant-<rate>hz.txt (py-spy's collapsed stacks), and profiles the peer with cProfile into
@@ -17,6 +18,7 @@ import argparse
 import cProfile
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -42,6 +44,15 @@ def _start_py_spy(pid: int, out: Path) -> subprocess.Popen | None:
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def _cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a process (Linux /proc; None elsewhere)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
         airframe: str = "x500", profile_dir: Path | None = None) -> dict:
     from sitl_plant.pytest_plugin import start_plant, stop_plant
@@ -64,18 +75,24 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
                     time.sleep(0.5 if spy else 0.0)  # py-spy attaches; lockstep waits for us
                     prof = cProfile.Profile()
                     prof.enable()
+                plant_cpu0, peer_cpu0 = _cpu_s(plant.process.pid), time.process_time()
                 rep = peer.run(periods, period_us, hover, arm_at_s=0.2)
+                plant_cpu1, peer_cpu1 = _cpu_s(plant.process.pid), time.process_time()
                 if prof is not None:
                     prof.disable()
                     prof.dump_stats(str(profile_dir / f"peer-{rate_hz}hz.pstats"))
                 peer.disable()
         finally:
             if spy is not None:
-                spy.terminate()     # py-spy writes its output on SIGTERM/SIGINT
-                spy.wait(10)
+                spy.send_signal(signal.SIGINT)   # py-spy writes its output on SIGINT
+                spy.wait(20)
             failure = stop_plant(plant)
     out = rep._asdict()
     out.pop("acks")
+    if plant_cpu0 is not None and plant_cpu1 is not None:
+        out["plant_cpu_us_per_period"] = (plant_cpu1 - plant_cpu0) / periods * 1e6
+    out["peer_cpu_us_per_period"] = (peer_cpu1 - peer_cpu0) / periods * 1e6
+    out["wall_us_per_period"] = rep.wall_s / periods * 1e6
     out.update(rate_hz=rate_hz, scenario=scenario, target_rtf=TARGET_RTF.get(rate_hz),
                plant_stop=failure, profiled=profile_dir is not None)
     return out

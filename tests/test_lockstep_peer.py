@@ -128,3 +128,26 @@ def test_peer_answers_each_odometry_and_sends_commands_at_fixed_periods():
     mode = plant.received[mode_i]
     assert (mode.param1, mode.param2, mode.param3) == (1.0, 6.0, 0.0)
     assert rep.final_pos_ned_m[2] == pytest.approx(-0.059, rel=1e-6)  # the last ODOMETRY seen
+
+
+def test_fast_odometry_decode_matches_pymavlink_and_checks_crc():
+    from sitl_plant.testing.lockstep_peer import decode_odometry
+
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    msg = mav.odometry_encode(123_456_789, 1, 12, 1.5, -2.25, -3.0, [1, 0, 0, 0], 0.1, -0.2, 0.3,
+                              0, 0, 0, [math.nan] * 21, [math.nan] * 21)
+    frame = bytes(msg.pack(mav))
+    ref = mavlink2.MAVLink(None).decode(bytearray(frame))
+    got = decode_odometry(frame)
+    assert got is not None
+    assert got == (ref.time_usec, ref.x, ref.y, ref.z, ref.vx, ref.vy, ref.vz)
+    # MAVLink 2 trims trailing zeros: a frame with zero covariances and ids is shorter.
+    short = bytes(mav.odometry_encode(42, 0, 0, 0.5, 0, 0, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0,
+                                      [0.0] * 21, [0.0] * 21).pack(mav))
+    assert len(short) < len(frame)
+    assert decode_odometry(short) == (42, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0)
+    corrupt = bytearray(frame)
+    corrupt[20] ^= 0x01
+    assert decode_odometry(bytes(corrupt)) is None
+    hb = bytes(mav.heartbeat_encode(2, 12, 0, 0, 3).pack(mav))
+    assert decode_odometry(hb) is None

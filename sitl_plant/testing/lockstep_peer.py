@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import operator
 import socket
 import sys
 import time
@@ -39,6 +40,7 @@ ATT_MASK_IGNORE_RATES = 0x07
 _ID_ODOMETRY = mavlink2.MAVLINK_MSG_ID_ODOMETRY
 _ID_ACK = mavlink2.MAVLINK_MSG_ID_COMMAND_ACK
 _ID_STATUSTEXT = mavlink2.MAVLINK_MSG_ID_STATUSTEXT
+_ODOM_ID_LE = _ID_ODOMETRY.to_bytes(3, "little")     # msgid as in bytes 7..9 of the header
 _WANTED = frozenset((_ID_ODOMETRY, _ID_ACK, _ID_STATUSTEXT))
 
 
@@ -113,6 +115,55 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
     thrust = hover_throttle * norm / GRAVITY_M_S2
     thrust = min(max(thrust, g.thrust_min), g.thrust_max)
     return AttitudeSetpoint(_quat_from_columns(xb, yb, zb), thrust)
+
+
+class OdometrySample(NamedTuple):
+    """The ODOMETRY fields the peer uses: time_usec (sim µs), position NED (m), velocity (m/s)."""
+
+    time_usec: int
+    x: float
+    y: float
+    z: float
+    vx: float
+    vy: float
+    vz: float
+
+
+def _wire_index(msgtype, name: str) -> int:
+    """Index of field `name` in msgtype.unpacker's tuple (wire order, arrays expanded)."""
+    idx = 0
+    for field, length in zip(msgtype.ordered_fieldnames, msgtype.lengths):
+        if field == name:
+            return idx
+        idx += length
+    raise KeyError(name)
+
+
+_ODOM = mavlink2.MAVLink_odometry_message
+_ODOM_IDX = tuple(_wire_index(_ODOM, f) for f in OdometrySample._fields)
+_ODOM_EXTRA = bytes((_ODOM.crc_extra,))
+_ODOM_SIZE = _ODOM.unpacker.size
+_ODOM_UNPACK_FROM = _ODOM.unpacker.unpack_from
+_ODOM_FIELDS = operator.itemgetter(*_ODOM_IDX)
+_ODOM_ZEROS = bytes(_ODOM_SIZE)
+_new_sample = tuple.__new__
+
+
+def decode_odometry(frame: bytes) -> OdometrySample | None:
+    """ODOMETRY fields from one unsigned MAVLink 2 frame; None if it is not one or its CRC fails.
+
+    Framing, CRC (with crc_extra) and the payload layout are pymavlink's own (x25crc, the
+    message class's unpacker and field order); only the generic per-field object construction of
+    ``MAVLink.decode`` is skipped, which is most of its cost for the 42 covariance floats.
+    """
+    n = len(frame) - 12
+    if n < 0 or frame[0] != 0xFD or frame[1] != n or frame[2] & 0x01:
+        return None
+    if mavlink2.x25crc(frame[1:10 + n] + _ODOM_EXTRA).crc != frame[10 + n] | frame[11 + n] << 8:
+        return None
+    # MAVLink 2 trims trailing zero bytes: pad them back.
+    payload = frame[10:10 + n] + _ODOM_ZEROS if n < _ODOM_SIZE else frame[10:10 + n]
+    return _new_sample(OdometrySample, _ODOM_FIELDS(_ODOM_UNPACK_FROM(payload)))
 
 
 class PeerReport(NamedTuple):
@@ -322,9 +373,11 @@ class LockstepPeer:
                 raise LockstepError(f"no ODOMETRY after period {k} within {timeout_s} s; "
                                     f"plant said {self.statustexts[-3:]}") from None
             b = perf()
-            odom = self._decode(data)
-            if odom is not None and odom.get_msgId() != _ID_ODOMETRY:
+            if data[7:10] == _ODOM_ID_LE:
+                odom = decode_odometry(data)
+            else:
                 odom = None
+                self._decode(data)
             t_wait += b - a
             t_dec += perf() - b
         wall = time.perf_counter() - wall0
