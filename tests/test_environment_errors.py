@@ -31,6 +31,7 @@ CASES = [
      "fault[0].channel", "not allowed"),
     ('[signals]\nt = "1"', "signals.t", "bad signal name"),
     ('seed = -4', "seed", "non-negative integer"),
+    ('mismatch = 1.3', "mismatch", "must be a table"),
 ]
 
 

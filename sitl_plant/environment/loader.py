@@ -171,6 +171,8 @@ class _Builder:
         return out
 
     def build_mismatch(self, table) -> Mismatch:
+        if not isinstance(table, dict):
+            self.fail("mismatch", "must be a table", "write [mismatch] then mass_scale = 1.3")
         self.check_keys(table, {"mass_scale", "inertia_scale"}, "mismatch.")
         return Mismatch(self.number(table, "mass_scale", "mismatch.", 1.0, positive=True),
                         self.vec3(table, "inertia_scale", "mismatch.", (1.0, 1.0, 1.0),
