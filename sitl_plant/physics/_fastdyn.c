@@ -3,7 +3,7 @@
  * that both agree to rounding.  The model and its equations are documented in dynamics.py (seed
  * 001 eq. (1), seed 003 eq. (5)); the packed coefficient layout is dynamics.coefficients().
  *
- * step_n(state, motor_cmd, dt_s, n, coeffs, ext, state_type, tau_ground_s, g) -> state_type
+ * step_n(state, motor_cmd, dt_s, n, coeffs, ext, state_type, mu_ground, g) -> state_type
  *   state: VehicleState-like (5 sequences: 3, 3, 4, 3, 4 floats); motor_cmd: 4 floats;
  *   coeffs: 31 floats; ext: ExternalInput-like (3 sequences of 3 floats); state_type: a tuple
  *   subclass built from five tuples (VehicleState).
@@ -15,6 +15,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <string.h>
 
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC optimize("fp-contract=off")
@@ -81,10 +82,13 @@ static void rk4(double *x, const double *oc, const double *c, const double *e, d
     for (i = 0; i < NX; i++) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
-static void normalise_and_contact(double *x, const double *c, const double *e, double damp)
+/* prev: the state before the step (heading and, under static friction, horizontal position
+ * are held from there), as in dynamics._normalise_and_contact. */
+static void normalise_and_contact(double *x, const double *prev, const double *c,
+                                  const double *e, double dt, double mu)
 {
     const double n = sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9]);
-    double qw, qx, qy, qz, kt, thrust, bz, f_down, yaw;
+    double qw, qx, qy, qz, kt, thrust, bz, f_down, yaw, dv, vh, k;
     x[6] /= n;
     x[7] /= n;
     x[8] /= n;
@@ -92,22 +96,32 @@ static void normalise_and_contact(double *x, const double *c, const double *e, d
     if (x[2] < 0.0) return;
     x[2] = 0.0;
     if (x[5] > 0.0) x[5] = 0.0;
-    qw = x[6]; qx = x[7]; qy = x[8]; qz = x[9];
     kt = c[4];
     thrust = kt * x[13] * x[13] + kt * x[14] * x[14] + kt * x[15] * x[15] + kt * x[16] * x[16];
-    bz = 1.0 - 2.0 * (qx * qx + qy * qy);
+    bz = 1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8]);
     f_down = -thrust * bz - c[11] * (x[5] - e[2]) + e[5] + c[0] * c[NC];
     if (f_down >= 0.0) {
+        qw = prev[6]; qx = prev[7]; qy = prev[8]; qz = prev[9];
         yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
         x[6] = cos(0.5 * yaw);
         x[7] = 0.0;
         x[8] = 0.0;
         x[9] = sin(0.5 * yaw);
-        x[3] *= damp;
-        x[4] *= damp;
-        x[10] *= damp;
-        x[11] *= damp;
-        x[12] *= damp;
+        x[10] = 0.0;
+        x[11] = 0.0;
+        x[12] = 0.0;
+        dv = mu * f_down / c[0] * dt;
+        vh = sqrt(x[3] * x[3] + x[4] * x[4]);
+        if (vh <= dv) {
+            x[0] = prev[0];
+            x[1] = prev[1];
+            x[3] = 0.0;
+            x[4] = 0.0;
+        } else {
+            k = (vh - dv) / vh;
+            x[3] *= k;
+            x[4] *= k;
+        }
     }
 }
 
@@ -187,11 +201,11 @@ static PyObject *fd_step_n(PyObject *self, PyObject *args)
 {
     PyObject *state, *cmd, *coeffs, *ext, *res;
     PyTypeObject *state_type;
-    double dt, tau_ground, g, x[NX], u[4], oc[4], c[NC + 1], e[9], damp;
+    double dt, mu, g, x[NX], prev[NX], u[4], oc[4], c[NC + 1], e[9];
     Py_ssize_t n, k, i, off = 0;
     (void)self;
     if (!PyArg_ParseTuple(args, "OOdnOOO!dd", &state, &cmd, &dt, &n, &coeffs, &ext,
-                          &PyType_Type, &state_type, &tau_ground, &g))
+                          &PyType_Type, &state_type, &mu, &g))
         return NULL;
     if (!(dt > 0.0 && isfinite(dt))) {
         PyErr_Format(PyExc_ValueError, "dt_s must be a positive finite number of seconds");
@@ -212,10 +226,10 @@ static PyObject *fd_step_n(PyObject *self, PyObject *args)
         return NULL;
     c[NC] = g;
     for (i = 0; i < 4; i++) oc[i] = omega_cmd(u[i], c[7], c[8]);
-    damp = exp(-dt / tau_ground);
     for (k = 0; k < n; k++) {
+        memcpy(prev, x, sizeof x);
         rk4(x, oc, c, e, dt);
-        normalise_and_contact(x, c, e, damp);
+        normalise_and_contact(x, prev, c, e, dt, mu);
     }
     /* Build the tuple subclass directly, as tuple.__new__ does, to skip a Python-level call. */
     res = state_type->tp_alloc(state_type, 5);
@@ -253,7 +267,7 @@ static PyObject *fd_derivative(PyObject *self, PyObject *args)
 
 static PyMethodDef fd_methods[] = {
     {"step_n", fd_step_n, METH_VARARGS,
-     "step_n(state, motor_cmd, dt_s, n, coeffs, ext, state_type, tau_ground_s, g) -> state"},
+     "step_n(state, motor_cmd, dt_s, n, coeffs, ext, state_type, mu_ground, g) -> state"},
     {"derivative", fd_derivative, METH_VARARGS,
      "derivative(x17, omega_cmd4, coeffs31, ext9, g) -> list of 17 floats"},
     {NULL, NULL, 0, NULL}

@@ -22,9 +22,11 @@ steady thrust is then linear, T_i = u_i T_max (PX4 with THR_MDL_FAC = 0).
 
 Ground contact (applied after each RK4 step; the ground is z_down = 0): when z >= 0 the vehicle is
 put on the ground (z = 0) and a downward velocity is zeroed.  If the net vertical force there
-(thrust, weight, drag, external force) also points down, the ground carries it: roll and pitch are
-levelled (landing gear), keeping the heading, and the horizontal velocity and body rates decay
-with time constant TAU_GROUND_S (friction).  With net upward force nothing is damped: take-off.
+(thrust, weight, drag, external force) also points down, the ground carries it (normal force N =
+that net force): roll and pitch are levelled (landing gear) keeping the heading, the body rates
+are zeroed, and Coulomb friction (MU_GROUND) takes up to MU_GROUND * N / m * dt off the
+horizontal speed each step; when that stops it, the horizontal position is held too (static
+friction), so a sliding landing stops and wind below mu*N cannot move a landed vehicle.  With net upward force nothing is held: that is take-off.
 
 step()/step_n() use a C implementation of exactly this (sitl_plant/physics/_fastdyn.c) when it is
 importable and SITL_PURE_PYTHON is not "1"; BACKEND says which one is active.  Both agree to
@@ -39,7 +41,7 @@ from typing import Callable, Sequence
 from .airframe import GRAVITY_M_S2, Airframe
 from .state import NO_EXTERNAL, ExternalInput, MotorCommand, VehicleState
 
-TAU_GROUND_S = 0.05      # friction time constant on the ground (s): a sliding landing stops fast
+MU_GROUND = 0.5          # Coulomb friction of landing gear on ground (rubber/plastic on grass)
 N_STATE = 17
 DEFAULT_DT_S = 1e-3      # 1 kHz physics
 _G = GRAVITY_M_S2
@@ -152,9 +154,11 @@ def _rk4(x: Flat, oc: Sequence[float], c: Sequence[float], e: Sequence[float],
             for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
 
 
-def _normalise_and_contact(x: Flat, c: Sequence[float], e: Sequence[float],
-                           damp: float) -> None:
-    """Renormalise q in place, then apply ground contact (module docstring)."""
+def _normalise_and_contact(x: Flat, prev: Sequence[float], c: Sequence[float],
+                           e: Sequence[float], dt: float) -> None:
+    """Renormalise q of x in place, then apply ground contact (module docstring); prev is the
+    state before the step (a vehicle held by the ground keeps its heading and, if static
+    friction holds, its horizontal position from there)."""
     n = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
     x[6] /= n
     x[7] /= n
@@ -165,22 +169,31 @@ def _normalise_and_contact(x: Flat, c: Sequence[float], e: Sequence[float],
     x[2] = 0.0
     if x[5] > 0.0:
         x[5] = 0.0
-    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
     kt = c[4]
     thrust = kt * x[13] * x[13] + kt * x[14] * x[14] + kt * x[15] * x[15] + kt * x[16] * x[16]
-    bz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    bz = 1.0 - 2.0 * (x[7] * x[7] + x[8] * x[8])
     f_down = -thrust * bz - c[11] * (x[5] - e[2]) + e[5] + c[0] * _G
     if f_down >= 0.0:
+        qw, qx, qy, qz = prev[6], prev[7], prev[8], prev[9]
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         x[6] = math.cos(0.5 * yaw)
         x[7] = 0.0
         x[8] = 0.0
         x[9] = math.sin(0.5 * yaw)
-        x[3] *= damp
-        x[4] *= damp
-        x[10] *= damp
-        x[11] *= damp
-        x[12] *= damp
+        x[10] = 0.0
+        x[11] = 0.0
+        x[12] = 0.0
+        dv = MU_GROUND * f_down / c[0] * dt
+        vh = math.sqrt(x[3] * x[3] + x[4] * x[4])
+        if vh <= dv:                  # static friction holds: no horizontal motion this step
+            x[0] = prev[0]
+            x[1] = prev[1]
+            x[3] = 0.0
+            x[4] = 0.0
+        else:
+            k = (vh - dv) / vh
+            x[3] *= k
+            x[4] *= k
 
 
 def _check_step_args(dt_s: float, n: int) -> None:
@@ -197,11 +210,10 @@ def py_step_n(state: VehicleState, motor_cmd: MotorCommand, dt_s: float, n: int,
     c = coefficients(model)
     e = flatten_external(ext)
     oc = rotor_commands(motor_cmd, c)
-    damp = math.exp(-dt_s / TAU_GROUND_S)
     x = flatten_state(state)
     for _ in range(n):
-        x = _rk4(x, oc, c, e, dt_s)
-        _normalise_and_contact(x, c, e, damp)
+        prev, x = x, _rk4(x, oc, c, e, dt_s)
+        _normalise_and_contact(x, prev, c, e, dt_s)
     return unflatten_state(x)
 
 
@@ -222,7 +234,7 @@ def c_step_n(state: VehicleState, motor_cmd: MotorCommand, dt_s: float, n: int,
         raise ImportError("sitl_plant.physics._fastdyn is not built "
                           "(python setup.py build_ext --inplace)")
     return _fastdyn.step_n(state, motor_cmd, dt_s, n, coefficients(model), ext, VehicleState,
-                           TAU_GROUND_S, _G)
+                           MU_GROUND, _G)
 
 
 BACKENDS: dict[str, Callable[..., VehicleState]] = {"python": py_step_n}
