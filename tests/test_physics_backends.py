@@ -67,7 +67,8 @@ def test_backends_agree_through_flight_and_ground_contact(name):
             touched_down |= took_off and s_py.pos_ned_m[2] == 0.0
     assert took_off and touched_down               # the run did exercise both regimes
     assert s_c.pos_ned_m[2] == 0.0
-    assert worst < 1e-12 * 100.0                   # states reach ~100 (rad/s); 1e-12 relative
+    # Bit-identical on x86-64 with glibc; 1e-12 leaves room for another libm's last ulp.
+    assert worst < 1e-12
     assert type(s_c) is VehicleState
 
 
