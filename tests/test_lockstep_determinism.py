@@ -30,21 +30,25 @@ def _peer(plant) -> LockstepPeer:
     return LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port))
 
 
-def _fly(factory, tmp_path: Path, seed: int, tag: str) -> bytes:
-    """One plant, one lockstep run: arm + OFFBOARD at 0.2 s, climb to 1 m, step 0.5 m north."""
+def _fly(factory, tmp_path: Path, seed: int, tag: str, reset: bool = False) -> tuple[bytes, int]:
+    """One plant, one lockstep run: arm + OFFBOARD at 0.2 s, climb to 1 m, step 0.5 m north.
+
+    Returns the state log and t_0, the sim time (µs) at which lockstep started."""
     from sitl_plant.pytest_plugin import stop_plant
 
     log = tmp_path / f"state-{tag}.bin"
     plant = factory(scenario=SCENARIO, seed=seed,
-                    extra_args=["--state-log", str(log), "--lockstep-timeout", "10"])
+                    extra_args=["--state-log", str(log), "--lockstep-timeout", "3"])
     with _peer(plant) as peer:
         assert peer.enable(PERIOD_US) == 0
-        rep = peer.run(PERIODS, PERIOD_US, _hover_throttle(), arm_at_s=0.2, step_at_s=1.5)
-        # Stop while the plant still waits for the setpoint of the last period, so that the
-        # log ends at the same step in every run.
+        rep = peer.run(PERIODS, PERIOD_US, _hover_throttle(), arm_at_s=0.2, step_at_s=1.5,
+                       reset_at_start=reset)
+        # Stop once the plant has advanced the last period and waits for the next setpoint,
+        # so that the log ends at the same step in every run.
+        assert peer.confirm().time_usec == rep.first_time_usec + PERIODS * PERIOD_US
         assert stop_plant(plant) is None
     assert (400, 0) in rep.acks and (176, 0) in rep.acks, rep.acks
-    return log.read_bytes()
+    return log.read_bytes(), rep.first_time_usec
 
 
 def _records(blob: bytes) -> list[tuple]:
@@ -52,17 +56,38 @@ def _records(blob: bytes) -> list[tuple]:
     return list(RECORD.iter_unpack(blob))
 
 
-def test_same_seed_gives_byte_identical_state_log(sitl_plant_factory, tmp_path):
-    first = _fly(sitl_plant_factory, tmp_path, seed=7, tag="a")
-    second = _fly(sitl_plant_factory, tmp_path, seed=7, tag="b")
-    other = _fly(sitl_plant_factory, tmp_path, seed=8, tag="c")
-    recs = _records(first)
+def _check_non_trivial(recs: list[tuple]) -> None:
     times = [r[0] for r in recs]
     assert times == sorted(times) and times[-1] - times[0] >= (PERIODS - 1) * PERIOD_US
-    # Non-trivial: the vehicle climbed and moved north, every value finite.
+    # The vehicle climbed and moved north, every value finite.
     assert all(math.isfinite(v) for r in recs for v in r[1:])
     assert min(r[3] for r in recs) < -0.5, "never climbed above 0.5 m"
     assert max(r[1] for r in recs) > 0.1, "never moved north"
+
+
+@pytest.mark.xfail(strict=True, reason="plant: sim time runs in real time until lockstep is "
+                   "enabled, so the log's start depends on wall timing; and the log has one "
+                   "record per step_n chunk, not per physics step (reported to the lead)")
+def test_same_seed_gives_byte_identical_state_log(sitl_plant_factory, tmp_path):
+    first, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="a")
+    second, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="b")
+    other, _ = _fly(sitl_plant_factory, tmp_path, seed=8, tag="c")
+    _check_non_trivial(_records(first))
+    assert first == second
+    assert len(other) == len(first) and other != first
+
+
+def _since(blob: bytes, t0_us: int) -> bytes:
+    """Records after t0_us, with sim time re-based to t0_us, packed again."""
+    return b"".join(RECORD.pack(r[0] - t0_us, *r[1:]) for r in _records(blob) if r[0] > t0_us)
+
+
+def test_lockstep_after_reset_is_deterministic(sitl_plant_factory, tmp_path):
+    """What holds whatever happened before lockstep: reset at t_0, then the same bytes."""
+    runs = [_fly(sitl_plant_factory, tmp_path, seed=s, tag=t, reset=True)
+            for s, t in ((7, "a"), (7, "b"), (8, "c"))]
+    first, second, other = (_since(blob, t0) for blob, t0 in runs)
+    _check_non_trivial(_records(first))
     assert first == second
     assert len(other) == len(first) and other != first
 

@@ -171,6 +171,7 @@ class PeerReport(NamedTuple):
 
     periods: int
     period_us: int
+    first_time_usec: int         # t_0: sim time of the first lockstep ODOMETRY answered
     sim_s: float
     wall_s: float
     periods_per_s: float
@@ -317,13 +318,15 @@ class LockstepPeer:
 
     def run(self, periods: int, period_us: int, hover_throttle: float, ref_ned_m=(0.0, 0.0, -1.0),
             step_at_s: float | None = None, step_ned_m=(0.5, 0.0, 0.0), arm_at_s: float | None = None,
-            timeout_s: float = 2.0, gains: HoverGains = HoverGains()) -> PeerReport:
+            timeout_s: float = 2.0, gains: HoverGains = HoverGains(),
+            reset_at_start: bool = False) -> PeerReport:
         """Answer `periods` lockstep ODOMETRY frames; return the measured :class:`PeerReport`.
 
         Reference: hold ref_ned_m (NED, m), moved by step_ned_m from sim time step_at_s on (sim
         time since the first lockstep ODOMETRY).  With arm_at_s, arm at the first period with
-        t >= arm_at_s and switch to OFFBOARD one period later.  Everything that is sent depends
-        only on the received ODOMETRY, so equal plants give equal byte streams.
+        t >= arm_at_s and switch to OFFBOARD one period later.  With reset_at_start, send the
+        reset command (31010: at rest at the origin) just before the first setpoint.  Everything
+        that is sent depends only on the received ODOMETRY, so equal plants give equal bytes.
         """
         sock, mav, sp, addr = self.sock, self.mav, self._sp, self.plant_addr
         sock.settimeout(timeout_s)
@@ -350,6 +353,8 @@ class LockstepPeer:
                 b = perf()
                 if k % hb_every == 0:
                     self.heartbeat()
+                if k == 0 and reset_at_start:
+                    self.command_long(RESET_CMD, 0.0, 0.0, 0.0, 0.0)
                 if k == arm_k:
                     self.command_long(400, 1.0)
                 elif arm_k is not None and k == arm_k + 1:
@@ -384,18 +389,27 @@ class LockstepPeer:
         sim = periods * period_us * 1e-6
         lo = self.last_odom
         n = max(periods, 1)
-        return PeerReport(periods, period_us, sim, wall, periods / wall, sim / wall,
+        return PeerReport(periods, period_us, t0_us, sim, wall, periods / wall, sim / wall,
                           (t_dec + t_law + t_enc) / n / 1e3, t_wait / n / 1e3, t_dec / n / 1e3,
                           t_law / n / 1e3, t_enc / n / 1e3, self.skipped, tuple(self.acks),
                           (lo.x, lo.y, lo.z))
 
-    def _wait_odometry(self, timeout_s: float):
+    def confirm(self, timeout_s: float = 2.0):
+        """Wait for the ODOMETRY after the last answered one: the plant has advanced that period.
+
+        Then the plant waits for the next setpoint, so stopping it now ends its state log at a
+        well-defined step.
+        """
+        last = self.last_odom.time_usec if self.last_odom is not None else -1
+        return self._wait_odometry(timeout_s, after_us=last)
+
+    def _wait_odometry(self, timeout_s: float, after_us: int = -1):
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             msg = self._recv(max(1e-3, deadline - time.monotonic()))
-            if msg is not None and msg.get_msgId() == _ID_ODOMETRY:
+            if msg is not None and msg.get_msgId() == _ID_ODOMETRY and msg.time_usec > after_us:
                 return msg
-        raise LockstepError("no ODOMETRY after the lockstep ack")
+        raise LockstepError(f"no ODOMETRY after t = {after_us} us within {timeout_s} s")
 
 
 def main(argv: list[str] | None = None) -> int:
