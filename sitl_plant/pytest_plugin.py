@@ -14,7 +14,7 @@ Usage::
         assert gcs.recv_match(type="HEARTBEAT", blocking=True, timeout=5) is not None
 
     def test_windy(sitl_plant_factory):
-        plant = sitl_plant_factory(scenario="gusts", seed=3, speed_factor=2.0)
+        plant = sitl_plant_factory(scenario="gusty", seed=3, speed_factor=2.0)
         ...  # MAVSDK: await mavsdk.add_any_connection(plant.mavsdk_url)
 
 Each started plant is stopped at the end of the test with SIGINT (then SIGKILL after

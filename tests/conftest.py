@@ -69,15 +69,16 @@ class MavPeer:
 
 @pytest.fixture
 def mavlink_peer() -> Iterator[Callable[..., MavPeer]]:
-    """Factory ``(url, source_system=255, source_component=190) -> MavPeer``, connected: it has
-    received a HEARTBEAT from the plant (1, 1). All peers are closed at teardown."""
+    """Factory ``(url, source_system=255, source_component=190, plant_id=(1, 1)) -> MavPeer``,
+    connected: it has received a HEARTBEAT from plant_id. All peers are closed at teardown."""
     peers: list[MavPeer] = []
 
-    def connect(url: str, source_system: int = 255, source_component: int = 190) -> MavPeer:
+    def connect(url: str, source_system: int = 255, source_component: int = 190,
+                plant_id: tuple[int, int] = PLANT_ID) -> MavPeer:
         peer = MavPeer(url, source_system, source_component)
         peers.append(peer)
-        if peer.wait("HEARTBEAT", 5.0) is None:
-            pytest.fail(f"no HEARTBEAT from the plant on {url} within 5 s")
+        if peer.wait("HEARTBEAT", 5.0, src=plant_id) is None:
+            pytest.fail(f"no HEARTBEAT from {plant_id} on {url} within 5 s")
         return peer
 
     yield connect

@@ -87,7 +87,7 @@ def test_mavproxy_connects_shows_mode_and_arms(mavproxy):
 
     mavproxy.send("arm throttle")
     mavproxy.expect(r"COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED", 5.0)
-    mavproxy.expect(r"(?:^|\s)ARMED$", 5.0)                                 # HEARTBEAT base_mode 128
+    mavproxy.expect(r"(?:^|\s)ARMED$", 5.0)  # HEARTBEAT base_mode 128
     mavproxy.send("disarm")                                            # on the ground: allowed
     mavproxy.expect(r"COMMAND_ACK: COMPONENT_ARM_DISARM: ACCEPTED", 5.0)
     mavproxy.expect(r"(?:^|\s)DISARMED$", 5.0)

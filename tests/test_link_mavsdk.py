@@ -14,7 +14,8 @@ import pytest
 pytest.importorskip("mavsdk")
 
 EXPECTED_STEPS = ("health ok", "armed", "takeoff done", "offboard started", "rolled to",
-                  "arrived at", "offboard stopped", "landed", "disarmed")
+                  "arrived at", "offboard stopped", "landed", "disarmed",
+                  "back in Hold")
 
 
 def test_mavsdk_flight_takeoff_offboard_land(sitl_plant, python_client):

@@ -22,6 +22,7 @@ from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 ALT_TOLERANCE_M = 0.2
 ARRIVAL_RADIUS_M = 0.3
 ROLL_DEG = 5.0
+ROLL_TOLERANCE_DEG = 1.0
 
 
 class StepFailed(Exception):
@@ -93,11 +94,12 @@ async def fly(url: str) -> None:
                     5.0, "Offboard mode")
         log("offboard started (attitude)")
         await offboard.set_attitude(Attitude(ROLL_DEG, 0.0, yaw_deg, hover_thrust))
-        euler = await first(telemetry.subscribe_attitude_euler(),
-                            lambda e: abs(e.roll_deg - ROLL_DEG) < 2.0, 5.0,
-                            f"roll {ROLL_DEG} +- 2 deg")
-        log(f"rolled to {euler.roll_deg:.1f} deg")
         await asyncio.sleep(2.0)
+        euler = await first(telemetry.subscribe_attitude_euler(), lambda e: True, 2.0, "attitude")
+        log(f"rolled to {euler.roll_deg:.1f} deg")
+        if abs(euler.roll_deg - ROLL_DEG) > ROLL_TOLERANCE_DEG:
+            raise StepFailed(f"roll {euler.roll_deg:.1f} deg not {ROLL_DEG} +- "
+                             f"{ROLL_TOLERANCE_DEG} after 2 s")
 
         target = PositionNedYaw(start_ned.north_m + 2.0, start_ned.east_m + 1.0,
                                 start_ned.down_m, yaw_deg)
@@ -121,6 +123,10 @@ async def fly(url: str) -> None:
         log("landed")
         await first(telemetry.subscribe_armed(), lambda armed: not armed, 10.0, "auto-disarm")
         log("disarmed")
+        # PX4 reverts to the last armable mode (Hold) after disarming from Land.
+        await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
+                    3.0, "Hold after disarm")
+        log("back in Hold")
 
 
 def main() -> int:
