@@ -110,3 +110,10 @@ def test_control_package_imports_without_pymavlink():
             "print('imported')")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.strip() == "imported", out.stderr
+
+
+def test_every_parameter_is_documented():
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "onboard-control.md").read_text()
+    missing = [p.name for p in params.CONTROL_PARAMS if f"| {p.name} |" not in doc]
+    assert not missing
