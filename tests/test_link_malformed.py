@@ -2,7 +2,8 @@
 
 Rules checked (docs/CONTRACTS.md "Rejected input"; px4-wire-contract §2):
 - frames that fail to parse or fail the CRC are dropped (a PING with a bad CRC gets no reply)
-  and increment the RX_REJECT counter (NAMED_VALUE_INT at 1 Hz on every link);
+  and increment the RX_REJECT counter (NAMED_VALUE_INT at 1 Hz on every link, and
+  SYS_STATUS.errors_comm);
 - an unknown COMMAND_LONG is acked 3 UNSUPPORTED; a required parameter that is NaN is acked
   2 DENIED or 4 FAILED and changes nothing; a NaN attitude setpoint is rejected; all are counted;
 - afterwards the plant still sends HEARTBEAT and answers PING.
@@ -107,6 +108,10 @@ def test_malformed_input_is_rejected_counted_and_survived(sitl_plant, mavlink_pe
     peer.mav.set_attitude_target_send(0, 1, 1, 0, [NAN, NAN, NAN, NAN], 0, 0, 0, 0.5)
     expect_counted("SET_ATTITUDE_TARGET with NaN quaternion")
 
+    status = peer.wait("SYS_STATUS", 2.0)
+    if status is None or status.errors_comm < count:
+        problems.append(f"SYS_STATUS.errors_comm {status and status.errors_comm} "
+                        f"(want the RX_REJECT count, >= {count})")
     if peer.wait("HEARTBEAT", 2.5) is None:
         problems.append("no HEARTBEAT after the malformed input")
     if ping(peer) is None:
