@@ -9,6 +9,7 @@ import pytest
 
 from sitl_plant.firmware.control import params, tuning
 from sitl_plant.firmware.control.cascade import Cascade, gains_from_params
+from sitl_plant.firmware.control.mixer import Mixer
 from sitl_plant.physics.airframe import list_airframes, load_airframe
 from sitl_plant.physics.state import VehicleState
 
@@ -57,12 +58,26 @@ def test_airframe_params_are_known_and_in_range(name):
             assert defs[pname].min <= value <= defs[pname].max, pname
 
 
-def test_tuning_reference_matches_the_x500_file():
-    ref = tuning.authority_rad_s2(load_airframe("x500"))
+def test_tuning_reference_matches_the_x500_file_and_px4_normalisation():
+    x500 = load_airframe("x500")
+    ref = tuning.authority_rad_s2(x500)
     assert all(math.isclose(a, b, rel_tol=1e-3) for a, b in zip(ref, tuning.X500_AUTHORITY_RAD_S2))
-    # The x500 itself keeps PX4's defaults.
-    s = tuning.suggest_params(load_airframe("x500"))
-    assert s["MC_ROLLRATE_P"] == 0.15 and s["MC_YAWRATE_P"] == 0.2
+    unit = tuning.px4_torque_unit(Mixer.from_airframe(x500).mix_matrix)
+    assert all(math.isclose(a, b, rel_tol=1e-9) for a, b in zip(unit, tuning.PX4_UNIT_X500))
+    # On a '+' frame PX4's roll unit drives the two side rotors +-1, ours +-0.5.
+    plus = tuning.px4_torque_unit(Mixer.from_airframe(load_airframe("seed001")).mix_matrix)
+    assert math.isclose(plus[0], 2.0, rel_tol=1e-9) and math.isclose(plus[2], 2.0, rel_tol=1e-9)
+
+
+def test_suggested_gains_keep_the_physical_loop_gain():
+    d = params.default_values()
+    for name in list_airframes():
+        af = load_airframe(name)
+        s = tuning.suggest_params(af)
+        alpha = tuning.authority_rad_s2(af)
+        for i, axis in enumerate(("ROLL", "PITCH", "YAW")):
+            k_ref = d[f"MC_{axis}RATE_P"] * tuning.PX4_UNIT_X500[i] * tuning.X500_AUTHORITY_RAD_S2[i]
+            assert math.isclose(s[f"MC_{axis}RATE_P"] * alpha[i], k_ref, rel_tol=1e-3)
 
 
 def test_bad_setpoints_state_and_dt_never_give_nan_motors():
