@@ -1,6 +1,6 @@
 """Closed loop on the pure physics, every shipped airframe with its own [params]: take off to
-2.5 m and hold, step 2 m north, track a 20 deg roll setpoint (rate+attitude 250 Hz, position
-50 Hz, physics 1 kHz)."""
+2.5 m and hold, step 2 m north, track a 20 deg roll setpoint, turn 90 deg in yaw while holding
+position (rate+attitude 250 Hz, position 50 Hz, physics 1 kHz)."""
 import math
 
 import pytest
@@ -42,7 +42,9 @@ def flight(request):
     q_sp = q_from_euler(math.radians(20.0), 0.0, 0.0)
     thrust = af.hover_throttle / math.cos(math.radians(20.0))
     roll = _fly(c, af, step[-1], 3.0, lambda s: c.update_attitude(q_sp, thrust, 0.0, s, DT_S))
-    return takeoff, step, roll
+    yaw = _fly(c, af, step[-1], 6.0, lambda s: c.update_position(
+        (2.0, 0.0, -2.5), NAN3, NAN3, math.radians(90.0), math.nan, s, DT_S))
+    return takeoff, step, roll, yaw
 
 
 def test_takes_off_to_2_5_m_and_holds_within_0_1_m(flight):
@@ -67,3 +69,11 @@ def test_roll_setpoint_of_20_deg_is_tracked(flight):
     settled = angles[round(1.0 / DT_S):]
     assert all(abs(math.degrees(a[0]) - 20.0) < 1.0 for a in settled)
     assert all(abs(math.degrees(a[1])) < 1.0 for a in settled)
+
+
+def test_yaw_setpoint_is_reached_while_holding_position(flight):
+    yaw = flight[3]
+    settled = yaw[round(4.0 / DT_S):]
+    assert all(abs(math.degrees(q_to_euler(s.q_wxyz)[2]) - 90.0) < 2.0 for s in settled)
+    # The yaw manoeuvre may cost altitude where the mixer trades thrust for yaw, not control.
+    assert all(math.dist(s.pos_ned_m, (2.0, 0.0, -2.5)) < 0.5 for s in yaw)
