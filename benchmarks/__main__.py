@@ -9,13 +9,15 @@ so that they do not compete for the CPU.  Columns:
 - per baseline: value / (baseline M steps/s), a machine-independent figure: on a machine twice
   as fast both scale together and this column stays put.
 
-Options: --quick (shorter runs, for a smoke check), --only NAME[,NAME] (a subset), --json FILE
+Every job runs --repeat times (default 3, each a fresh process) and the run with the median value
+is shown.  Options: --quick (shorter runs, once each, for a smoke check), --only NAME[,NAME] (a subset), --json FILE
 (also write all raw results), --profile DIR (lockstep runs also write py-spy / cProfile output).
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import sys
 import time
@@ -49,6 +51,14 @@ JOBS = (
         ("--rate-hz", "100", "--periods", "300"), {}, "rtf", "x real time", 100.0),
     Job("lockstep_250hz", "benchmarks.lockstep", ("--rate-hz", "250", "--periods", "5000"),
         ("--rate-hz", "250", "--periods", "500"), {}, "rtf", "x real time", 50.0),
+    Job("lockstep_100hz_1cpu", "benchmarks.lockstep",
+        ("--rate-hz", "100", "--periods", "3000", "--pin-cpu", "0"),
+        ("--rate-hz", "100", "--periods", "300", "--pin-cpu", "0"), {}, "rtf", "x real time",
+        100.0),
+    Job("lockstep_250hz_1cpu", "benchmarks.lockstep",
+        ("--rate-hz", "250", "--periods", "5000", "--pin-cpu", "0"),
+        ("--rate-hz", "250", "--periods", "500", "--pin-cpu", "0"), {}, "rtf", "x real time",
+        50.0),
     Job("rotorpy_circle", "benchmarks.rotorpy_circle", (), ("--duration-s", "5"), {},
         "rtf", "x real time", None),
     Job("ours_circle", "benchmarks.circle", (), ("--duration-s", "5"), {},
@@ -61,16 +71,6 @@ DETAILS = (
      "us per 1 kHz step"),
     ("physics_c", "env_us_per_step", "constant_wind sample", "us per step"),
     ("physics_c_dryden", "env_us_per_step", "dryden_light sample", "us per step"),
-    ("lockstep_100hz", "peer_us_per_period", "lockstep 100 Hz peer code", "us per period"),
-    ("lockstep_100hz", "wait_us_per_period", "lockstep 100 Hz waiting for the plant",
-     "us per period"),
-    ("lockstep_100hz", "plant_cpu_us_per_period", "lockstep 100 Hz plant CPU", "us per period"),
-    ("lockstep_100hz", "peer_cpu_us_per_period", "lockstep 100 Hz peer CPU", "us per period"),
-    ("lockstep_250hz", "peer_us_per_period", "lockstep 250 Hz peer code", "us per period"),
-    ("lockstep_250hz", "plant_cpu_us_per_period", "lockstep 250 Hz plant CPU", "us per period"),
-    ("lockstep_250hz", "peer_cpu_us_per_period", "lockstep 250 Hz peer CPU", "us per period"),
-    ("lockstep_250hz", "wait_us_per_period", "lockstep 250 Hz waiting for the plant",
-     "us per period"),
     ("rotorpy_circle", "rmse_m", "RotorPy circle position RMSE", "m"),
     ("ours_circle", "rmse_m", "ours circle position RMSE", "m"),
     ("rotorpy_circle", "rmse_after_5s_m", "RotorPy circle position RMSE after 5 s", "m"),
@@ -105,6 +105,14 @@ def table(results: dict[str, dict]) -> str:
                      f"{_fmt(job.target, 7, '.0f')} {_fmt(per_target, 8, '.2f')} "
                      f"{_fmt(vs_rp, 10, '.2f')} {_fmt(per_base, 12, '.3g')}")
     lines.append("")
+    for job in JOBS:
+        r = results.get(job.name, {})
+        if job.module == "benchmarks.lockstep" and "wall_us_per_period" in r:
+            lines.append(f"  {job.name}: {r['wall_us_per_period']:.0f} us/period wall = peer code "
+                         f"{r['peer_us_per_period']:.0f} + waiting for the plant "
+                         f"{r['wait_us_per_period']:.0f}; CPU/period plant "
+                         f"{r.get('plant_cpu_us_per_period', math.nan):.0f}, peer "
+                         f"{r['peer_cpu_us_per_period']:.0f} us")
     for name, key, label, unit in DETAILS:
         value = results.get(name, {}).get(key)
         if value is not None:
@@ -115,13 +123,26 @@ def table(results: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def _median_run(job: Job, job_args: tuple[str, ...], repeat: int) -> dict:
+    """Run a job `repeat` times; the result whose metric is the median (or the first error)."""
+    runs = [run_module(job.module, *job_args, env=job.env) for _ in range(repeat)]
+    good = sorted((r for r in runs if "error" not in r), key=lambda r: r[job.metric])
+    if not good:
+        return runs[0]
+    best = dict(good[len(good) // 2])
+    best["runs"] = [r[job.metric] for r in good]
+    return best
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--only", default=None, help="comma-separated job names")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
+    ap.add_argument("--repeat", type=int, default=None, help="runs per job (default 3, quick 1)")
     args = ap.parse_args(argv)
+    repeat = args.repeat or (1 if args.quick else 3)
     wanted = set(args.only.split(",")) | {"baseline"} if args.only else None
     results: dict[str, dict] = {}
     t0 = time.perf_counter()
@@ -132,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.profile is not None and job.module == "benchmarks.lockstep":
             job_args = (*job_args, "--profile", str(args.profile))
         print(f"... {job.name}", file=sys.stderr, flush=True)
-        results[job.name] = run_module(job.module, *job_args, env=job.env)
+        results[job.name] = _median_run(job, job_args, repeat)
     total = time.perf_counter() - t0
     print(f"python {platform.python_version()} on {platform.machine()}, "
           f"{time.strftime('%Y-%m-%d %H:%M')}, total {total:.0f} s")

@@ -8,6 +8,8 @@ period's wall time goes: the peer's own code (decode, law, encode + send) versus
 in recv waiting for the plant (plant processing + kernel + scheduling), and the CPU time each
 process used per period (plant from /proc/<pid>/stat, so 10 ms tick resolution over the run).
 
+``--pin-cpu N`` runs both processes on one CPU: on this kind of machine that is about twice as
+fast, since a wake-up then needs no inter-processor interrupt and both stay cache-warm.
 ``--profile DIR`` also samples the plant with py-spy (if on PATH or given by $PY_SPY) and writes
 DIR/plant-<rate>hz.txt (py-spy's collapsed stacks), and profiles the peer with cProfile into
 DIR/peer-<rate>hz.pstats.  Prints one JSON line.
@@ -53,8 +55,15 @@ def _cpu_s(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def _pin(pid: int, cpu: int | None) -> None:
+    """Pin a process to one CPU (Linux); lockstep is serial, so nothing runs in parallel anyway."""
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(pid, {cpu})
+
+
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
-        airframe: str = "x500", profile_dir: Path | None = None) -> dict:
+        airframe: str = "x500", profile_dir: Path | None = None,
+        pin_cpu: int | None = None) -> dict:
     from sitl_plant.pytest_plugin import start_plant, stop_plant
     from sitl_plant.testing.lockstep_peer import LockstepError, LockstepPeer
 
@@ -64,6 +73,8 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         plant = start_plant(Path(tmp), airframe=airframe, scenario=scenario, seed=seed,
                             extra_args=["--lockstep-timeout", "5"])
         spy = prof = None
+        _pin(0, pin_cpu)
+        _pin(plant.process.pid, pin_cpu)
         try:
             with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port)) as peer:
                 result = peer.enable(period_us)
@@ -93,7 +104,7 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         out["plant_cpu_us_per_period"] = (plant_cpu1 - plant_cpu0) / periods * 1e6
     out["peer_cpu_us_per_period"] = (peer_cpu1 - peer_cpu0) / periods * 1e6
     out["wall_us_per_period"] = rep.wall_s / periods * 1e6
-    out.update(rate_hz=rate_hz, scenario=scenario, target_rtf=TARGET_RTF.get(rate_hz),
+    out.update(rate_hz=rate_hz, scenario=scenario, pin_cpu=pin_cpu, target_rtf=TARGET_RTF.get(rate_hz),
                plant_stop=failure, profiled=profile_dir is not None)
     return out
 
@@ -104,8 +115,11 @@ def main() -> None:
     ap.add_argument("--periods", type=int, default=2000)
     ap.add_argument("--scenario", default="constant_wind")
     ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
+    ap.add_argument("--pin-cpu", type=int, default=None, metavar="N",
+                    help="run plant and peer on CPU N (default: wherever the OS puts them)")
     args = ap.parse_args()
-    emit(run(args.rate_hz, args.periods, args.scenario, profile_dir=args.profile))
+    emit(run(args.rate_hz, args.periods, args.scenario, profile_dir=args.profile,
+             pin_cpu=args.pin_cpu))
 
 
 if __name__ == "__main__":
