@@ -10,8 +10,8 @@ stream in the very same order (the plant's state log is then byte-identical).
 
 The control law (:func:`hover_attitude_setpoint`) is pure, plain floats, no I/O: a PD on NED
 position giving a desired acceleration, turned into a thrust direction and an attitude by PX4's
-``ControlMath::bodyzToAttitude`` (PX4 ``src/modules/mc_pos_control/PositionControl/ControlMath.cpp``;
-Mellinger & Kumar, ICRA 2011, sec. IV).  It is not a law from the seed papers; it only needs to
+``ControlMath::bodyzToAttitude`` (PX4 ``src/modules/mc_pos_control/PositionControl/ControlMath.cpp``,
+reused from sitl_plant.firmware.control.control_math; Mellinger & Kumar, ICRA 2011, sec. IV).  It is not a law from the seed papers; it only needs to
 move the vehicle reproducibly.
 
 The per-period path is kept short on purpose: a plain UDP socket (``recvfrom``), the MAVLink
@@ -31,6 +31,8 @@ import time
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 
 LOCKSTEP_CMD = 31011            # MAV_CMD_USER_2, docs/CONTRACTS.md
 RESET_CMD = 31010               # MAV_CMD_USER_1
@@ -63,25 +65,6 @@ class AttitudeSetpoint(NamedTuple):
     thrust: float
 
 
-def _quat_from_columns(xb, yb, zb) -> tuple[float, float, float, float]:
-    """Quaternion (w, x, y, z) of the rotation matrix with columns xb, yb, zb (Shepperd)."""
-    m00, m10, m20 = xb
-    m01, m11, m21 = yb
-    m02, m12, m22 = zb
-    tr = m00 + m11 + m22
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        return (0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s)
-    if m00 > m11 and m00 > m22:
-        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
-        return ((m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s)
-    if m11 > m22:
-        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
-        return ((m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s)
-    s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
-    return ((m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s)
-
-
 def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: float,
                             hover_throttle: float, gains: HoverGains = HoverGains()
                             ) -> AttitudeSetpoint:
@@ -104,17 +87,11 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
         ax *= txy_max / txy
         ay *= txy_max / txy
     norm = math.sqrt(ax * ax + ay * ay + tz * tz)
-    zb = (-ax / norm, -ay / norm, -tz / norm)          # body z (down) opposes the thrust
-    yc = (-math.sin(yaw_ref_rad), math.cos(yaw_ref_rad), 0.0)
-    xb = (yc[1] * zb[2] - yc[2] * zb[1], yc[2] * zb[0] - yc[0] * zb[2],
-          yc[0] * zb[1] - yc[1] * zb[0])
-    nx = math.sqrt(xb[0] * xb[0] + xb[1] * xb[1] + xb[2] * xb[2])
-    xb = (xb[0] / nx, xb[1] / nx, xb[2] / nx)
-    yb = (zb[1] * xb[2] - zb[2] * xb[1], zb[2] * xb[0] - zb[0] * xb[2],
-          zb[0] * xb[1] - zb[1] * xb[0])
+    # Body z (down) opposes the thrust; PX4's bodyzToAttitude adds the heading.
+    q = bodyz_to_attitude((-ax / norm, -ay / norm, -tz / norm), yaw_ref_rad)
     thrust = hover_throttle * norm / GRAVITY_M_S2
     thrust = min(max(thrust, g.thrust_min), g.thrust_max)
-    return AttitudeSetpoint(_quat_from_columns(xb, yb, zb), thrust)
+    return AttitudeSetpoint(q, thrust)
 
 
 class OdometrySample(NamedTuple):
