@@ -72,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         filename=args.log_file,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    from sitl_plant.physics.dynamics import BACKEND
     from sitl_plant.simulator import Plant, PlantConfig
 
     if args.speed_factor <= 0 or args.physics_rate_hz <= 0 or args.control_rate_hz <= 0:
@@ -96,6 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
     gcs, api = plant.links
+    logging.getLogger("sitl_plant").info(
+        "start: airframe %s, scenario %s (seed %s), physics %s Hz (%s backend), control %s Hz, "
+        "speed factor %g", plant.airframe.name, plant.scenario.name, plant.scenario.seed,
+        cfg.physics_rate_hz, BACKEND, cfg.control_rate_hz, cfg.speed_factor)
     print(f"sitl-plant ready instance={cfg.instance} gcs_bind={gcs.bind.port} "
           f"gcs_remote={gcs.remote[0]}:{gcs.remote[1]} api_bind={api.bind.port} "
           f"api_remote={api.remote[0]}:{api.remote[1]}", flush=True)

@@ -2,7 +2,7 @@
 
 Installed with the package (entry point ``pytest11: sitl_plant``), so the fixtures are available in
 every pytest run without a conftest entry. The plant's CLI and ready line are those of
-docs/CONTRACTS.md ("Plant process CLI"); the links behave as PX4 SITL's (GCS link and API /
+docs/architecture.md ("Links and ports"); the links behave as PX4 SITL's (GCS link and API /
 offboard link, /work/shared/reference/px4-wire-contract.md §7).
 
 Usage::
@@ -26,193 +26,17 @@ Option ``--sitl-plant-log-dir DIR`` keeps every plant's stdout, stderr and log u
 """
 from __future__ import annotations
 
-import os
 import re
-import select
-import shlex
-import signal
-import socket
-import subprocess
-import sys
-import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Iterator
 
 import pytest
 
-READY_TIMEOUT_S = 30.0       # interpreter start-up on a loaded 2-core CI machine
-HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (px4-wire-contract §1)
-STOP_TIMEOUT_S = 10.0
-_READY_RE = re.compile(r"sitl-plant ready instance=(\d+) gcs_bind=(\d+) gcs_remote=\S+:(\d+) "
-                       r"api_bind=(\d+) api_remote=\S+:(\d+)")
-
-
-@dataclass(frozen=True)
-class SitlPlant:
-    """One running plant process and how to reach it. All ports are UDP on 127.0.0.1."""
-
-    instance: int
-    gcs_bind_port: int      # plant's GCS socket (PX4: 18570+N)
-    gcs_remote_port: int    # where the plant sends GCS traffic (PX4: 14550); a GCS listens here
-    api_bind_port: int      # plant's API / offboard socket (PX4: 14580+N)
-    api_remote_port: int    # where the plant sends API traffic (PX4: 14540+N); MAVSDK listens here
-    process: subprocess.Popen
-    log_file: Path          # the plant's --log-file
-    stdout_file: Path
-    stderr_file: Path
-
-    @property
-    def mavsdk_url(self) -> str:
-        """MAVSDK connection URL on the API link, as for PX4 SITL's udpin://0.0.0.0:14540."""
-        return f"udpin://127.0.0.1:{self.api_remote_port}"
-
-    @property
-    def api_url(self) -> str:
-        """pymavlink URL for a companion / offboard peer on the API link."""
-        return f"udpin:127.0.0.1:{self.api_remote_port}"
-
-    @property
-    def gcs_url(self) -> str:
-        """pymavlink / MAVProxy ``--master`` URL for a ground station on the GCS link."""
-        return f"udpin:127.0.0.1:{self.gcs_remote_port}"
-
-
-class PlantStartError(RuntimeError):
-    """The plant did not print its ready line or send a HEARTBEAT in time."""
-
-
-def free_udp_ports(count: int) -> list[int]:
-    """Distinct free UDP ports on 127.0.0.1, chosen by the OS (all held open while choosing)."""
-    socks = []
-    try:
-        for _ in range(count):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
-def tail(path: Path, max_chars: int = 4000) -> str:
-    """Last max_chars characters of a text file ('' if it does not exist)."""
-    try:
-        return path.read_text(errors="replace")[-max_chars:]
-    except FileNotFoundError:
-        return ""
-
-
-def _plant_command() -> list[str]:
-    override = os.environ.get("SITL_PLANT_CMD")
-    return shlex.split(override) if override else [sys.executable, "-m", "sitl_plant.cli"]
-
-
-def _wait_ready(proc: subprocess.Popen, stdout_file: Path, deadline: float) -> re.Match:
-    while time.monotonic() < deadline:
-        match = _READY_RE.search(tail(stdout_file))
-        if match:
-            return match
-        if proc.poll() is not None:
-            raise PlantStartError(f"sitl-plant exited with code {proc.returncode} before ready")
-        time.sleep(0.05)
-    raise PlantStartError(f"no ready line within {READY_TIMEOUT_S} s")
-
-
-def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
-    """Wait until a HEARTBEAT from an autopilot component (compid 1) arrived on every socket."""
-    from pymavlink.dialects.v20 import common as mavlink2  # v2 parser also reads v1 frames
-
-    parsers = {s: mavlink2.MAVLink(None) for s in socks}
-    for parser in parsers.values():
-        parser.robust_parsing = True
-    waiting = set(socks)
-    while waiting:
-        remaining = deadline - time.monotonic()
-        if remaining <= 0:
-            ports = sorted(s.getsockname()[1] for s in waiting)
-            raise PlantStartError(f"no HEARTBEAT within {HEARTBEAT_TIMEOUT_S} s on ports {ports}")
-        readable, _, _ = select.select(list(waiting), [], [], remaining)
-        for s in readable:
-            for msg in parsers[s].parse_buffer(s.recv(65535)) or []:
-                if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
-                    waiting.discard(s)
-
-
-def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
-                scenario: str | None = None, seed: int | None = None,
-                speed_factor: float | None = None,
-                extra_args: Sequence[str] = ()) -> SitlPlant:
-    """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs."""
-    gcs_bind, gcs_remote, api_bind, api_remote = free_udp_ports(4)
-    tag = f"plant{instance}-{api_bind}"
-    log_dir.mkdir(parents=True, exist_ok=True)
-    stdout_file, stderr_file = log_dir / f"{tag}.stdout", log_dir / f"{tag}.stderr"
-    log_file = log_dir / f"{tag}.log"
-    args = [*_plant_command(), "--instance", str(instance),
-            "--gcs-bind", str(gcs_bind), "--gcs-remote", f"127.0.0.1:{gcs_remote}",
-            "--api-bind", str(api_bind), "--api-remote", f"127.0.0.1:{api_remote}",
-            "--log-file", str(log_file)]
-    for flag, value in (("--airframe", airframe), ("--scenario", scenario), ("--seed", seed),
-                        ("--speed-factor", speed_factor)):
-        if value is not None:
-            args += [flag, str(value)]
-    args += list(extra_args)
-    # Listen where the plant sends before it starts, so its first HEARTBEATs are not lost.
-    listeners = []
-    for port in (gcs_remote, api_remote):
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        listeners.append(s)
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError as exc:
-            for s in listeners:
-                s.close()
-            raise PlantStartError(f"port {port} taken meanwhile (in use): {exc}") from None
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    with open(stdout_file, "wb") as out, open(stderr_file, "wb") as err:
-        proc = subprocess.Popen(args, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env)
-    plant = SitlPlant(instance, gcs_bind, gcs_remote, api_bind, api_remote, proc, log_file,
-                      stdout_file, stderr_file)
-    try:
-        start = time.monotonic()
-        match = _wait_ready(proc, stdout_file, start + READY_TIMEOUT_S)
-        announced = tuple(int(g) for g in match.groups())
-        expected = (instance, gcs_bind, gcs_remote, api_bind, api_remote)
-        if announced != expected:
-            raise PlantStartError(f"ready line {match.group(0)!r} does not match {expected}")
-        _wait_heartbeats(listeners, time.monotonic() + HEARTBEAT_TIMEOUT_S)
-    except PlantStartError as exc:
-        _kill(proc)
-        raise PlantStartError(f"{exc}\ncommand: {shlex.join(args)}\n"
-                              f"--- stderr tail ---\n{tail(stderr_file)}") from None
-    finally:
-        for s in listeners:
-            s.close()
-    return plant
-
-
-def _kill(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.kill()
-        proc.wait()
-
-
-def stop_plant(plant: SitlPlant) -> str | None:
-    """Stop the plant with SIGINT (SIGKILL after STOP_TIMEOUT_S); return a failure text or None."""
-    proc = plant.process
-    if proc.poll() is not None:
-        return f"sitl-plant exited by itself during the test with code {proc.returncode}" \
-            if proc.returncode != 0 else None
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(STOP_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        _kill(proc)
-        return f"sitl-plant did not stop within {STOP_TIMEOUT_S} s of SIGINT (killed)"
-    # Contract: exit 0 on SIGINT; -SIGINT means the default handler ran (no clean shutdown).
-    return None if proc.returncode == 0 else f"sitl-plant exited with {proc.returncode} on SIGINT"
+# The launcher lives in sitl_plant.testing.launch so the demo and benchmarks start plants the same
+# way without importing pytest; these names are re-exported for users' tests.
+from sitl_plant.testing.launch import (  # noqa: F401
+    HEARTBEAT_TIMEOUT_S, READY_TIMEOUT_S, STOP_TIMEOUT_S, PlantStartError, SitlPlant,
+    free_udp_ports, start_plant, stop_plant, tail)
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:

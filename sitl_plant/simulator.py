@@ -26,7 +26,7 @@ from sitl_plant.firmware.modes import Mode
 from sitl_plant.firmware.navigator import Navigator, yaw_of
 from sitl_plant.firmware.onboard import Onboard
 from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
-from sitl_plant.firmware.setpoints import NAN3, AttitudeSetpoint, TrajectorySetpoint
+from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.physics import quaternion as Q
 from sitl_plant.physics.airframe import load_airframe
@@ -280,7 +280,7 @@ class Plant:
                 self.navigator.hold_at(target, self.navigator.hold_yaw_rad)
         if isinstance(sp, TrajectorySetpoint):
             self.trajectory_target = sp
-        self.motor_cmd = self.onboard.update(sp, self.state, dt_s)
+        self.motor_cmd = self.onboard.update(sp, self.state, dt_s, view.landed)
         if isinstance(sp, AttitudeSetpoint):
             self.attitude_target = (sp.q_wxyz, sp.thrust_norm)
         else:

@@ -32,7 +32,9 @@ class Onboard:
         st = self.cascade.status
         return st.q_sp_wxyz, st.thrust_norm
 
-    def update(self, sp: Setpoint | None, state: VehicleState, dt_s: float) -> MotorCommand:
+    def update(self, sp: Setpoint | None, state: VehicleState, dt_s: float,
+               landed: bool = False) -> MotorCommand:
+        """Motor commands for the active setpoint; landed freezes the rate integrators."""
         if self._version != self.params.version:
             self.cascade.set_gains(gains_from_params(self.params.values))
             self._version = self.params.version
@@ -43,11 +45,12 @@ class Onboard:
             return (idle, idle, idle, idle)
         if isinstance(sp, TrajectorySetpoint):
             return c.update_position(sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2, sp.yaw_rad,
-                                     sp.yawspeed_rad_s, state, dt_s)
+                                     sp.yawspeed_rad_s, state, dt_s, landed)
         if isinstance(sp, AttitudeSetpoint):
-            return c.update_attitude(sp.q_wxyz, sp.thrust_norm, sp.yaw_rate_ff_rad_s, state, dt_s)
+            return c.update_attitude(sp.q_wxyz, sp.thrust_norm, sp.yaw_rate_ff_rad_s, state, dt_s,
+                                     landed)
         if isinstance(sp, RatesSetpoint):
-            return c.update_rates(sp.rates_frd_rad_s, sp.thrust_norm, state, dt_s)
+            return c.update_rates(sp.rates_frd_rad_s, sp.thrust_norm, state, dt_s, landed)
         if isinstance(sp, TorqueSetpoint):
             return c.update_torque(sp.torque_norm_frd, sp.thrust_norm)
         raise TypeError(f"unknown setpoint {sp!r}")

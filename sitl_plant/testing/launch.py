@@ -25,7 +25,6 @@ HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (px4-wire-contrac
 STOP_TIMEOUT_S = 10.0
 _READY_RE = re.compile(r"sitl-plant ready instance=(\d+) gcs_bind=(\d+) gcs_remote=\S+:(\d+) "
                        r"api_bind=(\d+) api_remote=\S+:(\d+)")
-_HEARTBEAT_MSGID = 0
 
 
 @dataclass(frozen=True)
@@ -101,11 +100,12 @@ def _wait_ready(proc: subprocess.Popen, stdout_file: Path, deadline: float) -> r
 
 
 def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
-    """Wait until a MAVLink 2 HEARTBEAT has arrived on every socket.
+    """Wait until a HEARTBEAT from an autopilot component (compid 1) arrived on every socket."""
+    from pymavlink.dialects.v20 import common as mavlink2  # v2 parser also reads v1 frames
 
-    Only the frame header is checked (magic 0xFD, msgid 0): enough to show the link is up; the
-    acceptance tests check the content with pymavlink.
-    """
+    parsers = {s: mavlink2.MAVLink(None) for s in socks}
+    for parser in parsers.values():
+        parser.robust_parsing = True
     waiting = set(socks)
     while waiting:
         remaining = deadline - time.monotonic()
@@ -114,9 +114,9 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
             raise PlantStartError(f"no HEARTBEAT within {HEARTBEAT_TIMEOUT_S} s on ports {ports}")
         readable, _, _ = select.select(list(waiting), [], [], remaining)
         for s in readable:
-            data = s.recv(65535)
-            if len(data) >= 10 and data[0] == 0xFD and int.from_bytes(data[7:10], "little") == 0:
-                waiting.discard(s)
+            for msg in parsers[s].parse_buffer(s.recv(65535)) or []:
+                if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                    waiting.discard(s)
 
 
 def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
