@@ -58,7 +58,8 @@ def _cpu_s(pid: int) -> float | None:
 def _pin(pid: int, cpu: int | None) -> None:
     """Pin a process to one CPU (Linux); lockstep is serial, so nothing runs in parallel anyway."""
     if cpu is not None and hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(pid, {cpu})
+        allowed = os.sched_getaffinity(0)
+        os.sched_setaffinity(pid, {cpu if cpu in allowed else min(allowed)})
 
 
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
