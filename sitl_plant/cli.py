@@ -48,6 +48,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="onboard attitude/rate controller rate (default 250)")
     ap.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
                     help="leave lockstep after S wall seconds without a setpoint (default 1)")
+    ap.add_argument("--lockstep", action="store_true",
+                    help="start paused at t=0 until an offboard peer enables lockstep (so the run"
+                         " is deterministic from boot); real time if none comes in "
+                         "--lockstep-wait seconds")
+    ap.add_argument("--lockstep-wait", type=float, default=30.0, metavar="S",
+                    help="with --lockstep, how long to wait for the peer (default 30)")
     ap.add_argument("--gcs-bind", type=_endpoint, metavar="[HOST:]PORT",
                     help="GCS link local port (default 18570+N)")
     ap.add_argument("--gcs-remote", type=_endpoint, metavar="[HOST:]PORT",
@@ -85,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
                       lockstep_timeout_s=args.lockstep_timeout, gcs_bind=args.gcs_bind,
                       gcs_remote=args.gcs_remote, api_bind=args.api_bind,
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
-                      duration_s=args.duration)
+                      duration_s=args.duration,
+                      lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
     try:
         plant = Plant(cfg)
     except (OSError, ValueError, KeyError) as exc:

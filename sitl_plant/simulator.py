@@ -31,7 +31,7 @@ from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.physics import quaternion as Q
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.dynamics import step_n
-from sitl_plant.physics.state import VehicleState
+from sitl_plant.physics.state import NO_EXTERNAL, VehicleState
 
 log = logging.getLogger("sitl_plant")
 
@@ -73,6 +73,7 @@ class PlantConfig:
     home: tuple[float, float, float] = DEFAULT_HOME
     state_log: str | None = None
     duration_s: float | None = None
+    lockstep_wait_s: float = 0.0   # > 0: start paused at t = 0, waiting for a lockstep peer
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -111,6 +112,7 @@ class Plant:
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_list_queue: dict[str, list[str]] = {}
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
+        self._per_step = self.state_log is not None or not self.scenario.is_empty
         self.running = True
         self.rx_rejected = 0
         self.load_permille = 0.0
@@ -295,16 +297,26 @@ class Plant:
             end = min(self.next_control_us, target_us)
             n = max(1, (end - self.sim_us) // self.physics_dt_us)
             dt = self.physics_dt_us * 1e-6
-            ext = self.scenario.sample((self.sim_us - self.reset_us) * 1e-6, n * dt, self.state)
-            self.state = step_n(self.state, self.motor_cmd, dt, n, self.model, ext)
-            self.sim_us += n * self.physics_dt_us
+            if self._per_step:
+                self._steps(n, dt)
+            else:  # calm air, no log: one accelerated call integrates the whole chunk
+                self.state = step_n(self.state, self.motor_cmd, dt, n, self.model, NO_EXTERNAL)
+                self.sim_us += n * self.physics_dt_us
             self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
                                         int(self.params["BAT1_N_CELLS"]),
                                         self.params["BAT1_CAPACITY"])
             self._update_imu(n * dt)
-            if self.state_log is not None:
-                s = self.state
-                self.state_log.write(STATE_LOG_RECORD.pack(
+
+    def _steps(self, n: int, dt: float) -> None:
+        """n physics steps, the environment sampled once per step (its random models advance
+        by exactly one step each call), one state-log record per step."""
+        sample, log_file = self.scenario.sample, self.state_log
+        for _ in range(n):
+            ext = sample((self.sim_us - self.reset_us) * 1e-6, dt, self.state)
+            self.state = s = step_n(self.state, self.motor_cmd, dt, 1, self.model, ext)
+            self.sim_us += self.physics_dt_us
+            if log_file is not None:
+                log_file.write(STATE_LOG_RECORD.pack(
                     self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
                     *s.rotor_rad_s))
 
@@ -343,10 +355,27 @@ class Plant:
                     link.send(link.mav.param_value_encode(*self.params.wire(name)))
                 del queue[:10]
 
+    def wait_for_lockstep_peer(self) -> None:
+        """Hold sim time at 0 until a peer enables lockstep (so a lockstep run is deterministic
+        from boot), for at most cfg.lockstep_wait_s; then run in real time and say so."""
+        end = time.monotonic() + self.cfg.lockstep_wait_s
+        next_hb = 0.0
+        while self.running and not self.lockstep.active and time.monotonic() < end:
+            now = time.monotonic()
+            if now >= next_hb:  # heartbeats let peers find us; no sim time passes
+                for link in self.links:
+                    link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
+                next_hb = now + 1.0
+            self.poll(min(0.1, next_hb - now))
+        if self.running and not self.lockstep.active:
+            self.notify(C.SEVERITY_WARNING, "No lockstep peer: running in real time")
+
     def run(self) -> None:
         """The main loop; returns when stopped or after cfg.duration_s of wall time."""
+        end_wall = time.monotonic() + self.cfg.duration_s if self.cfg.duration_s else math.inf
+        if self.cfg.lockstep_wait_s > 0:
+            self.wait_for_lockstep_peer()
         wall0, sim0 = time.monotonic(), self.sim_us
-        end_wall = wall0 + self.cfg.duration_s if self.cfg.duration_s else math.inf
         speed = self.cfg.speed_factor
         while self.running and time.monotonic() < end_wall:
             if self.lockstep.active:
@@ -360,7 +389,7 @@ class Plant:
                 self.poll(remaining)
                 if remaining <= 0 or self.lockstep.active or not self.running:
                     break
-            if self.lockstep.active:
+            if self.lockstep.active or not self.running:
                 continue
             busy0 = time.monotonic()
             self.advance_to(target)

@@ -1,6 +1,6 @@
 """Lockstep with the real plant process: determinism of the state log, fallback, bad period.
 
-docs/CONTRACTS.md "Lockstep handshake" and "State log": same scenario + seed + lockstep peer =>
+docs/architecture.md "Time" and "State log": same scenario + seed + lockstep peer =>
 byte-identical state log; no setpoint within --lockstep-timeout => the plant leaves lockstep and
 runs on in real time; a period that is not a multiple of the physics step is DENIED.
 """
@@ -30,7 +30,8 @@ def _peer(plant) -> LockstepPeer:
     return LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port))
 
 
-def _fly(factory, tmp_path: Path, seed: int, tag: str, reset: bool = False) -> tuple[bytes, int]:
+def _fly(factory, tmp_path: Path, seed: int, tag: str, reset: bool = False,
+         paused: bool = False) -> tuple[bytes, int]:
     """One plant, one lockstep run: arm + OFFBOARD at 0.2 s, climb to 1 m, step 0.5 m north.
 
     Returns the state log and t_0, the sim time (µs) at which lockstep started."""
@@ -38,7 +39,8 @@ def _fly(factory, tmp_path: Path, seed: int, tag: str, reset: bool = False) -> t
 
     log = tmp_path / f"state-{tag}.bin"
     plant = factory(scenario=SCENARIO, seed=seed,
-                    extra_args=["--state-log", str(log), "--lockstep-timeout", "3"])
+                    extra_args=["--state-log", str(log), "--lockstep-timeout", "3"]
+                    + (["--lockstep"] if paused else []))
     with _peer(plant) as peer:
         assert peer.enable(PERIOD_US) == 0
         rep = peer.run(PERIODS, PERIOD_US, _hover_throttle(), arm_at_s=0.2, step_at_s=1.5,
@@ -65,13 +67,12 @@ def _check_non_trivial(recs: list[tuple]) -> None:
     assert max(r[1] for r in recs) > 0.1, "never moved north"
 
 
-@pytest.mark.xfail(strict=True, reason="plant: sim time runs in real time until lockstep is "
-                   "enabled, so the log's start depends on wall timing; and the log has one "
-                   "record per step_n chunk, not per physics step (reported to the lead)")
 def test_same_seed_gives_byte_identical_state_log(sitl_plant_factory, tmp_path):
-    first, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="a")
-    second, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="b")
-    other, _ = _fly(sitl_plant_factory, tmp_path, seed=8, tag="c")
+    """--lockstep holds sim time at 0 until the peer enables lockstep: identical from boot."""
+    first, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="a", paused=True)
+    second, _ = _fly(sitl_plant_factory, tmp_path, seed=7, tag="b", paused=True)
+    other, _ = _fly(sitl_plant_factory, tmp_path, seed=8, tag="c", paused=True)
+    assert _records(first)[0][0] == 1000, "the log must start at the first physics step"
     _check_non_trivial(_records(first))
     assert first == second
     assert len(other) == len(first) and other != first

@@ -60,7 +60,7 @@ class Lockstep:
             if remaining <= 0:
                 self.disable(f"no setpoint for {self.timeout_s:g} s")
                 return
-            p.poll(remaining)
+            p.poll(min(remaining, 0.1))  # slices: SIGINT must not wait for the timeout
         if not self.active or not self.arrived:
             return
         p.advance_to(self.waiting_for_us + self.period_us)

@@ -62,6 +62,7 @@ class StreamSet:
         self.defaults = dict(self.interval_us)
         self.next_sim_us: dict[int, int] = {mid: 0 for mid in self.interval_us}
         self.next_wall_s: dict[int, float] = {mid: 0.0 for mid in self.interval_us}
+        self._next_min_us = 0
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: 0 = default, -1 = off. False if unknown."""
@@ -78,9 +79,12 @@ class StreamSet:
             self.interval_us[msg_id] = max(int(interval_us), 1000)
         self.next_sim_us.setdefault(msg_id, 0)
         self.next_wall_s.setdefault(msg_id, 0.0)
+        self._next_min_us = 0
         return True
 
     def due(self, sim_us: int, wall_s: float, cap_wall: bool) -> list[int]:
+        if sim_us < self._next_min_us:  # the common case in lockstep: nothing due yet
+            return []
         out = []
         for mid, interval in self.interval_us.items():
             if sim_us >= self.next_sim_us[mid] and (not cap_wall or
@@ -89,6 +93,8 @@ class StreamSet:
                 self.next_sim_us[mid] = nxt if nxt > sim_us else sim_us + interval
                 self.next_wall_s[mid] = wall_s + interval * 0.9e-6
                 out.append(mid)
+        self._next_min_us = min(self.next_sim_us[m] for m in self.interval_us) \
+            if self.interval_us else 1 << 62
         return out
 
 
