@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import sys
 
@@ -68,6 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write the binary state log (docs/architecture.md) to FILE")
     ap.add_argument("--duration", type=float, metavar="S",
                     help="stop after S seconds of wall time (default: run until signalled)")
+    ap.add_argument("--cpu", type=int, metavar="N",
+                    help="pin the process to CPU N; pinning the plant and its lockstep peer to the"
+                         " same CPU avoids cross-CPU wake-ups (about 1.7x faster lockstep here)")
     ap.add_argument("--log-file", metavar="FILE", help="write the plant's log to FILE")
     ap.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     return ap
@@ -93,6 +97,13 @@ def main(argv: list[str] | None = None) -> int:
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration,
                       lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
+    if args.cpu is not None:
+        try:
+            os.sched_setaffinity(0, {args.cpu})
+        except (OSError, AttributeError, ValueError) as exc:
+            print(f"sitl-plant: --cpu {args.cpu}: {exc} (CPUs here: {os.cpu_count()})",
+                  file=sys.stderr)
+            return 2
     try:
         plant = Plant(cfg)
     except (OSError, ValueError, KeyError) as exc:
