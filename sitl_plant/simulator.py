@@ -25,6 +25,7 @@ from sitl_plant.firmware.lockstep import Lockstep
 from sitl_plant.firmware.modes import Mode
 from sitl_plant.firmware.navigator import Navigator, yaw_of
 from sitl_plant.firmware.onboard import Onboard
+from sitl_plant.firmware.param_protocol import ParamProtocol
 from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
@@ -110,7 +111,7 @@ class Plant:
         self.router = Router(self.links, self.sysid)
         self.handlers = Handlers(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
-        self.param_list_queue: dict[str, list[str]] = {}
+        self.param_protocol = ParamProtocol(self.params, lambda: self.links)
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
         self._per_step = self.state_log is not None or not self.scenario.is_empty
         self.running = True
@@ -349,11 +350,7 @@ class Plant:
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
                 link.send(BUILDERS[mid](self, link.mav))
-            queue = self.param_list_queue.get(link.name)
-            if queue:
-                for name in queue[:10]:
-                    link.send(link.mav.param_value_encode(*self.params.wire(name)))
-                del queue[:10]
+        self.param_protocol.pump()
 
     def wait_for_lockstep_peer(self) -> None:
         """Hold sim time at 0 until a peer enables lockstep (so a lockstep run is deterministic
@@ -366,6 +363,7 @@ class Plant:
                 for link in self.links:
                     link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
                 next_hb = now + 1.0
+            self.param_protocol.pump()
             self.poll(min(0.1, next_hb - now))
         if self.running and not self.lockstep.active:
             self.notify(C.SEVERITY_WARNING, "No lockstep peer: running in real time")

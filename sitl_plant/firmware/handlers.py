@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.params import PARAM_ERROR_DOES_NOT_EXIST
+from sitl_plant.firmware.param_protocol import ParamRejected
 from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
     TorqueSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS
@@ -201,49 +201,23 @@ class Handlers:
             raise Rejected("SET_MODE without custom mode flag")
         self.p.request_mode(Mode.from_custom_mode(msg.custom_mode))
 
-    # ---- parameters -------------------------------------------------------------------------
-    def _param_value(self, link, name: str) -> None:
-        link.send(link.mav.param_value_encode(*self.p.params.wire(name)))
-
-    def _param_error(self, link, msg, name: bytes, index: int, code: int) -> None:
-        link.send(link.mav.param_error_encode(msg.get_srcSystem(), msg.get_srcComponent(),
-                                              name, index, code))
-
+    # ---- parameters (sitl_plant.firmware.param_protocol) -----------------------------------
     def param_request_list(self, msg, link) -> None:
-        self.p.param_list_queue[link.name] = list(self.p.params.names)
+        self.p.param_protocol.request_list(msg, link)
 
     def param_request_read(self, msg, link) -> None:
-        store = self.p.params
-        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
-        name = name.rstrip("\x00")
-        if msg.param_index >= 0:
-            if msg.param_index >= len(store):
-                self._param_error(link, msg, name.encode(), msg.param_index,
-                                  PARAM_ERROR_DOES_NOT_EXIST)
-                raise Rejected(f"no parameter index {msg.param_index}")
-            name = store.names[msg.param_index]
-        if name not in store.defs:
-            self._param_error(link, msg, name.encode(), -1, PARAM_ERROR_DOES_NOT_EXIST)
-            raise Rejected(f"unknown parameter {name!r}")
-        self._param_value(link, name)
+        self._param(self.p.param_protocol.request_read, msg, link)
 
     def param_set(self, msg, link) -> None:
-        from sitl_plant.firmware.params import decode_value
-        store = self.p.params
-        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
-        name = name.rstrip("\x00")
-        pdef = store.defs.get(name)
-        if pdef is None:
-            self._param_error(link, msg, name.encode(), -1, PARAM_ERROR_DOES_NOT_EXIST)
-            raise Rejected(f"unknown parameter {name!r}")
+        self._param(self.p.param_protocol.set, msg, link)
+
+    def _param(self, fn, msg, link) -> None:
         try:
-            store.set(name, decode_value(pdef, msg.param_value, msg.param_type))
-        except ValueError as exc:
-            self._param_error(link, msg, name.encode(), store.index_of[name], exc.args[1])
-            self.p.notify(C.SEVERITY_WARNING, f"Param {exc.args[0]}"[:50])
+            fn(msg, link)
+        except ParamRejected as exc:
+            if "outside" in exc.args[0]:
+                self.p.notify(C.SEVERITY_WARNING, f"Param {exc.args[0]}"[:50])
             raise Rejected(exc.args[0]) from None
-        for lnk in self.p.links:  # PX4 broadcasts every change
-            self._param_value(lnk, name)
 
     # ---- misc -------------------------------------------------------------------------------
     def mission_request_list(self, msg, link) -> None:

@@ -5,8 +5,10 @@ Rates are PX4's defaults for the onboard (API) and normal (GCS) link modes
 streams/*.hpp. See ../shared/reference/px4-wire-contract.md section 1.
 
 Streams are scheduled in simulated time. When the simulation runs faster than real time
-(speed factor or lockstep) each stream is also capped at its nominal rate in wall time, so a
-100x lockstep run does not flood a ground station; the lockstep ODOMETRY is sent separately.
+(speed factor or lockstep) each default stream is also capped at its nominal rate in wall time,
+so a 100x lockstep run does not flood a ground station; a rate asked for with
+SET_MESSAGE_INTERVAL is honoured in simulated time (a recorder gets every sample it asked for),
+and the lockstep ODOMETRY is sent separately.
 """
 from __future__ import annotations
 
@@ -63,6 +65,7 @@ class StreamSet:
         self.next_sim_us: dict[int, int] = {mid: 0 for mid in self.interval_us}
         self.next_wall_s: dict[int, float] = {mid: 0.0 for mid in self.interval_us}
         self._next_min_us = 0
+        self.requested: set[int] = set()  # rates asked for by SET_MESSAGE_INTERVAL: no wall cap
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: 0 = default, -1 = off. False if unknown."""
@@ -70,13 +73,16 @@ class StreamSet:
             if msg_id not in self.defaults:
                 return msg_id in BUILDERS
             self.interval_us[msg_id] = self.defaults[msg_id]
+            self.requested.discard(msg_id)
         elif interval_us < 0:
             self.interval_us.pop(msg_id, None)
+            self.requested.discard(msg_id)
             return True
         else:
             if msg_id not in BUILDERS:
                 return False
             self.interval_us[msg_id] = max(int(interval_us), 1000)
+            self.requested.add(msg_id)
         self.next_sim_us.setdefault(msg_id, 0)
         self.next_wall_s.setdefault(msg_id, 0.0)
         self._next_min_us = 0
@@ -87,8 +93,8 @@ class StreamSet:
             return []
         out = []
         for mid, interval in self.interval_us.items():
-            if sim_us >= self.next_sim_us[mid] and (not cap_wall or
-                                                    wall_s >= self.next_wall_s[mid]):
+            if sim_us >= self.next_sim_us[mid] and (not cap_wall or mid in self.requested
+                                                    or wall_s >= self.next_wall_s[mid]):
                 nxt = self.next_sim_us[mid] + interval  # keep the average rate exact
                 self.next_sim_us[mid] = nxt if nxt > sim_us else sim_us + interval
                 self.next_wall_s[mid] = wall_s + interval * 0.9e-6
