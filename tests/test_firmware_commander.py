@@ -275,13 +275,11 @@ def test_terminated_vehicle_disarms_after_hitting_the_ground():
     assert not c.armed
 
 
-# ---- deviations from PX4 found by these tests (the lead removes the xfail with the fix) ------
+# ---- PX4's auto-disarm rules (deviations found by these tests, now fixed) -------------------
 PX4_AUTO_DISARM = ("PX4 Commander::handleAutoDisarm: `_param_com_disarm_land.get() > 0 && "
                    "_have_taken_off_since_arming` in every nav_state but an unfinished mission")
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: COM_DISARM_LAND=0 disarms at touchdown; PX4 "
-                   "disables landing auto-disarm for values <= 0. " + PX4_AUTO_DISARM)
 def test_com_disarm_land_zero_disables_landing_auto_disarm():
     c = Rig(COM_DISARM_LAND=0.0).armed_in_air(Mode.AUTO_LAND)
     for t in range(5, 30):
@@ -289,9 +287,6 @@ def test_com_disarm_land_zero_disables_landing_auto_disarm():
     assert c.armed
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: auto-disarm after landing only in LAND/RTL/"
-                   "TERMINATION; a vehicle put down in OFFBOARD or Hold stays armed forever. "
-                   + PX4_AUTO_DISARM)
 @pytest.mark.parametrize("mode", [Mode.OFFBOARD, Mode.AUTO_LOITER], ids=lambda m: m.name)
 def test_auto_disarm_after_landing_in_any_mode(mode):
     c = Rig(COM_DISARM_LAND=2.0).armed_in_air(mode)
@@ -300,9 +295,6 @@ def test_auto_disarm_after_landing_in_any_mode(mode):
     assert not c.armed
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: COM_DISARM_PRFLT is skipped in OFFBOARD; PX4 "
-                   "disarms after COM_DISARM_PRFLT whenever no takeoff followed arming "
-                   "(Commander::handleAutoDisarm, `!_have_taken_off_since_arming`)")
 def test_preflight_disarm_also_in_offboard():
     r = Rig(COM_DISARM_PRFLT=10.0)
     fresh = OK._replace(offboard_fresh=True)

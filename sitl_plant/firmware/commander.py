@@ -189,13 +189,12 @@ class Commander:
             self.landed_since_us = None
             self.has_flown = True
         landed_for_s = (now_us - self.landed_since_us) * 1e-6 if self.landed_since_us else 0.0
-        if self.has_flown and view.landed and self.mode in (Mode.AUTO_LAND, Mode.AUTO_RTL,
-                                                             Mode.TERMINATION):
-            if p["COM_DISARM_LAND"] >= 0 and landed_for_s >= p["COM_DISARM_LAND"]:
+        # PX4 Commander::handleAutoDisarm: in every mode, a delay <= 0 disables each rule.
+        if self.has_flown and view.landed and p["COM_DISARM_LAND"] > 0:
+            if landed_for_s >= p["COM_DISARM_LAND"]:
                 self.disarm("auto disarm on land")
                 return
-        if not self.has_flown and p["COM_DISARM_PRFLT"] > 0 and self.mode not in (
-                Mode.AUTO_TAKEOFF, Mode.OFFBOARD):
+        if not self.has_flown and p["COM_DISARM_PRFLT"] > 0:
             if (now_us - self.armed_at_us) * 1e-6 >= p["COM_DISARM_PRFLT"]:
                 self.disarm("auto preflight disarming")
                 return
