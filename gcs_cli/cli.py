@@ -1,10 +1,145 @@
-"""Console entry point for `gcs_cli`; the process itself lands with its own issue."""
+"""`gcs`: the ground-station command line (vehicle actions, parameters, planning, missions, ILC
+campaigns). Every failure is one readable line naming the fix, and a non-zero exit."""
+from __future__ import annotations
+
+import argparse
 import sys
+import time
+
+from gcs_cli.connection import DEFAULT_URL, GcsError
+
+EXIT_FAILURE, EXIT_USAGE = 1, 2
 
 
-def main(argv=None) -> int:
-    print("gcs_cli: not yet implemented (see the project's open issues)", file=sys.stderr)
-    return 2
+def _connect(args):
+    from gcs_cli.connection import connect
+    return connect(args.connect, timeout_s=args.timeout)
+
+
+def cmd_status(args) -> int:
+    from gcs_cli.telemetry import read_status
+    vehicle = _connect(args)
+    print(f"vehicle sysid {vehicle.sysid} on {vehicle.url}")
+    print("\n".join(read_status(vehicle).lines()))
+    return 0
+
+
+def cmd_watch(args) -> int:
+    from gcs_cli.telemetry import read_status
+    vehicle = _connect(args)
+    end = time.monotonic() + args.duration if args.duration else float("inf")
+    tty = sys.stdout.isatty()
+    while time.monotonic() < end:
+        lines = read_status(vehicle, window_s=args.interval).lines()
+        if tty:
+            sys.stdout.write("\x1b[H\x1b[2J")
+        print(f"vehicle sysid {vehicle.sysid} on {vehicle.url}  ({time.strftime('%H:%M:%S')})")
+        print("\n".join(lines), flush=True)
+    return 0
+
+
+def cmd_action(args) -> int:
+    from gcs_cli import action
+    vehicle = _connect(args)
+    name = args.command
+    if name == "arm":
+        action.arm(vehicle, args.force)
+    elif name == "disarm":
+        action.disarm(vehicle, args.force)
+    elif name == "takeoff":
+        action.takeoff(vehicle, args.altitude)
+    elif name == "land":
+        action.land(vehicle)
+    elif name == "hold":
+        action.hold(vehicle)
+    elif name == "mode":
+        action.set_mode(vehicle, args.name)
+    print(f"{name}: accepted")
+    return 0
+
+
+def cmd_param(args) -> int:
+    from gcs_cli import param
+    vehicle = _connect(args)
+    compid = param.COMPONENTS[args.component]
+    if args.param_command == "get":
+        print(f"{args.name} = {param.get(vehicle, args.name, compid)}")
+    elif args.param_command == "set":
+        print(f"{args.name} = {param.set_(vehicle, args.name, args.value, compid)}")
+    else:
+        values = param.list_all(vehicle, compid)
+        width = max(len(n) for n in values)
+        for name, value in values.items():
+            if not args.filter or args.filter.upper() in name:
+                print(f"{name:<{width}}  {value}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="gcs", description=__doc__.split("\n")[0])
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
+                        help=f"MAVLink URL of the vehicle's GCS link (default {DEFAULT_URL}, "
+                             "where sitl-plant and PX4 SITL send, as QGroundControl listens)")
+    common.add_argument("--timeout", type=float, default=5.0, metavar="S",
+                        help="seconds to wait for the vehicle's heartbeat (default 5)")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("status", parents=[common], help="show mode, armed, position, attitude, "
+                       "battery once")
+    p.set_defaults(fn=cmd_status)
+    p = sub.add_parser("watch", parents=[common], help="show the status live until Ctrl-C")
+    p.add_argument("--interval", type=float, default=1.0, metavar="S",
+                   help="refresh period (default 1 s)")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.set_defaults(fn=cmd_watch)
+
+    for name, text in (("arm", "arm the vehicle"), ("disarm", "disarm the vehicle")):
+        p = sub.add_parser(name, parents=[common], help=text)
+        p.add_argument("--force", action="store_true",
+                       help="skip the checks (PX4 force, 21196); a forced disarm in air kills")
+        p.set_defaults(fn=cmd_action)
+    p = sub.add_parser("takeoff", parents=[common], help="take off and hold")
+    p.add_argument("--altitude", type=float, metavar="M",
+                   help="altitude above home (default: the vehicle's MIS_TAKEOFF_ALT)")
+    p.set_defaults(fn=cmd_action)
+    for name, text in (("land", "land here (auto-disarm after touchdown)"),
+                       ("hold", "switch to Hold (loiter)")):
+        p = sub.add_parser(name, parents=[common], help=text)
+        p.set_defaults(fn=cmd_action)
+    p = sub.add_parser("mode", parents=[common], help="switch flight mode")
+    p.add_argument("name", help="hold, offboard, land, rtl, takeoff, position, altitude, "
+                                "manual, acro, stabilized, ...")
+    p.set_defaults(fn=cmd_action)
+
+    p = sub.add_parser("param", help="get, set or list parameters of the plant or the offboard")
+    psub = p.add_subparsers(dest="param_command", required=True, metavar="ACTION")
+    for pname, text in (("get", "print one parameter"), ("set", "set one parameter"),
+                        ("list", "print all parameters")):
+        q = psub.add_parser(pname, parents=[common], help=text)
+        q.add_argument("--component", choices=("plant", "offboard"), default="plant",
+                       help="plant (compid 1, default) or offboard (compid 191, via the plant)")
+        if pname in ("get", "set"):
+            q.add_argument("name", help="parameter name, e.g. MIS_TAKEOFF_ALT")
+        if pname == "set":
+            q.add_argument("value", help="new value (integer for INT32 parameters)")
+        if pname == "list":
+            q.add_argument("--filter", metavar="TEXT", help="only names containing TEXT")
+        q.set_defaults(fn=cmd_param)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return args.fn(args)
+    except GcsError as exc:
+        print(f"gcs {args.command}: {exc}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        print(f"gcs {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

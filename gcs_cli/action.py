@@ -1,0 +1,66 @@
+"""Vehicle actions: arm, disarm, takeoff, land, hold, mode (COMMAND_LONG with truthful acks)."""
+from __future__ import annotations
+
+import math
+
+from gcs_cli.connection import MAV_RESULT, GcsError, Vehicle
+from sitl_plant.firmware.modes import Mode
+
+MODE_NAMES = {m.name.lower().replace("auto_", ""): m for m in Mode}
+MODE_NAMES.update({"hold": Mode.AUTO_LOITER, "position": Mode.POSCTL, "altitude": Mode.ALTCTL,
+                   "return": Mode.AUTO_RTL, "rtl": Mode.AUTO_RTL, "land": Mode.AUTO_LAND,
+                   "takeoff": Mode.AUTO_TAKEOFF, "mission": Mode.AUTO_MISSION,
+                   "stabilized": Mode.STABILIZED})
+
+
+class ActionError(GcsError):
+    """An action the vehicle refused; the message carries its STATUSTEXT reason if any."""
+
+
+def _check(vehicle: Vehicle, what: str, result: int) -> None:
+    if result != 0:
+        reason = vehicle.last_statustext or getattr(vehicle.recv("STATUSTEXT", 0.3), "text", "")
+        extra = f": {reason}" if reason else ""
+        raise ActionError(f"{what} refused by the vehicle ({MAV_RESULT.get(result, result)})"
+                          f"{extra}")
+
+
+def arm(vehicle: Vehicle, force: bool = False) -> None:
+    _check(vehicle, "arm", vehicle.command(400, 1, 21196 if force else 0))
+
+
+def disarm(vehicle: Vehicle, force: bool = False) -> None:
+    _check(vehicle, "disarm", vehicle.command(400, 0, 21196 if force else 0))
+
+
+def takeoff(vehicle: Vehicle, altitude_m: float | None = None) -> None:
+    """Takeoff to altitude_m above home (default: the vehicle's MIS_TAKEOFF_ALT)."""
+    amsl = math.nan
+    if altitude_m is not None:
+        home = vehicle.recv("HOME_POSITION", 1.0) or _request_home(vehicle)
+        amsl = home.altitude * 1e-3 + altitude_m
+    _check(vehicle, "takeoff", vehicle.command(22, *([math.nan] * 6), amsl))
+
+
+def _request_home(vehicle: Vehicle):
+    vehicle.command(512, 242)
+    home = vehicle.recv("HOME_POSITION", 2.0)
+    if home is None:
+        raise ActionError("the vehicle sent no HOME_POSITION: takeoff altitude unknown")
+    return home
+
+
+def land(vehicle: Vehicle) -> None:
+    _check(vehicle, "land", vehicle.command(21))
+
+
+def set_mode(vehicle: Vehicle, name: str) -> Mode:
+    mode = MODE_NAMES.get(name.lower())
+    if mode is None:
+        raise ActionError(f"unknown mode {name!r}; known: {', '.join(sorted(MODE_NAMES))}")
+    _check(vehicle, f"mode {mode.label}", vehicle.command(176, 1, mode.main, mode.sub))
+    return mode
+
+
+def hold(vehicle: Vehicle) -> None:
+    set_mode(vehicle, "hold")

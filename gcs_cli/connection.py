@@ -1,0 +1,105 @@
+"""The one connection seam of the ground station: a pymavlink connection from a URL.
+
+`mavutil.mavlink_connection(url)` picks the transport from the URL (udpin:, udpout:, tcp:, a
+.tlog file), so recorded flights replay through the same code (STYLE.md 7). The GCS identifies as
+sysid 255 / compid 190 (MAV_COMP_ID_MISSIONPLANNER), as QGroundControl and MAVSDK do.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+
+os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2
+
+from pymavlink import mavutil  # noqa: E402
+
+DEFAULT_URL = "udpin:0.0.0.0:14550"   # where PX4 SITL's GCS link sends, as QGC listens
+GCS_SYSID, GCS_COMPID = 255, 190
+PLANT_COMPID, OFFBOARD_COMPID = 1, 191
+
+MAV_RESULT = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED",
+              4: "FAILED", 5: "IN_PROGRESS", 6: "CANCELLED"}
+
+
+class GcsError(Exception):
+    """A ground-station failure with a message for a person: what happened and the fix."""
+
+
+@dataclass
+class Vehicle:
+    """A connected vehicle: the link and the ids to address."""
+
+    conn: object
+    url: str
+    sysid: int
+    last_statustext: str = ""
+
+    def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID) -> None:
+        p = list(params) + [0.0] * (7 - len(params))
+        self.conn.mav.command_long_send(self.sysid, compid, command, 0, *p)
+
+    def command(self, command: int, *params: float, compid: int = PLANT_COMPID,
+                timeout_s: float = 3.0, retries: int = 3, on_progress=None) -> int:
+        """Send COMMAND_LONG and wait for its final ack (IN_PROGRESS extends the wait, as
+        MAVSDK does). Returns MAV_RESULT; raises GcsError when nothing answers."""
+        self.last_statustext = ""
+        for attempt in range(retries):
+            self.send_command(command, *params, compid=compid)
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                ack = self.conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True,
+                                           timeout=0.1)
+                if ack is not None and ack.get_type() == "STATUSTEXT":
+                    self.last_statustext = ack.text  # the reason PX4 gives before a refusal
+                    continue
+                if ack is None or ack.command != command or ack.get_srcComponent() != compid:
+                    continue
+                if ack.result == 5:  # IN_PROGRESS
+                    if on_progress is not None:
+                        on_progress(ack.progress)
+                    deadline = time.monotonic() + max(timeout_s, 3.0)
+                    continue
+                return ack.result
+        raise GcsError(f"no COMMAND_ACK for command {command} from component {compid} after "
+                       f"{retries} tries: is the {'offboard process' if compid == 191 else 'vehicle'}"
+                       " running and connected?")
+
+    def recv(self, types, timeout_s: float = 1.0, predicate=None):
+        """Next message of the given type(s) (and predicate) within timeout_s, or None."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                return None
+            msg = self.conn.recv_match(type=types, blocking=True, timeout=min(remaining, 0.2))
+            if msg is not None and (predicate is None or predicate(msg)):
+                return msg
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def connect(url: str = DEFAULT_URL, timeout_s: float = 5.0) -> Vehicle:
+    """Open url and wait for an autopilot HEARTBEAT (compid 1). Raises GcsError with the fix."""
+    try:
+        conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID,
+                                          source_component=GCS_COMPID, autoreconnect=False)
+    except Exception as exc:  # pymavlink raises many types for a bad URL or busy port
+        raise GcsError(f"cannot open {url!r}: {exc}. Use a URL such as udpin:0.0.0.0:14550, "
+                       "udpout:127.0.0.1:18570 or tcp:127.0.0.1:5760") from None
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+        if hb is not None and hb.get_srcComponent() == PLANT_COMPID and hb.autopilot != 8:
+            # Let the vehicle learn where we are (PX4 adopts the first peer it hears).
+            conn.mav.heartbeat_send(6, 8, 0, 0, 4)
+            return Vehicle(conn, url, hb.get_srcSystem())
+    conn.close()
+    raise GcsError(f"no vehicle heartbeat on {url} within {timeout_s:g} s. Start one with "
+                   "`sitl-plant` (it sends to 127.0.0.1:14550), or pass --connect URL")
+
+
+def finite_or_none(v: float):
+    return v if isinstance(v, (int, float)) and math.isfinite(v) else None
