@@ -65,6 +65,17 @@ def _needs(acc: tuple[float, float, float]) -> tuple[float, float]:
     return math.hypot(horiz, up), math.atan2(horiz, up)
 
 
+def _first(peak: tuple[float, float]) -> float:
+    return peak[0]
+
+
+def _first_over(needs: list[tuple[float, float, float]], column: int, limit: float,
+                t_peak_s: float) -> str:
+    """' (first over the limit at t=...)' when that is earlier than the peak, else ''."""
+    t_first = next(row[0] for row in needs if row[column] > limit)
+    return f" (first at t={t_first:.2f} s)" if t_first < t_peak_s - 1e-9 else ""
+
+
 def _resolve_airframe(airframe: Any) -> Any:
     if isinstance(airframe, str):   # a shipped airframe name or a path: the one lazy import
         from sitl_plant.physics.airframe import load_airframe
@@ -83,20 +94,23 @@ def summarize(traj: Trajectory, airframe: Any = None, dt_s: float = 0.01,
     airframe: None, an airframe name/path (loaded with sitl_plant's load_airframe), or any
     object with mass_kg and max_total_thrust_n.  Infeasible when the thrust needed exceeds
     thrust_margin * max_total_thrust_n or the tilt needed exceeds tilt_limit_deg; the verdict
-    names the quantity, its peak and the time of the peak.
+    names the quantity, its peak, the time of the peak and, if earlier, when it first exceeds
+    the limit.
     """
     if not 0.0 < thrust_margin <= 1.0 or not 0.0 < tilt_limit_deg < 90.0:
         raise TrajectoryError(f"thrust_margin={thrust_margin!r} must be in (0, 1] and "
                               f"tilt_limit_deg={tilt_limit_deg!r} in (0, 90)")
     pts = samples(traj, dt_s)
     speed = acc = tilt = spec = (-1.0, 0.0)
+    needs = []
     for s in pts:
         v, a = _norm(s.vel_ned_m_s), _norm(s.acc_ned_m_s2)
         f, th = _needs(s.acc_ned_m_s2)
-        speed = max(speed, (v, s.t_s), key=lambda p: p[0])
-        acc = max(acc, (a, s.t_s), key=lambda p: p[0])
-        tilt = max(tilt, (th, s.t_s), key=lambda p: p[0])
-        spec = max(spec, (f, s.t_s), key=lambda p: p[0])
+        needs.append((s.t_s, f, th))
+        speed = max(speed, (v, s.t_s), key=_first)
+        acc = max(acc, (a, s.t_s), key=_first)
+        tilt = max(tilt, (th, s.t_s), key=_first)
+        spec = max(spec, (f, s.t_s), key=_first)
     thrust_n = available = feasible = None
     tilt_deg = math.degrees(tilt[0])
     tilt_txt = f"tilt {tilt_deg:.1f} deg at t={tilt[1]:.2f} s"
@@ -110,10 +124,12 @@ def summarize(traj: Trajectory, airframe: Any = None, dt_s: float = 0.01,
         thrust_txt = f"thrust {thrust_n:.1f} N at t={spec[1]:.2f} s"
         problems = []
         if thrust_n > thrust_margin * available:
+            since = _first_over(needs, 1, thrust_margin * available / af.mass_kg, spec[1])
             problems.append(f"{thrust_txt} exceeds {thrust_margin * 100:.0f} % of the "
-                            f"{available:.1f} N available")
+                            f"{available:.1f} N available{since}")
         if tilt_deg > tilt_limit_deg:
-            problems.append(f"{tilt_txt} exceeds the {tilt_limit_deg:g} deg tilt limit")
+            since = _first_over(needs, 2, math.radians(tilt_limit_deg), tilt[1])
+            problems.append(f"{tilt_txt} exceeds the {tilt_limit_deg:g} deg tilt limit{since}")
         feasible = not problems
         verdict = (f"infeasible on {name}: " + "; ".join(problems) if problems else
                    f"feasible on {name}: peak {thrust_txt} ({100 * thrust_n / available:.0f} % "
