@@ -1,0 +1,117 @@
+"""sm_ailc and sm_ailc_torque: sliding-mode feedback + adaptive ILC feed-forward (seed 000).
+
+Source: 000_5314f29cf5a23bf2.txt, sec. 3.1 (the SMC of offboard/controllers/smc.py), sec. 3.2
+(adaptive gains Gamma_P = K_P (.) tanh(mu De_k), Gamma_D = K_D (.) tanh(mu De_dot_k),
+De_k = e_{k-1} - e_k) and sec. 3.3 (boxed laws):
+
+    u_k(t) = u^s_k(t) + u^ILC_k(t)
+    u^ILC_{k+1}(t) = u^ILC_k(t) + K_P (.) tanh(mu De_k(t)) e_k(t) + K_D (.) tanh(mu De_dot_k(t)) e_dot_k(t)
+
+with 000 sec. 5's K_P = 0.1 I, K_D = 10 I, mu = 1 (K_P multiplies the error e, K_D its rate).
+
+Reconstruction notes (see also offboard/controllers/learning.py):
+- Units: u^ILC is added per channel in *acceleration* units (m/s^2 to the translational
+  command, rad/s^2 to the attitude command, i.e. divided by m or I_ii), so K_P, K_D are in
+  1/s^2 and 1/s whatever the airframe; 000 leaves the units of its gains open.
+- tanh as a gain magnitude (|tanh|), e_{-1} = 0 (learning starts in iteration 0); the literal
+  signed form is available (``signed_schedule=True``).
+- Channels: attitude mode learns x, y, z (the translational command); torque mode learns x, y,
+  z, phi, theta, psi. 000's output vector is (z, phi, theta, psi); x, y are added because 000
+  says the x and y errors fall "as the ILC learns the appropriate attitude commands", which in
+  our cascade happens through the translational command.
+- Optional ``lead_samples`` / ``q_window`` (not in 000, default off): see learning.py.
+
+The learner's memory persists across reset(); begin_iteration(k) / end_iteration() bracket a
+trial (offboard.sim.run_campaign, or the offboard node between plant resets).
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from .base import Gains, ModelParams
+from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
+from .smc import ATT_CHANNELS, POS_CHANNELS, Smc, SmcGains, SmcTorque
+
+
+@dataclasses.dataclass(frozen=True)
+class AilcGains(Gains):
+    k_p_1_s2: float = 0.1       # 000 sec. 5: K_P = 0.1 I
+    k_d_1_s: float = 10.0       # 000 sec. 5: K_D = 10 I
+    mu: float = 1.0             # 000 sec. 5
+    signed_schedule: bool = False
+    lead_samples: int = 0
+    q_window: int = 1
+    sample_dt_s: float = 0.01   # the learner's grid: the offboard control period
+
+
+# Chosen on seed000 (docs/controllers/sm_ailc.md): mu large makes |tanh| ~ 1 (000's mu = 1 with
+# errors of centimetres gives tanh ~ 0.01 and learning stalls), lead ~ the loop's delay.
+SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "mu": 50.0, "lead_samples": 30, "q_window": 31}
+
+
+def _split(gains: dict[str, Any]) -> tuple[SmcGains, AilcGains]:
+    ailc_names = {f.name for f in dataclasses.fields(AilcGains)}
+    smc_part = {k: v for k, v in gains.items() if k not in ailc_names}
+    return (SmcGains.build(**smc_part),
+            AilcGains.build(**{k: v for k, v in gains.items() if k in ailc_names}))
+
+
+class _Learning:
+    """Mixin: the learner behind Smc's feedforward / observe hooks."""
+
+    learner: IterativeLearner
+
+    def _make_learner(self, channels: tuple[str, ...], a: AilcGains) -> None:
+        n = len(channels)
+        self.ailc = a
+        self.learner = IterativeLearner(channels, a.sample_dt_s, AdaptivePdUpdate(
+            (a.k_p_1_s2,) * n, (a.k_d_1_s,) * n, a.mu, a.signed_schedule, a.lead_samples,
+            a.q_window))
+
+    def begin_iteration(self, k: int) -> None:
+        self.learner.begin_iteration(k)
+
+    def end_iteration(self) -> LearnerReport:
+        return self.learner.end_iteration()
+
+
+class SmAilc(_Learning, Smc):
+    name = "sm_ailc"
+    mode = "attitude"
+
+    def __init__(self, model: ModelParams, gains: SmcGains, ailc: AilcGains) -> None:
+        self._make_learner(POS_CHANNELS, ailc)
+        Smc.__init__(self, model, gains)
+
+    def feedforward(self, t_s: float) -> tuple[float, ...]:
+        return self.learner.feedforward(t_s) + (0.0, 0.0, 0.0)
+
+    def observe(self, t_s: float, e: tuple[float, ...], e_dot: tuple[float, ...]) -> None:
+        self.learner.record(t_s, e[:3], e_dot[:3])
+
+
+class SmAilcTorque(_Learning, SmcTorque):
+    name = "sm_ailc_torque"
+    mode = "torque"
+
+    def __init__(self, model: ModelParams, gains: SmcGains, ailc: AilcGains) -> None:
+        self._make_learner(POS_CHANNELS + ATT_CHANNELS, ailc)
+        SmcTorque.__init__(self, model, gains)
+
+    def feedforward(self, t_s: float) -> tuple[float, ...]:
+        return self.learner.feedforward(t_s)
+
+    def observe(self, t_s: float, e: tuple[float, ...], e_dot: tuple[float, ...]) -> None:
+        self.learner.record(t_s, e, e_dot)
+
+
+def sm_ailc(model_airframe: Any, **gains: Any) -> SmAilc:
+    return SmAilc(ModelParams.of(model_airframe), *_split(gains))
+
+
+def sm_ailc_torque(model_airframe: Any, **gains: Any) -> SmAilcTorque:
+    return SmAilcTorque(ModelParams.of(model_airframe), *_split(gains))
+
+
+LAWS = {"sm_ailc": sm_ailc, "sm_ailc_torque": sm_ailc_torque}

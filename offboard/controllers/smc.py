@@ -1,0 +1,181 @@
+"""smc and smc_torque: sliding-mode control with a power-rate reaching law (seed 000 sec. 3.1).
+
+Source: 000_5314f29cf5a23bf2.txt, sec. 3.1 (sliding surface, reaching law, sat, u_z), sec. 2
+(translational and rotational dynamics), sec. 5 (phi_d, theta_d from the desired accelerations).
+Per channel, with e = y_d - y:
+
+    s = e_dot + lambda e                                   (sec. 3.1, sliding surface)
+    s_dot = -eta |s|^alpha sat(s / Phi)                    (sec. 3.1, power-rate reaching law)
+    y_dd_cmd = y_dd_d + lambda e_dot + eta |s|^alpha sat(s / Phi)   (solving s_dot for y_dd)
+    u_z = m (g + z_dd_cmd) / (cos phi cos theta)           (sec. 3.1, z up; d_z unknown -> 0)
+    u_phi = I_x phi_dd_cmd - (I_y - I_z) theta_dot psi_dot (sec. 2, rotational dynamics; same
+    u_theta, u_psi likewise                                  form in FRD, frames.py)
+
+Reconstruction notes:
+- Sign: 000 prints u_z = m/(c c)[z_dd_d + lambda e_dot + g + d_z/m - eta |s|^alpha sat(s/Phi)].
+  With e = y_d - y, s_dot = y_dd_d - y_dd + lambda e_dot, so the reaching law needs
+  +eta |s|^alpha sat(s/Phi) in y_dd_cmd; the printed minus sign would make V_dot > 0. We use +.
+- The disturbance terms d/m, d/I are unknown ("unknown but bounded") and set to 0: the reaching
+  term (and in sm_ailc the learned feed-forward) has to absorb them.
+- z up -> NED (frames.py): z_dd_up = -a_down, so u_z = m (g - a_cmd_down) / (cos phi cos theta).
+- x and y (sec. 5): the translational channels give a desired acceleration; phi_d, theta_d are
+  the exact ZYX angles of the thrust direction m (a_cmd - g e3) at heading psi_d (000's formula
+  phi_d = (x_dd sin psi - y_dd cos psi) / g, theta_d = (x_dd cos psi + y_dd sin psi) / g is its
+  first-order approximation, z up). phi_d_dot, phi_d_dd, theta_d_dot, theta_d_dd use that
+  approximation applied to the reference jerk and snap (feedback parts not differentiated).
+- Euler-angle errors and rates (ZYX); yaw error wrapped to [-pi, pi).
+
+Modes: ``smc`` (attitude mode): a_cmd -> thrust u_z + q_sp (the plant's cascade tracks the
+attitude). ``smc_torque`` (torque mode): the whole cascade as 000 writes it -> (u_z, u_phi,
+u_theta, u_psi). Gains: 000 sec. 5 lists lambda 2, eta 5, alpha 0.5, Phi 0.1 for all channels
+(``PAPER_GAINS``). Inside the boundary layer the reaching term acts as a gain
+eta |s|^alpha / Phi on s, ~16 1/s at |s| = Phi = 0.1: too fast for seed000's attitude loop
+(a 1 m step then oscillates and the saturated mixer sheds thrust, 1.3 m altitude loss). The
+defaults keep lambda 2 and alpha 0.5 and use eta 3, Phi 1 m/s (position) and lambda 5, eta 15,
+Phi 1 rad/s (attitude; 000 gives no separate attitude values).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample,
+                   TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
+                   dt_or, sat)
+from .frames import euler_rates, q_from_euler, q_to_euler, thrust_vector_attitude
+
+POS_CHANNELS = ("x", "y", "z")
+ATT_CHANNELS = ("phi", "theta", "psi")
+
+
+@dataclasses.dataclass(frozen=True)
+class SmcGains(Gains):
+    lambda_pos_1_s: float = 2.0        # 000 sec. 5
+    eta_pos: float = 3.0               # m/s^2 per (m/s)^alpha; chosen (000: 5)
+    phi_pos_m_s: float = 1.0           # boundary layer of s (m/s); chosen (000: 0.1)
+    lambda_att_1_s: float = 5.0        # chosen (see module docstring)
+    eta_att: float = 15.0              # rad/s^2 per (rad/s)^alpha; chosen
+    phi_att_rad_s: float = 1.0         # rad/s; chosen (000: 0.1)
+    alpha: float = 0.5                 # 000 sec. 5, 0 < alpha < 1
+    tilt_max_rad: float = math.radians(45.0)
+
+
+PAPER_GAINS = {"lambda_pos_1_s": 2.0, "eta_pos": 5.0, "phi_pos_m_s": 0.1, "lambda_att_1_s": 2.0,
+               "eta_att": 5.0, "phi_att_rad_s": 0.1, "alpha": 0.5}   # 000 sec. 5
+
+
+def reaching(s: float, eta: float, alpha: float, phi: float) -> float:
+    """eta |s|^alpha sat(s / Phi): the power-rate reaching term (000 sec. 3.1)."""
+    return eta * abs(s) ** alpha * sat(s / phi)
+
+
+def wrap_pi(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Smc:
+    """000 sec. 3.1 sliding-mode law; ``feedforward``/``observe`` are the learning hooks."""
+
+    name = "smc"
+    mode = "attitude"
+
+    def __init__(self, model: ModelParams, gains: SmcGains) -> None:
+        self.model, self.gains = model, gains
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_surface = (0.0,) * 6
+
+    # hooks (sm_ailc adds the learned u_ILC here, per channel, in acceleration units)
+    def feedforward(self, t_s: float) -> tuple[float, ...]:
+        return (0.0,) * 6
+
+    def observe(self, t_s: float, e: tuple[float, ...], e_dot: tuple[float, ...]) -> None:
+        pass
+
+    def _accel(self, est: VehicleEstimate, ref: ReferenceSample, ff: tuple[float, ...]):
+        g = self.gains
+        e = tuple(ref.pos_ned_m[i] - est.pos_ned_m[i] for i in range(3))
+        ed = tuple(ref.vel_ned_m_s[i] - est.vel_ned_m_s[i] for i in range(3))
+        s = tuple(ed[i] + g.lambda_pos_1_s * e[i] for i in range(3))
+        a = tuple(ref.acc_ned_m_s2[i] + g.lambda_pos_1_s * ed[i]
+                  + reaching(s[i], g.eta_pos, g.alpha, g.phi_pos_m_s) + ff[i] for i in range(3))
+        return e, ed, s, a
+
+    def _thrust(self, a_down: float, phi: float, theta: float) -> float:
+        """u_z = m (g - a_down) / (cos phi cos theta), cos kept above cos(tilt_max)."""
+        c = max(math.cos(phi) * math.cos(theta), math.cos(self.gains.tilt_max_rad))
+        return clamp(self.model.mass_kg * (G_M_S2 - a_down) / c, 0.0,
+                     self.model.max_total_thrust_n)
+
+    def update(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float) -> AttitudeCommand:
+        est, ref = clean_estimate(est), clean_reference(ref)
+        ff = self.feedforward(est.t_s)
+        e, ed, s, a = self._accel(est, ref, ff)
+        self.last_surface = s + (0.0, 0.0, 0.0)
+        self.observe(est.t_s, e + (0.0, 0.0, 0.0), ed + (0.0, 0.0, 0.0))
+        phi, theta, _ = q_to_euler(est.q_wxyz)
+        m = self.model.mass_kg
+        q_sp = thrust_vector_attitude((m * a[0], m * a[1], m * (a[2] - G_M_S2)), ref.yaw_rad,
+                                      self.gains.tilt_max_rad)
+        return AttitudeCommand(self._thrust(a[2], phi, theta), q_sp, ref.yaw_rate_rad_s)
+
+
+def desired_tilt(a_ned: tuple[float, ...], yaw: float, tilt_max: float) -> tuple[float, float]:
+    """Exact ZYX (phi_d, theta_d) of the thrust direction for acceleration a_ned at heading yaw."""
+    q = thrust_vector_attitude((a_ned[0], a_ned[1], a_ned[2] - G_M_S2), yaw, tilt_max)
+    phi, theta, _ = q_to_euler(q)
+    return phi, theta
+
+
+class SmcTorque(Smc):
+    """000's full cascade: translational SMC -> (phi_d, theta_d), attitude SMC -> torques."""
+
+    name = "smc_torque"
+    mode = "torque"
+
+    def update(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float) -> TorqueCommand:
+        est, ref = clean_estimate(est), clean_reference(ref)
+        g, m, J = self.gains, self.model, self.model.inertia_kg_m2
+        ff = self.feedforward(est.t_s)
+        e, ed, s, a = self._accel(est, ref, ff)
+        phi_d, theta_d = desired_tilt(a, ref.yaw_rad, g.tilt_max_rad)
+        # First-order (000 sec. 5) derivatives of the desired tilt from the reference's jerk and
+        # snap, in the heading frame: phi_d ~ a_right / g, theta_d ~ -a_forward / g (NED).
+        cy, sy = math.cos(ref.yaw_rad), math.sin(ref.yaw_rad)
+        jr = -sy * ref.jerk_ned_m_s3[0] + cy * ref.jerk_ned_m_s3[1]
+        jf = cy * ref.jerk_ned_m_s3[0] + sy * ref.jerk_ned_m_s3[1]
+        sr = -sy * ref.snap_ned_m_s4[0] + cy * ref.snap_ned_m_s4[1]
+        sf = cy * ref.snap_ned_m_s4[0] + sy * ref.snap_ned_m_s4[1]
+        ang_d = (phi_d, theta_d, ref.yaw_rad)
+        rate_d = (jr / G_M_S2, -jf / G_M_S2, ref.yaw_rate_rad_s)
+        acc_d = (sr / G_M_S2, -sf / G_M_S2, ref.yaw_acc_rad_s2)
+        ang = q_to_euler(est.q_wxyz)
+        rates = euler_rates(ang[0], ang[1], est.omega_frd_rad_s)
+        ea = (ang_d[0] - ang[0], ang_d[1] - ang[1], wrap_pi(ang_d[2] - ang[2]))
+        eda = tuple(rate_d[i] - rates[i] for i in range(3))
+        sa = tuple(eda[i] + g.lambda_att_1_s * ea[i] for i in range(3))
+        self.last_surface = s + sa
+        self.observe(est.t_s, e + ea, ed + eda)
+        dd = tuple(acc_d[i] + g.lambda_att_1_s * eda[i]
+                   + reaching(sa[i], g.eta_att, g.alpha, g.phi_att_rad_s) + ff[3 + i]
+                   for i in range(3))
+        p, q, r = rates
+        tau = (J[0] * dd[0] - (J[1] - J[2]) * q * r,
+               J[1] * dd[1] - (J[2] - J[0]) * p * r,
+               J[2] * dd[2] - (J[0] - J[1]) * p * q)
+        return TorqueCommand(self._thrust(a[2], ang[0], ang[1]), tau)
+
+
+def smc(model_airframe: Any, **gains: Any) -> Smc:
+    return Smc(ModelParams.of(model_airframe), SmcGains.build(**gains))
+
+
+def smc_torque(model_airframe: Any, **gains: Any) -> SmcTorque:
+    return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**gains))
+
+
+LAWS = {"smc": smc, "smc_torque": smc_torque}
+__all__ = ["Smc", "SmcTorque", "SmcGains", "reaching", "desired_tilt", "wrap_pi",
+           "POS_CHANNELS", "ATT_CHANNELS", "q_from_euler"]
