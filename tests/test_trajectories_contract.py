@@ -53,7 +53,8 @@ def test_kinds_are_discovered_from_the_package():
     for info in pkgutil.iter_modules(trajectories.__path__):
         module = importlib.import_module(f"offboard.trajectories.{info.name}")
         for obj in vars(module).values():
-            if isinstance(obj, type) and issubclass(obj, TrajectoryBase) and obj is not TrajectoryBase:
+            if (isinstance(obj, type) and issubclass(obj, TrajectoryBase)
+                    and obj is not TrajectoryBase):
                 found[obj.name] = obj
     assert found == KINDS
 
