@@ -115,6 +115,7 @@ class Plant:
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
         self._per_step = self.state_log is not None or not self.scenario.is_empty
         self.running = True
+        self._hb_state = None
         self.rx_rejected = 0
         self.load_permille = 0.0
         self.failed_sensor_bits = 0
@@ -347,6 +348,12 @@ class Plant:
     def send_telemetry(self) -> None:
         wall = time.monotonic()
         cap = self.lockstep.active or self.cfg.speed_factor > 1.05
+        c = self.commander
+        hb_state = (c.mode, c.armed, c.failsafe, c.terminated)
+        if hb_state != self._hb_state:  # a change is announced at once, at its sim time
+            self._hb_state = hb_state
+            for link in self.links:
+                link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
                 link.send(BUILDERS[mid](self, link.mav))

@@ -1,0 +1,409 @@
+"""The offboard node (compid 191): ODOMETRY in, the chosen law, SET_ATTITUDE_TARGET or
+SET_ACTUATOR_CONTROL_TARGET out, every tick; trials commanded over MAVLink (docs/protocol.md).
+
+The laws (offboard/controllers) and the trial state machine (offboard/trial.py) are pure; this
+module does the I/O and the policy around them, as PX4's modules do for their libraries:
+parameters -> law and trajectory, clamping and counting of outputs, the learner's memory file,
+lockstep with the plant, and stopping when the plant's telemetry is lost.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import select
+import time
+from dataclasses import dataclass, field
+
+from offboard import params as P
+from offboard.controllers import AttitudeCommand, VehicleEstimate, make_controller
+from offboard.trajectories import make_trajectory
+from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner
+from sitl_plant.firmware.links import Endpoint, Link
+from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
+from sitl_plant.firmware.params import ParamStore
+from sitl_plant.physics.airframe import load_airframe
+from sitl_plant.physics.quaternion import rotate_frd_to_ned
+
+log = logging.getLogger("offboard")
+
+COMPID = 191                   # MAV_COMP_ID_ONBOARD_COMPUTER
+CMD_TRIAL = 31012              # MAV_CMD_USER_3 on compid 191: the trial protocol
+ACT_LOAD, ACT_START, ACT_ABORT, ACT_RESET_LEARNER, ACT_STATUS = 1, 2, 3, 4, 5
+CMD_RESET, CMD_LOCKSTEP = 31010, 31011   # the plant's (docs/architecture.md)
+ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
+OFFBOARD_MAIN_MODE = 6
+ODOMETRY_ID = 331
+ATT_MASK = 1 | 2          # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
+
+
+@dataclass
+class NodeConfig:
+    instance: int = 0
+    bind: Endpoint | None = None          # default 0.0.0.0:14540+N (where the plant sends)
+    plant: Endpoint | None = None         # default 127.0.0.1:14580+N
+    airframe: str = "x500"                # the node's own model of the vehicle
+    lockstep: bool = False
+    memory: str | None = None             # learner memory file (JSON), loaded and saved
+    telemetry_timeout_s: float = 0.5
+    overrides: dict[str, float] = field(default_factory=dict)  # parameter values at start
+    duration_s: float | None = None
+
+
+class OffboardNode:
+    def __init__(self, cfg: NodeConfig):
+        self.cfg = cfg
+        n = cfg.instance
+        self.sysid = n + 1
+        self.model = load_airframe(cfg.airframe)
+        self.params = ParamStore(P.OFFBOARD_PARAMS, cfg.overrides)
+        bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
+        plant = cfg.plant or Endpoint("127.0.0.1", 14580 + n)
+        self.link = Link("api", bind, plant, self.sysid, COMPID)
+        self.protocol = ParamProtocol(self.params, lambda: [self.link])
+        self.running = True
+        self.est: VehicleEstimate | None = None
+        self.last_stamp_us = -1
+        self.last_odom_wall = None
+        self.telemetry_lost = False
+        self.plant_mode = 0
+        self.plant_armed = False
+        self.clamped = 0
+        self.lockstep_on = False
+        self.start_request = None          # (sender sysid, compid) of the running START
+        self._next_hb = self._next_progress = 0.0
+        self._lockstep_sent = self._mode_asked = 0.0
+        self._run_started = None
+        self._built_version = -1
+        self.controller = self.trajectory = self.runner = None
+        self.build()
+        if cfg.memory:
+            self._load_memory()
+
+    # ---- law, trajectory, learner ------------------------------------------------------------
+    @property
+    def rate_hz(self) -> float:
+        return self.params["OFB_RATE_HZ"]
+
+    @property
+    def law_name(self) -> str:
+        return P.LAW_NAMES[int(self.params["OFB_CTRL"])]
+
+    def build(self) -> str:
+        """(Re)build the law and the trajectory from the parameters; keeps the learner's memory
+        when the law stays the same. Raises ValueError/TypeError with the reason."""
+        v = self.params.values
+        kind, fields = P.trajectory_overrides(v)
+        trajectory = make_trajectory(kind, fields)
+        gains = P.law_gains(self.law_name, v)
+        if "sample_dt_s" in gains:   # the learner's grid is the control period
+            gains["sample_dt_s"] = 1.0 / self.rate_hz
+        old = self.controller
+        controller = make_controller(self.law_name, self.model, **gains)
+        if old is not None and getattr(old, "name", None) == controller.name:
+            learner_old, learner_new = getattr(old, "learner", None), \
+                getattr(controller, "learner", None)
+            if learner_old is not None and learner_new is not None:
+                learner_new.set_state(learner_old.state())
+        self.controller, self.trajectory = controller, trajectory
+        self.runner = TrialRunner(trajectory, v["OFB_SETTLE_TOL"], v["OFB_APPR_SPD"],
+                                  v["OFB_APPR_TO"], v["OFB_EBOUND"])
+        self._built_version = self.params.version
+        return (f"{self.law_name} ({controller.mode} mode) on {kind} "
+                f"{trajectory.duration_s:g} s at {self.rate_hz:g} Hz")
+
+    def _learner(self):
+        return getattr(self.controller, "learner", None)
+
+    def _load_memory(self) -> None:
+        learner = self._learner()
+        try:
+            if learner is not None:
+                learner.load(self.cfg.memory)
+                log.info("learner memory loaded from %s", self.cfg.memory)
+        except FileNotFoundError:
+            pass
+        except (ValueError, KeyError) as exc:
+            log.warning("learner memory %s not loaded: %s", self.cfg.memory, exc)
+
+    def _save_memory(self) -> None:
+        learner = self._learner()
+        if learner is not None and self.cfg.memory:
+            learner.save(self.cfg.memory)
+
+    # ---- messages out -------------------------------------------------------------------------
+    def notify(self, text: str, severity: int = 6) -> None:
+        log.info("STATUSTEXT %s", text)
+        self.link.send(self.link.mav.statustext_encode(severity, text.encode()[:50]))
+
+    def ack(self, target: tuple[int, int], command: int, result: int, progress: int = 0) -> None:
+        self.link.send(self.link.mav.command_ack_encode(command, result, progress, 0, *target))
+
+    def plant_command(self, command: int, *p: float) -> None:
+        p = list(p) + [0.0] * (7 - len(p))
+        self.link.send(self.link.mav.command_long_encode(self.sysid, 1, command, 0, *p))
+
+    def _heartbeat(self) -> None:
+        # base_mode bit 0 clear: MAVSDK takes flight modes from any heartbeat that sets it.
+        self.link.send(self.link.mav.heartbeat_encode(18, 8, 0, 0, 4 if self.est else 3))
+
+    def send_command(self, cmd, stamp_us: int) -> None:
+        """Normalise with the node's own airframe model, clamp, count, send."""
+        m = self.model
+        clamped = False
+        thrust = cmd.thrust_n / m.max_total_thrust_n
+        if not math.isfinite(thrust):
+            thrust, clamped = m.hover_throttle, True
+        elif not 0.0 <= thrust <= 1.0:
+            thrust, clamped = min(1.0, max(0.0, thrust)), True
+        mav = self.link.mav
+        if isinstance(cmd, AttitudeCommand):
+            q = cmd.q_sp_wxyz
+            norm = math.sqrt(sum(c * c for c in q)) if all(map(math.isfinite, q)) else 0.0
+            if norm < 0.5:
+                q, norm, clamped = (1.0, 0.0, 0.0, 0.0), 1.0, True
+            q = tuple(c / norm for c in q)
+            yaw_ff = cmd.yaw_rate_ff_rad_s if math.isfinite(cmd.yaw_rate_ff_rad_s) else 0.0
+            msg = mav.set_attitude_target_encode((stamp_us // 1000) & 0xFFFFFFFF, self.sysid, 1,
+                                                 ATT_MASK, q, 0.0, 0.0, yaw_ff, thrust)
+        else:
+            torque = []
+            for tau, tau_max in zip(cmd.torque_frd_nm, m.max_torque_frd_nm):
+                u = tau / tau_max
+                if not math.isfinite(u):
+                    u, clamped = 0.0, True
+                elif not -1.0 <= u <= 1.0:
+                    u, clamped = min(1.0, max(-1.0, u)), True
+                torque.append(u)
+            msg = mav.set_actuator_control_target_encode(stamp_us, 0, self.sysid, 1,
+                                                         torque + [thrust, 0, 0, 0, 0])
+        if clamped:
+            self.clamped += 1
+        self.link.send(msg)
+        return clamped
+
+    # ---- the tick -----------------------------------------------------------------------------
+    def on_odometry(self, msg) -> None:
+        if msg.time_usec <= self.last_stamp_us:   # the stream and lockstep copies of one state
+            return
+        q = tuple(msg.q)
+        vel_ned = rotate_frd_to_ned(q, (msg.vx, msg.vy, msg.vz))   # PX4: velocity in BODY_FRD
+        est = VehicleEstimate(msg.time_usec * 1e-6, (msg.x, msg.y, msg.z), vel_ned, q,
+                              (msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        prev = self.est
+        self.est, self.last_stamp_us = est, msg.time_usec
+        self.last_odom_wall = time.monotonic()
+        if self.telemetry_lost:
+            self.telemetry_lost = False
+            self.notify("offboard: plant telemetry back")
+        dt = est.t_s - prev.t_s if prev is not None else 1.0 / self.rate_hz
+        self.tick(est, dt if dt > 0 else 1.0 / self.rate_hz, msg.time_usec)
+
+    def tick(self, est: VehicleEstimate, dt_s: float, stamp_us: int) -> None:
+        offboard = self.plant_mode == OFFBOARD_MAIN_MODE
+        runner, ctrl = self.runner, self.controller
+        step = runner.step(est, est.t_s, offboard, saturated=False)
+        if step.phase is Phase.IDLE and not offboard:
+            ctrl.reset()   # commands are ignored outside OFFBOARD: no integrator wind-up
+        if step.phase is Phase.RUN and self._run_started is None:
+            self._run_started = est.t_s
+            ctrl.reset()
+            if hasattr(ctrl, "begin_iteration"):
+                ctrl.begin_iteration(runner.iteration)
+        cmd = ctrl.update(est, step.ref, dt_s)
+        if self.send_command(cmd, stamp_us) and runner.metrics is not None and step.learning:
+            runner.metrics.saturations += 1
+        if step.want_offboard and not offboard:
+            self._request_offboard()
+        if self.start_request is not None and step.phase is Phase.RUN and \
+                time.monotonic() >= self._next_progress:
+            self.ack(self.start_request, CMD_TRIAL, IN_PROGRESS, step.progress)
+            self._next_progress = time.monotonic() + 0.5
+        if step.finished is not None:
+            report = ctrl.end_iteration() if hasattr(ctrl, "end_iteration") else None
+            self._finish(step.finished, report)
+        elif step.failed:
+            self._fail(step.failed)
+
+    def _request_offboard(self) -> None:
+        """DO_SET_MODE OFFBOARD, at most every 0.3 s wall while the plant is not there yet (the
+        setpoints streamed meanwhile are PX4's proof of life)."""
+        now = time.monotonic()
+        if now - self._mode_asked > 0.3:
+            self.plant_command(176, 1 | (128 if self.plant_armed else 0), OFFBOARD_MAIN_MODE, 0)
+            self._mode_asked = now
+
+    def _finish(self, metrics, report) -> None:
+        self._save_memory()
+        for name, value in metrics.as_named_values().items():
+            self.link.send(self.link.mav.named_value_float_encode(
+                (self.last_stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
+        if report is not None:
+            self.link.send(self.link.mav.named_value_float_encode(
+                (self.last_stamp_us // 1000) & 0xFFFFFFFF, b"LRN_DU",
+                math.sqrt(sum(u * u for u in report.update_rms))))
+        self.notify(f"iter {metrics.iteration}: rmse {metrics.rmse_pos_m:.3f} m, max "
+                    f"{metrics.max_err_pos_m:.3f} m")
+        if self.start_request is not None:
+            self.ack(self.start_request, CMD_TRIAL, ACCEPTED, 100)
+        self.start_request = None
+
+    def _fail(self, reason: str) -> None:
+        self.notify(f"offboard: {reason}"[:50], severity=3)
+        log.warning("iteration failed: %s", reason)
+        if self.start_request is not None:
+            self.ack(self.start_request, CMD_TRIAL, FAILED)
+        self.start_request = None
+
+    # ---- the trial protocol ---------------------------------------------------------------------
+    def on_command(self, msg) -> None:
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if msg.command != CMD_TRIAL:
+            self.ack(sender, msg.command, UNSUPPORTED)
+            return
+        action = msg.param1
+        if action == ACT_LOAD:
+            try:
+                text = self.build()
+            except (ValueError, TypeError, KeyError) as exc:
+                self.notify(f"load failed: {exc}"[:50], 3)
+                log.warning("load failed: %s", exc)
+                self.ack(sender, CMD_TRIAL, DENIED)
+                return
+            self.notify(f"loaded {text}"[:50])
+            self.ack(sender, CMD_TRIAL, ACCEPTED)
+        elif action == ACT_START:
+            self._start(msg, sender)
+        elif action == ACT_ABORT:
+            if self.start_request is not None:
+                self.ack(self.start_request, CMD_TRIAL, CANCELLED)
+                self.start_request = None
+            self.runner.abort()
+            self.ack(sender, CMD_TRIAL, ACCEPTED)
+        elif action == ACT_RESET_LEARNER:
+            self.controller = None
+            self.build()
+            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.notify("learner reset")
+        elif action == ACT_STATUS:
+            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}")
+        else:
+            self.ack(sender, CMD_TRIAL, DENIED)
+
+    def _start(self, msg, sender) -> None:
+        k, mode = msg.param2, msg.param3
+        if not (math.isfinite(k) and k >= 0 and k == int(k)) or mode not in (
+                START_NOW, START_FLY_BACK, START_SIM_RESET):
+            self.notify("start: param2 = iteration >= 0, param3 = 0 now, 1 fly-back, 2 reset", 3)
+            self.ack(sender, CMD_TRIAL, DENIED)
+            return
+        if self.start_request is not None or self.runner.phase in (Phase.RUN, Phase.APPROACH,
+                                                                    Phase.SWITCH, Phase.RESET):
+            self.notify("start refused: an iteration is running (abort it first)", 4)
+            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            return
+        if self.est is None or self.telemetry_lost:
+            self.notify("start refused: no telemetry from the plant", 4)
+            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            return
+        if not self.plant_armed:
+            self.notify("start refused: vehicle not armed (arm and take off first)", 4)
+            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            return
+        if self.params.version != self._built_version:
+            try:
+                self.build()
+            except (ValueError, TypeError, KeyError) as exc:
+                self.notify(f"start refused: {exc}"[:50], 3)
+                self.ack(sender, CMD_TRIAL, DENIED)
+                return
+        self.runner.begin(int(k), int(mode), self.est.t_s, self.est)
+        self._run_started = None
+        self.start_request = sender
+        self.ack(sender, CMD_TRIAL, IN_PROGRESS, 0)
+        self._next_progress = time.monotonic() + 0.5
+        if mode == START_SIM_RESET:
+            s = self.runner.start
+            yaw = s.yaw_rad
+            self.plant_command(CMD_RESET, *s.pos_ned_m, yaw)
+
+    def on_plant_ack(self, msg) -> None:
+        if msg.command == CMD_RESET:
+            if msg.result == ACCEPTED:
+                self.runner.reset_done(self.est.t_s if self.est else 0.0)
+            else:
+                self.runner.abort()
+                self._fail(f"the plant refused the reset (result {msg.result})")
+        elif msg.command == CMD_LOCKSTEP:
+            self.lockstep_on = msg.result == ACCEPTED
+            if not self.lockstep_on:
+                log.error("plant refused lockstep (result %d)", msg.result)
+        elif msg.command == 176 and msg.result != ACCEPTED:
+            log.info("plant refused OFFBOARD (result %d); retrying", msg.result)
+
+    # ---- I/O loop -----------------------------------------------------------------------------
+    def handle(self, msg) -> None:
+        mtype = msg.get_type()
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if mtype == "ODOMETRY" and src == (self.sysid, 1):
+            self.on_odometry(msg)
+        elif mtype == "HEARTBEAT" and src == (self.sysid, 1):
+            self.plant_mode = (msg.custom_mode >> 16) & 0xFF
+            self.plant_armed = bool(msg.base_mode & 128)
+        elif mtype in ("COMMAND_LONG", "COMMAND_INT") and msg.target_component == COMPID:
+            self.on_command(msg)
+        elif mtype == "COMMAND_ACK" and src == (self.sysid, 1) and \
+                msg.target_component in (0, COMPID):
+            self.on_plant_ack(msg)
+        elif mtype.startswith("PARAM_") and getattr(msg, "target_component", -1) in (0, COMPID):
+            try:
+                if mtype == "PARAM_REQUEST_LIST":
+                    self.protocol.request_list(msg, self.link)
+                elif mtype == "PARAM_REQUEST_READ":
+                    self.protocol.request_read(msg, self.link)
+                elif mtype == "PARAM_SET":
+                    self.protocol.set(msg, self.link)
+            except ParamRejected as exc:
+                log.warning("param: %s", exc)
+
+    def housekeeping(self) -> None:
+        now = time.monotonic()
+        if now >= self._next_hb:
+            self._heartbeat()
+            self._next_hb = now + 1.0
+            if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
+                self.plant_command(511, ODOMETRY_ID, 1e6 / self.rate_hz)
+        if self.cfg.lockstep and not self.lockstep_on and now - self._lockstep_sent > 0.5:
+            period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
+            self.plant_command(CMD_LOCKSTEP, 1, period)
+            self._lockstep_sent = now
+        if self.last_odom_wall is not None and not self.telemetry_lost and \
+                now - self.last_odom_wall > self.cfg.telemetry_timeout_s:
+            self.telemetry_lost = True
+            self.lockstep_on = False
+            self.notify("offboard: plant telemetry lost, setpoints stopped", 3)
+            if self.runner.phase not in (Phase.IDLE, Phase.HOLD):
+                self.runner.abort()
+                self._fail("plant telemetry lost")
+        self.protocol.pump()
+
+    def run(self) -> None:
+        end = time.monotonic() + self.cfg.duration_s if self.cfg.duration_s else math.inf
+        while self.running and time.monotonic() < end:
+            try:
+                ready, _, _ = select.select([self.link], [], [], 0.05)
+            except InterruptedError:
+                continue
+            if ready:
+                for data, _addr in self.link.receive():
+                    for msg in self.link.parse(data):
+                        if msg is not None and msg.get_type() != "BAD_DATA":
+                            try:
+                                self.handle(msg)
+                            except Exception:   # a bug must not stop the node; it is logged
+                                log.exception("handling %s failed", msg.get_type())
+            self.housekeeping()
+
+    def close(self) -> None:
+        self._save_memory()
+        self.link.close()
