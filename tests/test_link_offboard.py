@@ -202,8 +202,11 @@ def test_flight_termination_stops_motors_and_drops(sitl_plant_factory, mavlink_p
     assert hb.system_status == MAV.MAV_STATE_FLIGHT_TERMINATION
     ground = position(api, lambda m: m.z > -0.05, timeout_s=5.0)
     assert ground is not None, "vehicle did not fall to the ground"
-    assert result(command(api, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)) != 0, \
-        "re-armed after termination"
+    disarmed = heartbeat(api, 6.0, lambda m: not m.base_mode & 128)
+    assert disarmed is not None, "not disarmed after COM_DISARM_LAND on the ground"
+    assert disarmed.system_status == MAV.MAV_STATE_FLIGHT_TERMINATION, "termination latches"
+    assert result(command(api, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)) == \
+        MAV.MAV_RESULT_TEMPORARILY_REJECTED, "re-armed after termination"
 
 
 MASK_STEPS = ("velocity ned north", "velocity ned east", "position velocity ned",
