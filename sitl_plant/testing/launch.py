@@ -192,3 +192,52 @@ def stop_plant(plant: SitlPlant) -> str | None:
         return f"sitl-plant did not stop within {STOP_TIMEOUT_S} s of SIGINT (killed)"
     # Contract: exit 0 on SIGINT; -SIGINT means the default handler ran (no clean shutdown).
     return None if proc.returncode == 0 else f"sitl-plant exited with {proc.returncode} on SIGINT"
+
+
+@dataclass(frozen=True)
+class OffboardProcess:
+    """A running `offboard` process attached to a plant's API link."""
+
+    process: subprocess.Popen
+    log_file: Path
+    stdout_file: Path
+    stderr_file: Path
+
+
+_OFFBOARD_READY_RE = re.compile(r"offboard ready law=\S+ bind=(\d+)")
+
+
+def start_offboard(log_dir: Path, plant: SitlPlant, extra_args: Sequence[str] = (),
+                   timeout_s: float = READY_TIMEOUT_S) -> OffboardProcess:
+    """Start `offboard` on the plant's API link (it binds the port the plant sends to)."""
+    tag = f"offboard-{plant.api_bind_port}"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    out, err, log = (log_dir / f"{tag}.{s}" for s in ("stdout", "stderr", "log"))
+    args = [sys.executable, "-m", "offboard.cli", "--instance", str(plant.instance),
+            "--bind", str(plant.api_remote_port), "--plant", f"127.0.0.1:{plant.api_bind_port}",
+            "--log-file", str(log), *extra_args]
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    with open(out, "wb") as fo, open(err, "wb") as fe:
+        proc = subprocess.Popen(args, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=env)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if _OFFBOARD_READY_RE.search(tail(out)):
+            return OffboardProcess(proc, log, out, err)
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    _kill(proc)
+    raise PlantStartError(f"offboard did not start (exit {proc.returncode}): "
+                          f"{shlex.join(args)}\n--- stderr tail ---\n{tail(err)}")
+
+
+def stop_process(proc: subprocess.Popen, timeout_s: float = STOP_TIMEOUT_S) -> int | None:
+    """SIGINT, then SIGKILL after timeout_s; the exit code (None if it had to be killed)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            _kill(proc)
+            return None
+    return proc.returncode
