@@ -205,7 +205,9 @@ class OffboardNode:
         if step.phase is Phase.IDLE and not offboard:
             ctrl.reset()   # commands are ignored outside OFFBOARD: no integrator wind-up
         if step.phase is Phase.RUN and self._run_started is None:
-            self._run_started = est.t_s
+            self._run_started = est.t_s   # sim time of the reference's t = 0, for recorders
+            self.link.send(self.link.mav.named_value_float_encode(
+                (stamp_us // 1000) & 0xFFFFFFFF, b"T_RUN0", est.t_s))
             ctrl.reset()
             if hasattr(ctrl, "begin_iteration"):
                 ctrl.begin_iteration(runner.iteration)

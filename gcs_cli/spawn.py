@@ -1,0 +1,62 @@
+"""Start a plant and an offboard computer for the GCS (`--spawn`), in lockstep, and stop them.
+
+Both processes run on loopback on free ports and are pinned to the same CPU (when there is more
+than one): lockstep is a ping-pong between them, and same-CPU wake-ups are about 1.7x faster
+here than cross-CPU ones (docs/benchmarks.md).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from gcs_cli.connection import GcsError
+from sitl_plant.testing.launch import (OffboardProcess, PlantStartError, SitlPlant,
+                                       start_offboard, start_plant, stop_plant, stop_process)
+
+
+@dataclass(frozen=True)
+class Spawned:
+    plant: SitlPlant
+    offboard: OffboardProcess
+    log_dir: Path
+
+    @property
+    def gcs_url(self) -> str:
+        return self.plant.gcs_url
+
+
+def _cpu_args() -> list[str]:
+    cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    return ["--cpu", str(cpus[-1])] if len(cpus) > 1 else []
+
+
+@contextlib.contextmanager
+def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = None,
+            offboard_args: Sequence[str] = (), lockstep: bool = True,
+            log_dir: Path | None = None) -> Iterator[Spawned]:
+    """Plant (paused until lockstep) + offboard (asking for lockstep) on fresh ports."""
+    log_dir = Path(log_dir or tempfile.mkdtemp(prefix="gcs-spawn-"))
+    cpu = _cpu_args()
+    plant_args = [*cpu] + (["--lockstep", "--lockstep-wait", "20"] if lockstep else [])
+    try:
+        plant = start_plant(log_dir, airframe=airframe, scenario=scenario, seed=seed,
+                            extra_args=plant_args)
+    except PlantStartError as exc:
+        raise GcsError(f"could not start sitl-plant: {str(exc).splitlines()[0]} "
+                       f"(logs in {log_dir})") from None
+    try:
+        off = start_offboard(log_dir, plant, [*cpu, "--airframe", airframe, *(
+            ["--lockstep"] if lockstep else []), *offboard_args])
+    except PlantStartError as exc:
+        stop_plant(plant)
+        raise GcsError(f"could not start offboard: {str(exc).splitlines()[0]} "
+                       f"(logs in {log_dir})") from None
+    try:
+        yield Spawned(plant, off, log_dir)
+    finally:
+        stop_process(off.process)
+        stop_plant(plant)
