@@ -14,9 +14,10 @@ Reproduces what the plant process does in lockstep with an offboard peer
   is the true state (ODOMETRY without noise), normalised with the *model* airframe as the offboard
   node does: thrust_norm = F / max_total_thrust_n, torque_norm_i = tau_i / max_torque_frd_nm[i].
 
-Cost: plain floats in the loop; a 20 s run at 100 Hz control is about 7 000 physics chunks,
-5 000 cascade ticks and 2 000 law updates, roughly 0.2-0.4 s of one core here (measure with
-``python -m offboard.report_seed000 --timing``).
+Cost: plain floats in the loop (no numpy); a 10 s run at 100 Hz control is about 3 500 physics
+chunks (C RK4), 2 500 cascade ticks and 1 000 law updates: 0.1-0.2 s of one core here, i.e.
+~50-100x real time (``python -m offboard.report_seed000`` prints the wall time of its 104 trials:
+12.5 s).
 
 ``run_campaign`` repeats a run for ILC: the same initial state and a freshly loaded scenario
 (same seed) every iteration, one controller whose learner persists between iterations.

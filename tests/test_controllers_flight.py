@@ -15,8 +15,8 @@ AF = load_airframe("seed000")
 W = AF.hover_rotor_rad_s
 HOLD = (0.0, 0.0, -2.0)
 
-# Lemniscate RMSE bounds (m) over one 10 s period, calm air, per law: about 1.5x what each law
-# measured when written (docs/controllers/results-seed000.md), so a regression shows.
+# Lemniscate RMSE bounds (m) over one 10 s period, calm air, per law: 1.3-1.9x what each law
+# measured when written (docs/controllers/results-seed000.md, "Calm air"), so a regression shows.
 LEMNISCATE_RMSE_M = {"baseline_pid": 0.55, "baseline_se3": 0.3, "se3_torque": 0.3, "smc": 0.3,
                      "smc_torque": 0.3, "sm_ailc": 0.3, "sm_ailc_torque": 0.3,
                      "ab_position": 0.3, "pd_ilc": 2.2, "spd_ilc": 2.2}
