@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 
+import pytest
 from pymavlink import mavutil
 
 MAV = mavutil.mavlink
@@ -80,6 +81,14 @@ def take_off(peer) -> None:
     up = position(peer, lambda m: m.z < -(TAKEOFF_ALT_M - 0.3), timeout_s=15.0)
     assert up is not None, "did not climb to the takeoff altitude"
     assert heartbeat(peer, 5.0, lambda m: m.custom_mode == HOLD) is not None, "no Hold"
+
+
+def reposition_north(api, north_m: float, yaw_rad: float = NAN):
+    """DO_REPOSITION (COMMAND_LONG: p4 yaw, p5/p6 lat/lon deg, p7 AMSL; NaN keeps)."""
+    home = api.wait("HOME_POSITION", 3.0)
+    lat = home.latitude * 1e-7 + math.degrees(north_m / 6371000.0)
+    return result(command(api, MAV.MAV_CMD_DO_REPOSITION, -1, 1, 0, yaw_rad, lat,
+                          home.longitude * 1e-7, NAN))
 
 
 def rate_hz_sim(msgs) -> float:
@@ -220,3 +229,19 @@ def test_reset_places_the_vehicle_and_keeps_it_armed(sitl_plant_factory, mavlink
     pos = position(api)
     assert math.dist((pos.x, pos.y, pos.z), (0.0, 0.0, 0.0)) < 0.1, pos
     assert result(command(api, 31010, math.inf, 0, 0, 0)) == MAV.MAV_RESULT_DENIED
+
+
+def test_reposition_flies_at_cruise_speed(sitl_plant_factory, mavlink_peer):
+    plant = sitl_plant_factory(speed_factor=4.0)
+    api = mavlink_peer(plant.api_url)
+    take_off(api)
+    assert reposition_north(api, 20.0) == 0
+    speeds, deadline = [], time.monotonic() + 6.0
+    while time.monotonic() < deadline:
+        pos = position(api, timeout_s=1.0)
+        if pos is not None:
+            speeds.append(math.hypot(pos.vx, pos.vy))
+            if pos.x > 19.5:
+                break
+    assert speeds and max(speeds) > 1.0, "did not move"
+    assert max(speeds) <= 5.0 * 1.2, f"max ground speed {max(speeds):.1f} m/s"

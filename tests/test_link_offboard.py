@@ -13,8 +13,8 @@ import time
 
 import pytest
 from pymavlink import mavutil
-from test_link_behaviour import HOLD, NAN, command, heartbeat, position, result, set_param, \
-    take_off
+from test_link_behaviour import HOLD, NAN, command, heartbeat, position, reposition_north, \
+    result, set_param, take_off
 
 from sitl_plant.physics.airframe import load_airframe
 
@@ -132,10 +132,6 @@ def test_torque_mode_climbs_rolls_and_rejects_out_of_range(sitl_plant_factory, m
     assert result(command(api, MAV.MAV_CMD_NAV_LAND)) == 0
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: HEARTBEAT base_mode in OFFBOARD with body-rate "
-                   "setpoints is 145 (STABILIZE set); contract §3 table: OFFBOARD 17, 1 if "
-                   "rates-only (PX4 HEARTBEAT.hpp sets STABILIZE only while attitude is "
-                   "controlled)")
 def test_rates_only_offboard_clears_the_stabilize_flag(sitl_plant, mavlink_peer):
     api = mavlink_peer(sitl_plant.api_url)
     rates = lambda: api.mav.set_attitude_target_send(0, 1, 1, 0x80, [1, 0, 0, 0],  # noqa: E731
@@ -147,14 +143,6 @@ def test_rates_only_offboard_clears_the_stabilize_flag(sitl_plant, mavlink_peer)
                                        and m.base_mode & 128), 3.0)
     assert hb is not None
     assert hb.base_mode == 1 | 128, f"base_mode {hb.base_mode}"
-
-
-def reposition_north(api, north_m: float, yaw_rad: float = NAN):
-    """DO_REPOSITION (COMMAND_LONG: p4 yaw, p5/p6 lat/lon deg, p7 AMSL; NaN keeps)."""
-    home = api.wait("HOME_POSITION", 3.0)
-    lat = home.latitude * 1e-7 + math.degrees(north_m / 6371000.0)
-    return result(command(api, MAV.MAV_CMD_DO_REPOSITION, -1, 1, 0, yaw_rad, lat,
-                          home.longitude * 1e-7, NAN))
 
 
 def test_reposition_then_rtl_returns_lands_and_disarms(sitl_plant_factory, mavlink_peer):
@@ -176,9 +164,6 @@ def test_reposition_then_rtl_returns_lands_and_disarms(sitl_plant_factory, mavli
     assert math.hypot(last.x, last.y) < 0.6 and last.z > -0.1, f"landed at {last}"
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: DO_REPOSITION param4 is taken as degrees "
-                   "(simulator.reposition: math.radians(yaw_deg)); PX4 navigator uses it as "
-                   "radians and MAVSDK goto_location sends to_rad_from_deg(yaw_deg)")
 def test_reposition_yaw_is_in_radians(sitl_plant_factory, mavlink_peer):
     plant = sitl_plant_factory(speed_factor=4.0)
     api = mavlink_peer(plant.api_url)
