@@ -1,0 +1,420 @@
+"""The ground station's trial store: one SQLite database plus the files of each iteration.
+
+Layout of a store directory (default ``./gcs-trials/``; ``--store DIR`` or env ``GCS_STORE``)::
+
+    trials.db                                  the database below (WAL journal)
+    tlogs/<campaign_id>/iter_<k>.tlog          MAVLink telemetry of iteration k (gcs_cli/tlog.py)
+    learners/<campaign_id>/iter_<k>.json       the learner's memory after iteration k
+    plots/<campaign_id>/*.png                  gcs_cli/plots.py
+
+Schema (version 1, created on open; table ``schema_version`` holds the version)::
+
+    campaigns(id INTEGER PK, created_utc TEXT ISO 8601 'Z', name, status running|done|failed|
+              interrupted, pid, host, trajectory_json, controller, gains_json, scenario, seed,
+              airframe, reset_mode, iterations_planned, config_json, wall_s, sim_s, note)
+    iterations(id INTEGER PK, campaign_id -> campaigns, k, status running|done|failed|
+               interrupted, started_utc, finished_utc, sim_start_s, sim_end_s, tlog_path,
+               learner_path, reason, UNIQUE(campaign_id, k))
+    metrics(iteration_id -> iterations, name, value REAL, PRIMARY KEY(iteration_id, name))
+
+Metric names are those of docs/protocol.md ("Results of an iteration": RMSE_POS, RMSE_ATT,
+EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. File paths inside the store
+are kept relative to it (the store can be moved) and returned absolute.
+
+Every write is one ``BEGIN IMMEDIATE ... COMMIT`` with ``journal_mode=WAL`` and
+``synchronous=FULL``: a campaign process killed (even SIGKILL) mid-iteration leaves every
+committed iteration intact, and readers in other processes see the last commit while one process
+writes. On every open, campaigns still ``running`` whose process (pid on this host) has ended are
+marked ``interrupted`` together with their running iterations.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+import sqlite3
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Mapping, NamedTuple
+
+from gcs_cli.connection import GcsError
+
+SCHEMA_VERSION = 1
+DEFAULT_STORE_DIR = "gcs-trials"
+STORE_ENV = "GCS_STORE"
+DB_NAME = "trials.db"
+STATUSES = ("running", "done", "failed", "interrupted")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS campaigns (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_utc TEXT NOT NULL,
+    name TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
+    pid INTEGER, host TEXT,
+    trajectory_json TEXT NOT NULL, controller TEXT NOT NULL, gains_json TEXT NOT NULL,
+    scenario TEXT NOT NULL, seed INTEGER, airframe TEXT NOT NULL, reset_mode TEXT NOT NULL,
+    iterations_planned INTEGER NOT NULL, config_json TEXT NOT NULL,
+    wall_s REAL, sim_s REAL, note TEXT NOT NULL DEFAULT '');
+CREATE TABLE IF NOT EXISTS iterations (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    campaign_id INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
+    k INTEGER NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
+    started_utc TEXT NOT NULL, finished_utc TEXT,
+    sim_start_s REAL, sim_end_s REAL, tlog_path TEXT, learner_path TEXT, reason TEXT,
+    UNIQUE (campaign_id, k));
+CREATE TABLE IF NOT EXISTS metrics (
+    iteration_id INTEGER NOT NULL REFERENCES iterations(id) ON DELETE CASCADE,
+    name TEXT NOT NULL, value REAL,
+    PRIMARY KEY (iteration_id, name));
+"""
+
+
+class StoreError(GcsError):
+    """A trial-store failure, with the fix."""
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """What a campaign flies. trajectory_spec is ``traj.to_spec()`` (docs/trajectories.md);
+    gains map gain names to values; reset_mode names the START mode (docs/protocol.md: now,
+    fly_back, sim_reset); config is the full configuration (JSON-able) for reproduction."""
+
+    name: str
+    trajectory_spec: Mapping[str, Any]
+    controller: str
+    gains: Mapping[str, float]
+    scenario: str
+    seed: int | None
+    airframe: str
+    reset_mode: str
+    iterations_planned: int
+    config: Mapping[str, Any] = field(default_factory=dict)
+    note: str = ""
+
+
+class CampaignRecord(NamedTuple):
+    id: int
+    created_utc: str
+    name: str
+    status: str
+    pid: int | None
+    host: str | None
+    trajectory_spec: dict
+    controller: str
+    gains: dict
+    scenario: str
+    seed: int | None
+    airframe: str
+    reset_mode: str
+    iterations_planned: int
+    config: dict
+    wall_s: float | None
+    sim_s: float | None
+    note: str
+
+    @property
+    def trajectory_kind(self) -> str:
+        return str(self.trajectory_spec.get("kind", "?"))
+
+
+class IterationRecord(NamedTuple):
+    id: int
+    campaign_id: int
+    k: int
+    status: str
+    started_utc: str
+    finished_utc: str | None
+    sim_start_s: float | None
+    sim_end_s: float | None
+    tlog_path: Path | None      # absolute
+    learner_path: Path | None   # absolute
+    reason: str | None
+    metrics: dict               # name -> float (NaN where the value is undefined)
+
+
+def utc_now() -> str:
+    """ISO 8601 UTC with milliseconds and 'Z'."""
+    t = time.time()
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int(t % 1 * 1000):03d}Z"
+
+
+def default_store_dir() -> Path:
+    return Path(os.environ.get(STORE_ENV) or DEFAULT_STORE_DIR)
+
+
+def add_store_argument(parser) -> None:
+    """Add ``--store DIR`` to an argparse parser (the one definition for all trial commands)."""
+    parser.add_argument("--store", metavar="DIR", default=None,
+                        help=f"trial store directory (default ${STORE_ENV} or ./{DEFAULT_STORE_DIR})")
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this pid exists on this host (a zombie counts as ended)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True   # exists, owned by someone else
+    try:  # Linux: a killed child not yet reaped is a zombie, it will never write again
+        with open(f"/proc/{pid}/stat", encoding="ascii") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _nan_to_none(v: float) -> float | None:
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+class Store:
+    """A trial store directory. Open with ``Store.open(path)``; close with ``close()`` or a
+    ``with`` block. One Store per process and thread (sqlite3 connections are not shared)."""
+
+    def __init__(self, root: Path, conn: sqlite3.Connection):
+        self.root = root
+        self._db = conn
+
+    # ---- opening -------------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | os.PathLike | None = None, create: bool = True) -> "Store":
+        """Open (and with create, make) the store at path (None: $GCS_STORE or ./gcs-trials).
+        Marks campaigns of ended processes interrupted. Raises StoreError with the fix."""
+        root = Path(path) if path is not None else default_store_dir()
+        db_path = root / DB_NAME
+        if not db_path.exists() and not create:
+            raise StoreError(f"no trial store at {root} (no {DB_NAME}): run `gcs trial run` "
+                             f"first, or point --store DIR / ${STORE_ENV} at an existing store")
+        try:
+            root.mkdir(parents=True, exist_ok=True)
+            # isolation_level=None: we issue BEGIN IMMEDIATE / COMMIT ourselves
+            conn = sqlite3.connect(db_path, timeout=10.0, isolation_level=None)
+            conn.execute("PRAGMA journal_mode=WAL")
+            conn.execute("PRAGMA synchronous=FULL")
+            conn.execute("PRAGMA foreign_keys=ON")
+        except (OSError, sqlite3.Error) as exc:
+            raise StoreError(f"cannot open the trial store {db_path}: {exc}; check the path "
+                             "and its permissions, or pass another --store DIR") from None
+        store = cls(root, conn)
+        store._migrate()
+        store.recover()
+        return store
+
+    def _migrate(self) -> None:
+        with self._write() as db:
+            for stmt in _SCHEMA.split(";"):
+                if stmt.strip():
+                    db.execute(stmt)
+            row = db.execute("SELECT version FROM schema_version").fetchone()
+            if row is None:
+                db.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
+            elif row[0] != SCHEMA_VERSION:
+                raise StoreError(f"{self.root / DB_NAME} has schema version {row[0]}, this gcs "
+                                 f"reads version {SCHEMA_VERSION}: use a matching gcs version or "
+                                 "a new --store DIR")
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @contextmanager
+    def _write(self) -> Iterator[sqlite3.Connection]:
+        """One write transaction: BEGIN IMMEDIATE takes the write lock up front, so two writers
+        queue on busy_timeout instead of failing half-way."""
+        self._db.execute("BEGIN IMMEDIATE")
+        try:
+            yield self._db
+        except BaseException:
+            self._db.execute("ROLLBACK")
+            raise
+        self._db.execute("COMMIT")
+
+    # ---- recovery ------------------------------------------------------------------------------
+    def recover(self) -> list[int]:
+        """Mark running campaigns whose process ended (same host) interrupted, with their running
+        iterations. Returns the ids marked."""
+        host = socket.gethostname()
+        rows = self._db.execute("SELECT id, pid FROM campaigns WHERE status = 'running' AND "
+                                "host = ?", (host,)).fetchall()
+        dead = [(cid, pid) for cid, pid in rows if pid is None or not pid_alive(pid)]
+        if not dead:
+            return []
+        with self._write() as db:
+            for cid, pid in dead:
+                db.execute("UPDATE iterations SET status = 'interrupted', finished_utc = ?, "
+                           "reason = ? WHERE campaign_id = ? AND status = 'running'",
+                           (utc_now(), f"process {pid} ended during the iteration", cid))
+                db.execute("UPDATE campaigns SET status = 'interrupted' WHERE id = ? AND "
+                           "status = 'running'", (cid,))
+        return [cid for cid, _ in dead]
+
+    # ---- writes (the campaign runner) ----------------------------------------------------------
+    def create_campaign(self, config: CampaignConfig) -> int:
+        """Record a new running campaign of this process; returns its id."""
+        if config.iterations_planned < 0:
+            raise StoreError(f"iterations_planned={config.iterations_planned} must be >= 0")
+        row = (utc_now(), config.name, "running", os.getpid(), socket.gethostname(),
+               json.dumps(dict(config.trajectory_spec)), config.controller,
+               json.dumps(dict(config.gains)), config.scenario, config.seed, config.airframe,
+               config.reset_mode, int(config.iterations_planned), json.dumps(dict(config.config)),
+               config.note)
+        with self._write() as db:
+            cur = db.execute(
+                "INSERT INTO campaigns (created_utc, name, status, pid, host, trajectory_json, "
+                "controller, gains_json, scenario, seed, airframe, reset_mode, "
+                "iterations_planned, config_json, note) VALUES "
+                "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
+            return int(cur.lastrowid)
+
+    def begin_iteration(self, campaign_id: int, k: int, sim_start_s: float) -> int:
+        """Record iteration k of the campaign as running (committed at once); returns its id.
+        sim_start_s: simulated time (s since the plant's boot) at which the reference's t = 0
+        is flown. A failed or interrupted k is replaced (a retry); a done or running k raises."""
+        self.campaign(campaign_id)
+        with self._write() as db:
+            old = db.execute("SELECT id, status FROM iterations WHERE campaign_id = ? AND k = ?",
+                             (campaign_id, k)).fetchone()
+            if old is not None:
+                if old[1] in ("done", "running"):
+                    raise StoreError(f"campaign {campaign_id} already has iteration k={k} "
+                                     f"({old[1]}); use the next k")
+                db.execute("DELETE FROM iterations WHERE id = ?", (old[0],))
+            cur = db.execute("INSERT INTO iterations (campaign_id, k, status, started_utc, "
+                             "sim_start_s) VALUES (?, ?, 'running', ?, ?)",
+                             (campaign_id, int(k), utc_now(), float(sim_start_s)))
+            return int(cur.lastrowid)
+
+    def finish_iteration(self, iteration_id: int, metrics: Mapping[str, float],
+                         tlog_path: str | os.PathLike | None,
+                         learner_path: str | os.PathLike | None, sim_end_s: float) -> None:
+        """Mark the iteration done with its metrics and files, in one transaction."""
+        with self._write() as db:
+            self._require_running(db, iteration_id)
+            db.execute("UPDATE iterations SET status = 'done', finished_utc = ?, sim_end_s = ?, "
+                       "tlog_path = ?, learner_path = ? WHERE id = ?",
+                       (utc_now(), float(sim_end_s), self._rel(tlog_path),
+                        self._rel(learner_path), iteration_id))
+            db.executemany("INSERT OR REPLACE INTO metrics VALUES (?, ?, ?)",
+                           [(iteration_id, str(n), _nan_to_none(v)) for n, v in metrics.items()])
+
+    def fail_iteration(self, iteration_id: int, reason: str,
+                       status: str = "failed") -> None:
+        """Mark the iteration failed (or interrupted) with a reason for a person."""
+        if status not in ("failed", "interrupted"):
+            raise StoreError(f"fail_iteration status {status!r}: use failed or interrupted")
+        with self._write() as db:
+            self._require_running(db, iteration_id)
+            db.execute("UPDATE iterations SET status = ?, finished_utc = ?, reason = ? "
+                       "WHERE id = ?", (status, utc_now(), str(reason), iteration_id))
+
+    def finish_campaign(self, campaign_id: int, status: str, wall_s: float,
+                        sim_s: float) -> None:
+        """Close the campaign (done, failed or interrupted) with its wall and simulated
+        durations (s); iterations still running are marked interrupted."""
+        if status not in STATUSES[1:]:
+            raise StoreError(f"campaign status {status!r}: use one of {', '.join(STATUSES[1:])}")
+        self.campaign(campaign_id)
+        with self._write() as db:
+            db.execute("UPDATE iterations SET status = 'interrupted', finished_utc = ?, "
+                       "reason = ? WHERE campaign_id = ? AND status = 'running'",
+                       (utc_now(), f"campaign ended ({status}) during the iteration",
+                        campaign_id))
+            db.execute("UPDATE campaigns SET status = ?, wall_s = ?, sim_s = ? WHERE id = ?",
+                       (status, float(wall_s), float(sim_s), campaign_id))
+
+    @staticmethod
+    def _require_running(db: sqlite3.Connection, iteration_id: int) -> None:
+        row = db.execute("SELECT status FROM iterations WHERE id = ?",
+                         (iteration_id,)).fetchone()
+        if row is None:
+            raise StoreError(f"no iteration with id {iteration_id}: call begin_iteration first")
+        if row[0] != "running":
+            raise StoreError(f"iteration {iteration_id} is already {row[0]}")
+
+    # ---- file paths ----------------------------------------------------------------------------
+    def tlog_path(self, campaign_id: int, k: int) -> Path:
+        """Where iteration k's tlog goes (directory created)."""
+        return self._file("tlogs", campaign_id, f"iter_{int(k)}.tlog")
+
+    def learner_path(self, campaign_id: int, k: int) -> Path:
+        """Where the learner memory after iteration k goes (directory created)."""
+        return self._file("learners", campaign_id, f"iter_{int(k)}.json")
+
+    def plot_dir(self, campaign_id: int) -> Path:
+        d = self.root / "plots" / str(int(campaign_id))
+        d.mkdir(parents=True, exist_ok=True)
+        return d
+
+    def _file(self, kind: str, campaign_id: int, name: str) -> Path:
+        d = self.root / kind / str(int(campaign_id))
+        d.mkdir(parents=True, exist_ok=True)
+        return d / name
+
+    def _rel(self, path: str | os.PathLike | None) -> str | None:
+        if path is None:
+            return None
+        p = Path(path).absolute()
+        try:
+            return str(p.relative_to(self.root.absolute()))
+        except ValueError:
+            return str(p)
+
+    def _abs(self, stored: str | None) -> Path | None:
+        return None if stored is None else (self.root / stored).absolute()
+
+    # ---- reads ---------------------------------------------------------------------------------
+    _CAMPAIGN_COLS = ("id, created_utc, name, status, pid, host, trajectory_json, controller, "
+                      "gains_json, scenario, seed, airframe, reset_mode, iterations_planned, "
+                      "config_json, wall_s, sim_s, note")
+
+    @staticmethod
+    def _campaign(row) -> CampaignRecord:
+        r = list(row)
+        for i in (6, 8, 14):
+            r[i] = json.loads(r[i])
+        return CampaignRecord(*r)
+
+    def campaigns(self) -> list[CampaignRecord]:
+        """Every campaign, oldest first."""
+        rows = self._db.execute(f"SELECT {self._CAMPAIGN_COLS} FROM campaigns ORDER BY id")
+        return [self._campaign(r) for r in rows.fetchall()]
+
+    def campaign(self, campaign_id: int) -> CampaignRecord:
+        """One campaign; StoreError naming the fix when the id is unknown."""
+        row = self._db.execute(f"SELECT {self._CAMPAIGN_COLS} FROM campaigns WHERE id = ?",
+                               (int(campaign_id),)).fetchone()
+        if row is None:
+            raise StoreError(f"no campaign {campaign_id} in the store {self.root}: "
+                             f"`gcs trial list --store {self.root}` shows the ids")
+        return self._campaign(row)
+
+    def iterations(self, campaign_id: int) -> list[IterationRecord]:
+        """The campaign's iterations by k, each with its metrics (one read transaction)."""
+        self.campaign(campaign_id)
+        self._db.execute("BEGIN")   # one snapshot: iterations and metrics agree
+        try:
+            rows = self._db.execute(
+                "SELECT id, campaign_id, k, status, started_utc, finished_utc, sim_start_s, "
+                "sim_end_s, tlog_path, learner_path, reason FROM iterations "
+                "WHERE campaign_id = ? ORDER BY k", (int(campaign_id),)).fetchall()
+            metrics: dict[int, dict] = {r[0]: {} for r in rows}
+            for iid, name, value in self._db.execute(
+                    "SELECT m.iteration_id, m.name, m.value FROM metrics m JOIN iterations i "
+                    "ON i.id = m.iteration_id WHERE i.campaign_id = ?", (int(campaign_id),)):
+                metrics[iid][name] = math.nan if value is None else float(value)
+        finally:
+            self._db.execute("COMMIT")
+        return [IterationRecord(*r[:8], self._abs(r[8]), self._abs(r[9]), r[10], metrics[r[0]])
+                for r in rows]
