@@ -1,0 +1,267 @@
+"""The ground station's trial store (gcs_cli/store.py) and tlogs (gcs_cli/tlog.py): real SQLite
+and real files in tmp dirs, a real process killed with SIGKILL mid-iteration, tlogs read back
+with pymavlink and with the real mavlogdump.py.
+
+``build_campaign`` (also used by test_gcs_plots.py and test_gcs_trial_view.py) records a campaign
+whose tlogs hold real LOCAL_POSITION_NED messages following a lemniscate with an error that
+shrinks with k, and whose RMSE_POS metric is computed from those very samples.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import sysconfig
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from gcs_cli.connection import GcsError, mavutil
+from gcs_cli.store import CampaignConfig, Store, StoreError
+from gcs_cli.tlog import TlogWriter, read_tlog
+from offboard.trajectories import make_trajectory
+
+REPO = Path(__file__).resolve().parents[1]
+RATE_HZ = 50.0
+T0_UNIX_S = 1.7e9
+
+
+def config(name="lem", iterations=3, controller="sm_ailc", scenario="seed000") -> CampaignConfig:
+    traj = make_trajectory("lemniscate", {"duration_s": 4.0})
+    return CampaignConfig(name=name, trajectory_spec=traj.to_spec(), controller=controller,
+                          gains={"SMC_LAM_POS": 2.0}, scenario=scenario, seed=7,
+                          airframe="seed000", reset_mode="sim_reset",
+                          iterations_planned=iterations, config={"rate_hz": 100, "lockstep": True})
+
+
+def write_iteration_tlog(path: Path, traj, sim_start_s: float, error_m: float) -> float:
+    """LOCAL_POSITION_NED at RATE_HZ from 1 s before to 1 s after the reference, the vehicle
+    displaced from the reference by error_m * (sin 2t, cos 3t, 0.5); returns the RMSE (m) over
+    the reference's span as the offboard would report it."""
+    mav = mavutil.mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    sq, n = 0.0, 0
+    with TlogWriter(path, mav=mav) as w:
+        for i in range(int((traj.duration_s + 2.0) * RATE_HZ) + 1):
+            t = i / RATE_HZ - 1.0
+            ref = traj.sample(t).pos_ned_m
+            d = (error_m * math.sin(2 * t), error_m * math.cos(3 * t), 0.5 * error_m)
+            p = [r + e for r, e in zip(ref, d)]
+            boot_ms = int(round((sim_start_s + t) * 1000))
+            w.write(mav.local_position_ned_encode(boot_ms, *p, 0.0, 0.0, 0.0),
+                    t_unix_s=T0_UNIX_S + sim_start_s + t)
+            if i % 25 == 0:
+                w.write(mav.heartbeat_encode(2, 12, 0, 0, 4), t_unix_s=T0_UNIX_S + sim_start_s + t)
+            # the float32 fields of the message are what a reader sees
+            if 0.0 <= boot_ms / 1000 - sim_start_s <= traj.duration_s:
+                sq += sum(e * e for e in d)
+                n += 1
+    return math.sqrt(sq / n)
+
+
+def build_campaign(store: Store, iterations: int = 3, errors_m=None, **kw) -> int:
+    """A finished campaign of `iterations` done iterations with tlogs, learner files, metrics."""
+    cid = store.create_campaign(config(iterations=iterations, **kw))
+    traj = make_trajectory("lemniscate", {"duration_s": 4.0})
+    errors_m = errors_m or [0.25 * 0.5 ** k for k in range(iterations)]
+    for k, err in enumerate(errors_m):
+        start = 10.0 + 20.0 * k
+        iid = store.begin_iteration(cid, k, start)
+        tlog = store.tlog_path(cid, k)
+        rmse = write_iteration_tlog(tlog, traj, start, err)
+        learner = store.learner_path(cid, k)
+        learner.write_text('{"format": "offboard-learner-v1"}')
+        store.finish_iteration(iid, {"ITER": k, "RMSE_POS": rmse, "RMSE_ATT": rmse / 2,
+                                     "EMAX_POS": 2 * rmse, "T_SETTLE": math.nan},
+                               tlog, learner, start + traj.duration_s)
+    store.finish_campaign(cid, "done", wall_s=12.5, sim_s=80.0)
+    return cid
+
+
+def test_round_trip(tmp_path):
+    with Store.open(tmp_path / "s") as store:
+        cid = build_campaign(store, iterations=2)
+    with Store.open(tmp_path / "s", create=False) as store:
+        (c,) = store.campaigns()
+        assert (c.id, c.status, c.controller, c.seed, c.wall_s, c.sim_s) == \
+            (cid, "done", "sm_ailc", 7, 12.5, 80.0)
+        assert c.trajectory_kind == "lemniscate" and c.trajectory_spec["params"]["duration_s"] == 4
+        assert c.gains == {"SMC_LAM_POS": 2.0} and c.config["lockstep"] is True
+        its = store.iterations(cid)
+        assert [(i.k, i.status) for i in its] == [(0, "done"), (1, "done")]
+        assert its[1].metrics["ITER"] == 1.0 and math.isnan(its[0].metrics["T_SETTLE"])
+        assert its[0].metrics["RMSE_POS"] > its[1].metrics["RMSE_POS"] > 0
+        assert its[0].tlog_path == (tmp_path / "s" / "tlogs" / str(cid) / "iter_0.tlog").absolute()
+        assert its[0].tlog_path.is_file() and its[0].learner_path.is_file()
+        db = sqlite3.connect(tmp_path / "s" / "trials.db")
+        assert db.execute("SELECT tlog_path FROM iterations WHERE k = 0").fetchone()[0] == \
+            f"tlogs/{cid}/iter_0.tlog"   # relative: the store can be moved
+        assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+        assert db.execute("SELECT version FROM schema_version").fetchall() == [(1,)]
+
+
+def test_state_errors(tmp_path):
+    with pytest.raises(StoreError, match="no trial store at .*gcs trial run"):
+        Store.open(tmp_path / "absent", create=False)
+    with Store.open(tmp_path) as store:
+        with pytest.raises(StoreError, match="no campaign 9 .*gcs trial list"):
+            store.campaign(9)
+        cid = store.create_campaign(config())
+        iid = store.begin_iteration(cid, 0, 1.0)
+        with pytest.raises(StoreError, match="already has iteration k=0 \\(running\\)"):
+            store.begin_iteration(cid, 0, 2.0)
+        store.fail_iteration(iid, "telemetry lost")
+        with pytest.raises(StoreError, match="already failed"):
+            store.finish_iteration(iid, {}, None, None, 3.0)
+        retry = store.begin_iteration(cid, 0, 5.0)   # a failed k may be flown again
+        store.finish_iteration(retry, {"RMSE_POS": 0.1}, None, None, 9.0)
+        (it,) = store.iterations(cid)
+        assert (it.id, it.status, it.sim_start_s, it.reason, it.tlog_path) == \
+            (retry, "done", 5.0, None, None)
+        store.begin_iteration(cid, 1, 10.0)
+        store.finish_campaign(cid, "failed", 1.0, 2.0)
+        its = store.iterations(cid)
+        assert its[1].status == "interrupted" and "campaign ended (failed)" in its[1].reason
+        with pytest.raises(StoreError, match="use one of done, failed, interrupted"):
+            store.finish_campaign(cid, "running", 0, 0)
+    with pytest.raises(GcsError):   # StoreError is a GcsError: the CLI prints it as one line
+        Store.open(tmp_path / "absent", create=False)
+
+
+def test_other_schema_version_is_refused(tmp_path):
+    Store.open(tmp_path).close()
+    db = sqlite3.connect(tmp_path / "trials.db")
+    db.execute("UPDATE schema_version SET version = 99")
+    db.commit()
+    db.close()
+    with pytest.raises(StoreError, match="schema version 99"):
+        Store.open(tmp_path)
+
+
+_CHILD = textwrap.dedent("""
+    import sys, time
+    sys.path.insert(0, {repo!r})
+    from gcs_cli.store import Store
+    from test_gcs_store import config
+    store = Store.open({root!r})
+    cid = store.create_campaign(config(iterations=5))
+    for k in range(3):
+        iid = store.begin_iteration(cid, k, 10.0 * k)
+        store.finish_iteration(iid, {{"RMSE_POS": 0.1 / (k + 1), "ITER": k}}, None, None,
+                               10.0 * k + 4)
+    store.begin_iteration(cid, 3, 30.0)
+    print(cid, flush=True)
+    time.sleep(60)
+""")
+
+
+def test_sigkill_mid_iteration_keeps_finished_iterations(tmp_path):
+    root = tmp_path / "store"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(REPO / "tests")])}
+    child = subprocess.Popen([sys.executable, "-c", _CHILD.format(repo=str(REPO), root=str(root))],
+                             stdout=subprocess.PIPE, text=True, env=env)
+    try:
+        cid = int(child.stdout.readline())
+        # a reader while the writer lives: the campaign is running, not taken for dead
+        with Store.open(root, create=False) as reader:
+            assert reader.campaign(cid).status == "running"
+            assert [i.status for i in reader.iterations(cid)] == ["done"] * 3 + ["running"]
+        child.send_signal(signal.SIGKILL)
+    finally:
+        child.kill()
+        child.wait(10)
+        child.stdout.close()
+    assert child.returncode == -signal.SIGKILL
+    db = sqlite3.connect(root / "trials.db")
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    db.close()
+    with Store.open(root) as store:
+        c = store.campaign(cid)
+        its = store.iterations(cid)
+    assert c.status == "interrupted" and c.pid == child.pid
+    assert [(i.k, i.status) for i in its] == [(0, "done"), (1, "done"), (2, "done"),
+                                              (3, "interrupted")]
+    assert [i.metrics for i in its[:3]] == [{"RMSE_POS": 0.1 / (k + 1), "ITER": float(k)}
+                                            for k in range(3)]
+    assert its[3].reason == f"process {child.pid} ended during the iteration"
+    assert its[3].metrics == {} and its[3].finished_utc is not None
+
+
+def test_recovery_leaves_live_and_other_hosts_alone(tmp_path):
+    with Store.open(tmp_path) as store:
+        store.create_campaign(config(name="mine"))
+        other = store.create_campaign(config(name="other host"))
+        dead = store.create_campaign(config(name="dead"))
+        store.begin_iteration(dead, 0, 0.0)
+    db = sqlite3.connect(tmp_path / "trials.db")
+    db.execute("UPDATE campaigns SET host = 'elsewhere', pid = 1 WHERE id = ?", (other,))
+    # a pid that cannot be alive: above the kernel's pid_max
+    db.execute("UPDATE campaigns SET pid = 2147483647 WHERE id = ?", (dead,))
+    db.commit()
+    db.close()
+    with Store.open(tmp_path) as store:
+        status = {c.name: c.status for c in store.campaigns()}
+        assert status == {"mine": "running", "other host": "running", "dead": "interrupted"}
+        assert store.iterations(dead)[0].reason == "process 2147483647 ended during the iteration"
+        assert store.recover() == []
+
+
+def _lemniscate_tlog(tmp_path) -> tuple[Path, int]:
+    traj = make_trajectory("lemniscate", {"duration_s": 2.0})
+    path = tmp_path / "t.tlog"
+    write_iteration_tlog(path, traj, sim_start_s=3.0, error_m=0.1)
+    return path, int((traj.duration_s + 2.0) * RATE_HZ) + 1
+
+
+def test_tlog_round_trip_with_mavutil(tmp_path):
+    path, n = _lemniscate_tlog(tmp_path)
+    msgs = read_tlog(path, "LOCAL_POSITION_NED")
+    assert len(msgs) == n
+    assert [m.msg.time_boot_ms for m in msgs[:3]] == [2000, 2020, 2040]
+    assert msgs[0].t_unix_s == pytest.approx(T0_UNIX_S + 2.0, abs=1e-5)
+    assert msgs[0].msg.get_srcSystem() == 1 and msgs[0].msg.get_srcComponent() == 1
+    # lemniscate start (x, y, z) = (0, 4, 0) z up at 2 m: NED (0, -4, -2) at t = 0
+    at0 = next(m.msg for m in msgs if m.msg.time_boot_ms == 3000)
+    assert (at0.x, at0.y, at0.z) == pytest.approx((0.0, -4.0 + 0.1, -2.0 + 0.05), abs=1e-5)
+    everything = read_tlog(path)
+    assert {m.msg.get_type() for m in everything} == {"LOCAL_POSITION_NED", "HEARTBEAT"}
+    (tmp_path / "empty.tlog").write_bytes(b"")
+    assert read_tlog(tmp_path / "empty.tlog") == []
+    with pytest.raises(GcsError, match="not found"):
+        read_tlog(tmp_path / "gone.tlog")
+
+
+def test_tlog_writer_needs_packed_messages_or_a_packer(tmp_path):
+    mav = mavutil.mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    msg = mav.heartbeat_encode(2, 12, 0, 0, 4)
+    with TlogWriter(tmp_path / "a.tlog") as w:
+        with pytest.raises(ValueError, match="never packed"):
+            w.write(msg)
+        frame = msg.pack(mav)
+        w.write(frame, t_unix_s=T0_UNIX_S)     # raw bytes
+        w.write(msg, t_unix_s=T0_UNIX_S + 1)   # packed now: its buffer is kept
+    data = (tmp_path / "a.tlog").read_bytes()
+    assert data == (int(T0_UNIX_S * 1e6).to_bytes(8, "big") + bytes(frame)
+                    + int((T0_UNIX_S + 1) * 1e6).to_bytes(8, "big") + bytes(frame))
+
+
+def _mavlogdump() -> str:
+    found = shutil.which("mavlogdump.py") or os.path.join(sysconfig.get_path("scripts"),
+                                                          "mavlogdump.py")
+    if not os.path.isfile(found):
+        pytest.fail("mavlogdump.py not found: install pymavlink into this interpreter's venv")
+    return found
+
+
+def test_tlog_read_by_mavlogdump(tmp_path):
+    path, n = _lemniscate_tlog(tmp_path)
+    out = subprocess.run([sys.executable, _mavlogdump(), "--types", "LOCAL_POSITION_NED",
+                          str(path)], capture_output=True, text=True, timeout=60, check=True)
+    lines = [ln for ln in out.stdout.splitlines() if "LOCAL_POSITION_NED" in ln]
+    assert len(lines) == n
+    assert "time_boot_ms : 2000," in lines[0] and "time_boot_ms : 3000," in lines[50]
+    assert "y : -3.9" in lines[50]
