@@ -213,7 +213,10 @@ class Plant:
             self.last_thrust_norm = sp.thrust_norm
         self.lockstep.setpoint_arrived(stamp_us)
 
-    def reposition(self, lat: float, lon: float, alt: float, yaw_deg: float) -> int:
+    def reposition(self, lat: float, lon: float, alt: float, yaw_rad: float,
+                   speed_m_s: float = -1.0) -> int:
+        """MAV_CMD_DO_REPOSITION as PX4's navigator: NaN keeps a coordinate, yaw in rad (NaN
+        keeps the heading), ground speed param1 (-1 or NaN: MPC_XY_CRUISE); then Hold there."""
         if not self.commander.armed or self.landed:
             return C.MAV_RESULT_TEMPORARILY_REJECTED
         here = self.state.pos_ned_m
@@ -225,9 +228,10 @@ class Plant:
                   target[2] if math.isfinite(alt) else here[2])
         result = self.request_mode(Mode.AUTO_LOITER)
         if result == C.MAV_RESULT_ACCEPTED:
-            yaw = math.radians(yaw_deg) if math.isfinite(yaw_deg) else yaw_of(self.state.q_wxyz)
-            self.navigator.hold_at(target, yaw)
-            self.navigator._carrot = here  # fly there at cruise speed
+            yaw = yaw_rad if math.isfinite(yaw_rad) else yaw_of(self.state.q_wxyz)
+            speed = speed_m_s if math.isfinite(speed_m_s) and speed_m_s > 0 else \
+                self.params["MPC_XY_CRUISE"]
+            self.navigator.reposition(here, target, yaw, speed)
         return result
 
     def inject_failure(self, prm) -> int:

@@ -143,8 +143,8 @@ class Handlers:
             return self.p.commander.terminate()
         return C.MAV_RESULT_ACCEPTED
 
-    def cmd_192(self, prm, msg, link):  # MAV_CMD_DO_REPOSITION: lat, lon, alt AMSL (NaN keep)
-        return self.p.reposition(prm[4], prm[5], prm[6], prm[3])
+    def cmd_192(self, prm, msg, link):  # MAV_CMD_DO_REPOSITION: speed, -, -, yaw rad, lat, lon, alt
+        return self.p.reposition(prm[4], prm[5], prm[6], prm[3], prm[0])
 
     def cmd_511(self, prm, msg, link):  # MAV_CMD_SET_MESSAGE_INTERVAL
         msg_id = int(self._need(prm[0], "param1 (message id)"))

@@ -17,6 +17,7 @@ from sitl_plant.physics.state import VehicleState, Vec3
 
 TAKEOFF_ACCEPT_M = 0.1     # altitude error at which takeoff is complete
 ARRIVE_M = 0.3
+CARROT_LEAD_S = 0.4
 
 
 def yaw_of(q: tuple[float, float, float, float]) -> float:
@@ -33,6 +34,7 @@ class Navigator:
         self.rtl_phase = "climb"
         self.takeoff_done = False
         self._carrot: Vec3 | None = None
+        self.reposition_speed_m_s = 5.0
 
     def enter(self, mode: Mode, state: VehicleState, takeoff_down_m: float | None = None) -> None:
         """Capture what the new mode needs from the state at entry."""
@@ -50,9 +52,20 @@ class Navigator:
     def hold_at(self, pos_ned_m: Vec3, yaw_rad: float) -> None:
         self.hold_ned_m, self.hold_yaw_rad, self._carrot = pos_ned_m, yaw_rad, pos_ned_m
 
-    def _toward(self, target: Vec3, speed_m_s: float, dt_s: float) -> TrajectorySetpoint:
-        """Move a carrot toward target at speed; position + velocity feed-forward."""
+    def reposition(self, here_ned_m: Vec3, target_ned_m: Vec3, yaw_rad: float,
+                   speed_m_s: float) -> None:
+        """Fly from here to target at speed_m_s (MAV_CMD_DO_REPOSITION), then hold there."""
+        self.hold_ned_m, self.hold_yaw_rad, self._carrot = target_ned_m, yaw_rad, here_ned_m
+        self.reposition_speed_m_s = speed_m_s
+
+    def _toward(self, target: Vec3, speed_m_s: float, dt_s: float,
+                pos: Vec3 | None = None) -> TrajectorySetpoint:
+        """Move a carrot toward target at speed; position + velocity feed-forward. The carrot
+        waits while it is more than CARROT_LEAD_S * speed ahead of the vehicle at pos, so the
+        vehicle never has to catch up faster than the commanded speed."""
         c = self._carrot or target
+        if pos is not None and math.dist(c, pos) > CARROT_LEAD_S * speed_m_s + ARRIVE_M:
+            speed_m_s = 0.0
         d = (target[0] - c[0], target[1] - c[1], target[2] - c[2])
         dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         step = speed_m_s * dt_s
@@ -61,7 +74,11 @@ class Navigator:
             return TrajectorySetpoint(target, (0.0, 0.0, 0.0), yaw_rad=self.hold_yaw_rad)
         k = step / dist
         self._carrot = (c[0] + d[0] * k, c[1] + d[1] * k, c[2] + d[2] * k)
-        v = (d[0] / dist * speed_m_s, d[1] / dist * speed_m_s, d[2] / dist * speed_m_s)
+        ff = speed_m_s
+        if pos is not None:  # the position loop adds P * lag: keep the sum at the speed
+            gain = self.params.values.get("MPC_XY_P", 0.95)   # PX4 default if not declared
+            ff = max(0.0, speed_m_s - gain * math.dist(c, pos))
+        v = (d[0] / dist * ff, d[1] / dist * ff, d[2] / dist * ff)
         return TrajectorySetpoint(self._carrot, v, yaw_rad=self.hold_yaw_rad)
 
     def setpoint(self, mode: Mode, state: VehicleState, landed: bool,
@@ -80,7 +97,8 @@ class Navigator:
             return self._rtl(state, landed, dt_s)
         if landed:
             return None  # Hold (and the rest) on the ground: stay landed at idle
-        return TrajectorySetpoint(self.hold_ned_m, (0.0, 0.0, 0.0), yaw_rad=self.hold_yaw_rad)
+        # Hold: at the hold point, or flying to it after a reposition at its speed.
+        return self._toward(self.hold_ned_m, self.reposition_speed_m_s, dt_s, pos)
 
     def _land(self) -> TrajectorySetpoint:
         return TrajectorySetpoint((self.hold_ned_m[0], self.hold_ned_m[1], NAN),
@@ -95,10 +113,10 @@ class Navigator:
             self.hold_ned_m = (self.hold_ned_m[0], self.hold_ned_m[1], return_down)
             if abs(pos[2] - return_down) < ARRIVE_M:
                 self.rtl_phase = "return"
-            return self._toward(self.hold_ned_m, p["MPC_TKO_SPEED"] * 2, dt_s)
+            return self._toward(self.hold_ned_m, p["MPC_TKO_SPEED"] * 2, dt_s, pos)
         if self.rtl_phase == "return":
             target = (0.0, 0.0, self.hold_ned_m[2])
-            sp = self._toward(target, p["MPC_XY_CRUISE"], dt_s)
+            sp = self._toward(target, p["MPC_XY_CRUISE"], dt_s, pos)
             if math.hypot(pos[0], pos[1]) < ARRIVE_M:
                 self.rtl_phase = "land"
                 self.hold_ned_m = (0.0, 0.0, pos[2])

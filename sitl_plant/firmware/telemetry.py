@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.modes import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
     LANDED_TAKEOFF, Mode
 
@@ -107,8 +108,12 @@ class StreamSet:
 # ---- builders: (plant, mav) -> message ------------------------------------------------------
 def _heartbeat(p: "Plant", mav):
     c = p.commander
+    base = c.mode.base_mode(c.armed)
+    if c.mode is Mode.OFFBOARD and not isinstance(p.offboard_sp, (AttitudeSetpoint,
+                                                                  TrajectorySetpoint)):
+        base &= ~16  # rates-only (or torque) offboard: attitude not controlled (HEARTBEAT.hpp)
     return mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
-                                c.mode.base_mode(c.armed), c.mode.custom_mode,
+                                base, c.mode.custom_mode,
                                 c.system_status(p.view()), 3)
 
 
