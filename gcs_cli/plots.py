@@ -70,8 +70,13 @@ def iteration_track(campaign: CampaignRecord, it: IterationRecord, traj=None) ->
     if it.tlog_path is None:
         raise GcsError(f"campaign {campaign.id} iteration k={it.k} has no tlog recorded "
                        f"(status {it.status}); only done iterations can be plotted")
+    if it.sim_start_s is None:
+        raise GcsError(f"campaign {campaign.id} iteration k={it.k}: the simulated time of its "
+                       "reference start was not recorded (the offboard sends it as T_RUN0), so "
+                       "its path cannot be put against the reference; re-fly with an offboard "
+                       "that reports it, or plot the RMSE with `gcs trial compare`")
     traj = traj if traj is not None else _reference(campaign)
-    start = it.sim_start_s or 0.0
+    start = it.sim_start_s
     rows = []
     for rec in read_tlog(it.tlog_path, "LOCAL_POSITION_NED"):
         m = rec.msg

@@ -281,7 +281,7 @@ class Store:
     def begin_iteration(self, campaign_id: int, k: int, sim_start_s: float) -> int:
         """Record iteration k of the campaign as running (committed at once); returns its id.
         sim_start_s: simulated time (s since the plant's boot) at which the reference's t = 0
-        is flown. A failed or interrupted k is replaced (a retry); a done or running k raises."""
+        is flown (NaN: not known yet, give it to finish_iteration). A failed or interrupted k is replaced (a retry); a done or running k raises."""
         self.campaign(campaign_id)
         with self._write() as db:
             old = db.execute("SELECT id, status FROM iterations WHERE campaign_id = ? AND k = ?",
@@ -293,19 +293,25 @@ class Store:
                 db.execute("DELETE FROM iterations WHERE id = ?", (old[0],))
             cur = db.execute("INSERT INTO iterations (campaign_id, k, status, started_utc, "
                              "sim_start_s) VALUES (?, ?, 'running', ?, ?)",
-                             (campaign_id, int(k), utc_now(), float(sim_start_s)))
+                             (campaign_id, int(k), utc_now(), _nan_to_none(sim_start_s)))
             return int(cur.lastrowid)
 
     def finish_iteration(self, iteration_id: int, metrics: Mapping[str, float],
                          tlog_path: str | os.PathLike | None,
-                         learner_path: str | os.PathLike | None, sim_end_s: float) -> None:
-        """Mark the iteration done with its metrics and files, in one transaction."""
+                         learner_path: str | os.PathLike | None, sim_end_s: float,
+                         sim_start_s: float | None = None) -> None:
+        """Mark the iteration done with its metrics and files, in one transaction. sim_start_s,
+        when given, replaces the one of begin_iteration (the offboard reports when its RUN
+        phase began only at the end). NaN times are stored as unknown (NULL)."""
         with self._write() as db:
             self._require_running(db, iteration_id)
             db.execute("UPDATE iterations SET status = 'done', finished_utc = ?, sim_end_s = ?, "
-                       "tlog_path = ?, learner_path = ? WHERE id = ?",
-                       (utc_now(), float(sim_end_s), self._rel(tlog_path),
-                        self._rel(learner_path), iteration_id))
+                       "tlog_path = ?, learner_path = ?, sim_start_s = COALESCE(?, sim_start_s) "
+                       "WHERE id = ?",
+                       (utc_now(), _nan_to_none(sim_end_s), self._rel(tlog_path),
+                        self._rel(learner_path),
+                        None if sim_start_s is None else _nan_to_none(sim_start_s),
+                        iteration_id))
             db.executemany("INSERT OR REPLACE INTO metrics VALUES (?, ?, ?)",
                            [(iteration_id, str(n), _nan_to_none(v)) for n, v in metrics.items()])
 
@@ -332,7 +338,7 @@ class Store:
                        (utc_now(), f"campaign ended ({status}) during the iteration",
                         campaign_id))
             db.execute("UPDATE campaigns SET status = ?, wall_s = ?, sim_s = ? WHERE id = ?",
-                       (status, float(wall_s), float(sim_s), campaign_id))
+                       (status, _nan_to_none(wall_s), _nan_to_none(sim_s), campaign_id))
 
     @staticmethod
     def _require_running(db: sqlite3.Connection, iteration_id: int) -> None:
