@@ -1,0 +1,348 @@
+"""The flight behind `gcs mission`: one runner per step action, on telemetry in sim time.
+
+takeoff: ARM + NAV_TAKEOFF (AMSL from HOME_POSITION), done in Hold within 0.3 m of the altitude.
+goto: MAV_CMD_DO_REPOSITION (192) as COMMAND_INT (lat/lon degE7 from HOME_POSITION and the NED
+target, sitl_plant.firmware.geo's projection), flown by the plant in Hold at MPC_XY_CRUISE; done
+when LOCAL_POSITION_NED stays within tolerance_m for SETTLE_S. trajectory: the offboard trial
+protocol (docs/protocol.md): PARAM_SET of TRJ_KIND, <KIND>_<FIELD> (offboard.params.
+trajectory_values) and OFB_CTRL (index into LAW_NAMES) on compid 191, LOAD, START k (start mode
+1 fly back, 0 now) until the final ack, metrics from NAMED_VALUE_FLOAT; then Hold. hold: Hold for
+`seconds` of sim time. land: NAV_LAND until disarmed. param: PARAM_SET with read-back.
+
+Every wait is in simulated time (time_boot_ms of LOCAL_POSITION_NED, asked for at
+POSITION_RATE_HZ with SET_MESSAGE_INTERVAL), so a lockstep run faster than real time waits the
+same; a wall-clock guard catches a vehicle that stops talking. After a failure the remaining
+steps are skipped and the vehicle lands in place (an offboard iteration is aborted first).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Callable, NamedTuple
+
+from gcs_cli import action, param
+from gcs_cli.connection import (MAV_RESULT, OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle)
+from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
+                                  ParamStep, TakeoffStep, TrajectoryStep, action_of)
+from sitl_plant.firmware.modes import Mode
+
+POSITION_RATE_HZ = 20.0          # LOCAL_POSITION_NED on the GCS link, sim time
+SILENCE_S = 5.0                  # wall seconds without telemetry = the vehicle is gone
+SETTLE_S = 1.0                   # sim seconds inside a goto's tolerance that count as arrived
+CMD_TRIAL, ACT_LOAD, ACT_START, ACT_ABORT = 31012, 1, 2, 3
+
+
+class StepResult(NamedTuple):
+    number: int
+    action: str
+    status: str          # ok | failed | skipped
+    sim_s: float
+    wall_s: float
+    measured: str
+
+
+class StepFailed(GcsError):
+    """A step that did not achieve its goal (the message is the measured reason)."""
+
+
+class Monitor:
+    """Latest telemetry, fed by a pymavlink message hook: it sees every message whichever helper
+    (action, param, Vehicle.command) is reading the link at the time."""
+
+    def __init__(self, vehicle: Vehicle, say: Callable[[str], None]):
+        self.vehicle, self.say = vehicle, say
+        self.pos_ned_m: tuple[float, float, float] | None = None
+        self.vel_ned_m_s = (0.0, 0.0, 0.0)
+        self.sim_s = 0.0
+        self.heard_wall = time.monotonic()
+        self.armed, self.mode = False, None
+        self.home = None
+        self.named: dict[str, float] = {}    # NAMED_VALUE_FLOAT of compid 191 (metrics)
+        self.trial_acks: list = []           # COMMAND_ACK of the trial protocol (31012)
+        self.offboard_text = ""              # last STATUSTEXT of compid 191 (reasons)
+        vehicle.conn.message_hooks.append(self._hook)
+
+    def _hook(self, _conn, msg) -> None:
+        if msg.get_srcSystem() != self.vehicle.sysid:
+            return
+        mtype, comp = msg.get_type(), msg.get_srcComponent()
+        if comp == PLANT_COMPID:
+            if mtype == "LOCAL_POSITION_NED":
+                self.pos_ned_m, self.vel_ned_m_s = (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz)
+            if mtype in ("LOCAL_POSITION_NED", "ATTITUDE", "GLOBAL_POSITION_INT"):
+                self.sim_s = max(self.sim_s, msg.time_boot_ms * 1e-3)
+                self.heard_wall = time.monotonic()
+            elif mtype == "HEARTBEAT":
+                self.armed, self.mode = bool(msg.base_mode & 128), \
+                    Mode.from_custom_mode(msg.custom_mode)
+            elif mtype == "HOME_POSITION":
+                self.home = msg
+        elif comp == OFFBOARD_COMPID and mtype == "NAMED_VALUE_FLOAT":
+            self.named[msg.name.rstrip("\x00")] = msg.value
+        elif comp == OFFBOARD_COMPID and mtype == "COMMAND_ACK" and msg.command == CMD_TRIAL:
+            self.trial_acks.append(msg)
+        if mtype == "STATUSTEXT" and (comp == OFFBOARD_COMPID or msg.severity <= 4):
+            text = msg.text.rstrip("\x00")
+            if comp == OFFBOARD_COMPID:
+                self.offboard_text = text
+            self.say(f"      [{'offboard' if comp == OFFBOARD_COMPID else 'vehicle'}] {text}")
+
+    def pump(self, timeout_s: float = 0.1) -> None:
+        self.vehicle.conn.recv_match(blocking=True, timeout=timeout_s)
+
+    def wait(self, done: Callable[[], bool], sim_timeout_s: float, what: str,
+             every: Callable[[], str] | None = None, period_s: float = 2.0) -> float:
+        """Pump until done() (returns the sim seconds waited); StepFailed after sim_timeout_s
+        of sim time, GcsError when the vehicle falls silent. every() is printed each period_s
+        of sim time."""
+        t0, next_line = self.sim_s, self.sim_s + period_s
+        # Lockstep runs at least real time; the margin covers a slow start.
+        wall_end = time.monotonic() + sim_timeout_s + 3 * SILENCE_S
+        while not done():
+            if self.sim_s - t0 >= sim_timeout_s:
+                raise StepFailed(f"{what}: not within {sim_timeout_s:g} s (sim)")
+            now = time.monotonic()
+            if now - self.heard_wall > SILENCE_S or now > wall_end:
+                raise GcsError(f"no telemetry from the vehicle for {SILENCE_S:g} s wall while "
+                               f"waiting for {what}: is the plant still running?")
+            if every is not None and self.sim_s >= next_line:
+                self.say(f"      t+{self.sim_s - t0:5.1f} s  {every()}")
+                next_line = self.sim_s + period_s
+            self.pump()
+        return self.sim_s - t0
+
+    def position(self) -> tuple[float, float, float]:
+        if self.pos_ned_m is None:
+            self.wait(lambda: self.pos_ned_m is not None, 5.0, "LOCAL_POSITION_NED")
+        return self.pos_ned_m
+
+
+def _fmt_ned(p) -> str:
+    return f"N {p[0]:.2f} E {p[1]:.2f} D {p[2]:.2f}"
+
+
+class Flight:
+    """One mission flown on one vehicle: a runner per action, each returning its measurement."""
+
+    def __init__(self, vehicle: Vehicle, mission: Mission, say: Callable[[str], None]):
+        self.vehicle, self.mission, self.say = vehicle, mission, say
+        self.mon = Monitor(vehicle, say)
+        self.iteration_running = False
+
+    def setup(self) -> None:
+        self.vehicle.command(511, 32, 1e6 / POSITION_RATE_HZ)   # LOCAL_POSITION_NED, sim time
+        self.vehicle.command(512, 242)                           # HOME_POSITION
+        self.mon.position()
+        self.mon.wait(lambda: self.mon.home is not None, 5.0, "HOME_POSITION")
+
+    def takeoff(self, s: TakeoffStep) -> str:
+        target = s.altitude_m if s.altitude_m is not None else float(
+            param.get(self.vehicle, "MIS_TAKEOFF_ALT"))
+        mon = self.mon
+        if not mon.armed:
+            action.arm(self.vehicle)
+        # At once after arming (COM_DISARM_PRFLT disarms an idle vehicle), with the home
+        # altitude already known: action.takeoff's wait for HOME_POSITION costs sim seconds.
+        amsl = mon.home.altitude * 1e-3 + target
+        self._require(self.vehicle.command(22, *([math.nan] * 6), amsl), "takeoff")
+        mon.wait(lambda: mon.mode is Mode.AUTO_LOITER and abs(-mon.pos_ned_m[2] - target) < 0.3,
+                 s.timeout_s, f"altitude {target:g} m",
+                 lambda: f"altitude {-mon.pos_ned_m[2]:.2f} m")
+        alt = -mon.pos_ned_m[2]
+        return f"altitude {alt:.2f} m (target {target:g}, error {abs(alt - target):.2f} m)"
+
+    def goto(self, s: GotoStep) -> str:
+        from sitl_plant.firmware.geo import Geo
+        h = self.mon.home
+        target = (s.north_m, s.east_m, s.down_m)
+        lat_e7, lon_e7, alt_mm = Geo(h.latitude * 1e-7, h.longitude * 1e-7,
+                                     h.altitude * 1e-3).to_global(target)
+        yaw = math.radians(s.yaw_deg) if s.yaw_deg is not None else math.nan  # PX4: radians
+        # COMMAND_INT: lat/lon as degE7 integers (a float32 COMMAND_LONG rounds to ~0.4 m).
+        result = self._command_int(192, -1, 1, 0, yaw, lat_e7, lon_e7, alt_mm * 1e-3)
+        if result != 0:
+            raise StepFailed(f"reposition refused ({MAV_RESULT.get(result, result)})"
+                             + (": take off first" if result == 1 else ""))
+        mon = self.mon
+
+        def dist():
+            return math.dist(mon.pos_ned_m, target)
+        inside_since = [None]
+
+        def arrived() -> bool:   # within tolerance for SETTLE_S: stopped there, not passing
+            if dist() > s.tolerance_m:
+                inside_since[0] = None
+            elif inside_since[0] is None:
+                inside_since[0] = mon.sim_s
+            return inside_since[0] is not None and mon.sim_s - inside_since[0] >= SETTLE_S
+        t = mon.wait(arrived, s.timeout_s, f"arrival within {s.tolerance_m:g} m of "
+                     f"{_fmt_ned(target)}", lambda: f"{dist():.2f} m to go")
+        return f"arrival error {dist():.2f} m at {_fmt_ned(target)} (settled after {t:.1f} s)"
+
+    def _require(self, result: int, what: str) -> None:
+        if result != 0:
+            reason = self.vehicle.last_statustext
+            raise StepFailed(f"{what} refused ({MAV_RESULT.get(result, result)})"
+                             + (f": {reason}" if reason else ""))
+
+    def _command_int(self, command: int, *p: float) -> int:
+        v = self.vehicle
+        for _ in range(3):
+            v.conn.mav.command_int_send(v.sysid, PLANT_COMPID, 0, command, 0, 0, *p[:4],
+                                        int(p[4]), int(p[5]), p[6])
+            ack = v.recv("COMMAND_ACK", 2.0, lambda m: m.command == command and
+                         m.get_srcComponent() == PLANT_COMPID)
+            if ack is not None:
+                return ack.result
+        raise GcsError(f"no COMMAND_ACK for command {command}: is the vehicle connected?")
+
+    def trajectory(self, s: TrajectoryStep) -> str:
+        from offboard.params import LAW_NAMES, trajectory_values
+        from offboard.trajectories import make_trajectory
+        traj = make_trajectory(s.kind, dict(s.set))
+        values = trajectory_values(s.kind, traj.params)
+        if s.controller is not None:
+            values["OFB_CTRL"] = float(LAW_NAMES.index(s.controller))
+        for name, value in values.items():
+            param.set_(self.vehicle, name, value, OFFBOARD_COMPID)
+        law = s.controller or LAW_NAMES[int(param.get(self.vehicle, "OFB_CTRL",
+                                                      OFFBOARD_COMPID))]
+        self._trial(ACT_LOAD, "LOAD")
+        rmse = []
+        for k in range(s.iterations):
+            m = self._start(k, START_MODES[s.start], s.timeout_s or traj.duration_s + 60.0,
+                            traj.duration_s)
+            rmse.append(m.get("RMSE_POS", math.nan))
+            self.say(f"      iteration {k}: rmse {rmse[-1]:.3f} m, max "
+                     f"{m.get('EMAX_POS', math.nan):.3f} m, sat {m.get('SAT', 0):.0f}")
+        end = traj.sample(traj.duration_s).pos_ned_m
+        mon = self.mon
+        try:   # the offboard holds the end point: brake there (up to 3 s) before Hold
+            mon.wait(lambda: math.hypot(*mon.vel_ned_m_s) < 0.3, 3.0, "stopping")
+        except StepFailed:
+            pass
+        action.hold(self.vehicle)
+        off_end = math.dist(mon.pos_ned_m, end)
+        first = f"rmse {rmse[0]:.3f} m" if len(rmse) == 1 else \
+            f"rmse {rmse[0]:.3f} -> {rmse[-1]:.3f} m over {len(rmse)} iterations"
+        return (f"{s.kind} with {law}: {first}, max {m.get('EMAX_POS', math.nan):.3f} m; "
+                f"Hold {off_end:.2f} m from the end point")
+
+    def _trial(self, act: int, what: str) -> None:
+        result = self.vehicle.command(CMD_TRIAL, act, compid=OFFBOARD_COMPID)
+        if result != 0:
+            raise StepFailed(f"offboard {what} refused ({MAV_RESULT.get(result, result)})"
+                             + (f": {self.vehicle.last_statustext}"
+                                if self.vehicle.last_statustext else ""))
+
+    def _start(self, k: int, mode: int, sim_timeout_s: float,
+               duration_s: float) -> dict[str, float]:
+        """START k and wait for the final ack; the NAMED_VALUE_FLOAT metrics sent before it."""
+        v, mon = self.vehicle, self.mon
+        mon.named, mon.trial_acks = {}, []
+        shown = [-1]
+        sent_wall = time.monotonic()
+
+        def final() -> bool:
+            if not mon.trial_acks:
+                if time.monotonic() - sent_wall > 3.0:
+                    raise GcsError("the offboard computer (compid 191) did not answer START: "
+                                   "is `offboard` running on the vehicle's API link?")
+                return False
+            last = mon.trial_acks[-1]
+            if last.result == 5 and last.progress // 25 != shown[0] // 25:
+                shown[0] = last.progress
+                self.say(f"      iteration {k}: {last.progress:3d} % of the reference")
+            return last.result != 5
+        v.send_command(CMD_TRIAL, ACT_START, k, mode, compid=OFFBOARD_COMPID)
+        self.iteration_running = True
+
+        def line() -> str:   # T_RUN0: sim time of the reference's t = 0, sent by the offboard
+            t0 = mon.named.get("T_RUN0")
+            where = f"at {_fmt_ned(mon.pos_ned_m)}"
+            return f"{where}, flying back to the start" if t0 is None else \
+                f"{where}, reference t={min(mon.sim_s - t0, duration_s):.1f}/{duration_s:g} s"
+        mon.wait(final, sim_timeout_s, f"the end of iteration {k}", line,
+                 max(2.0, duration_s / 8))
+        self.iteration_running = False
+        result = mon.trial_acks[-1].result
+        if result != 0:
+            hint = " (arm and take off first)" if result == 1 else ""
+            raise StepFailed(f"iteration {k}: {MAV_RESULT.get(result, result)}{hint}: "
+                             f"{mon.offboard_text or 'no reason given'}")
+        return dict(mon.named)
+
+    def hold(self, s: HoldStep) -> str:
+        action.hold(self.vehicle)
+        mon = self.mon
+        here, t0, drift = mon.position(), mon.sim_s, [0.0]
+
+        def done() -> bool:
+            drift[0] = max(drift[0], math.dist(mon.pos_ned_m, here))
+            return mon.sim_s - t0 >= s.seconds
+        mon.wait(done, s.seconds + 1.0, f"{s.seconds:g} s of hold")
+        return f"held {s.seconds:g} s (sim) at {_fmt_ned(here)}, max drift {drift[0]:.2f} m"
+
+    def land(self, s: LandStep) -> str:
+        action.land(self.vehicle)
+        mon = self.mon
+        mon.wait(lambda: not mon.armed, s.timeout_s, "touchdown and disarm",
+                 lambda: f"altitude {-mon.pos_ned_m[2]:.2f} m")
+        return f"landed and disarmed at N {mon.pos_ned_m[0]:.2f} E {mon.pos_ned_m[1]:.2f}"
+
+    def param(self, s: ParamStep) -> str:
+        value = param.set_(self.vehicle, s.name, repr(s.value) if isinstance(s.value, float)
+                           else str(s.value), param.COMPONENTS[s.component])
+        return f"{s.name} = {value:g} ({s.component})"
+
+    def make_safe(self) -> str:
+        """After a failure: abort an iteration, then land in place if still armed."""
+        if self.iteration_running:
+            self.vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
+            self.iteration_running = False
+        if not self.mon.armed:
+            return "vehicle disarmed: nothing to do"
+        try:
+            self.say("safety: landing in place")
+            return "safety: " + self.land(LandStep())
+        except GcsError as exc:
+            try:
+                action.hold(self.vehicle)
+                return f"safety: landing failed ({exc}); vehicle in Hold"
+            except GcsError:
+                return f"safety: landing failed ({exc}); the vehicle may still be flying"
+
+    def run(self) -> list[StepResult]:
+        results: list[StepResult] = []
+        steps = self.mission.steps
+        self.setup()
+        for n, step in enumerate(steps, 1):
+            name = action_of(step)
+            self.say(f"[{n}/{len(steps)}] {name}: {_describe(step)}")
+            t_sim, t_wall = self.mon.sim_s, time.monotonic()
+            status, measured = "ok", ""
+            try:
+                measured = getattr(self, name)(step)
+            except KeyboardInterrupt:
+                status, measured = "failed", "interrupted (Ctrl-C)"
+            except GcsError as exc:
+                status, measured = "failed", str(exc)
+            results.append(StepResult(n, name, status, self.mon.sim_s - t_sim,
+                                      time.monotonic() - t_wall, measured))
+            self.say(f"      {status}: {measured}")
+            if status != "ok":
+                self.say(self.make_safe())
+                results += [StepResult(m, action_of(s), "skipped", 0.0, 0.0, "")
+                            for m, s in enumerate(steps[n:], n + 1)]
+                break
+        return results
+
+
+def _describe(step) -> str:
+    def fmt(v) -> str:
+        if isinstance(v, dict):
+            return "{" + ", ".join(f"{k}={fmt(x)}" for k, x in v.items()) + "}"
+        return f"{v:g}" if isinstance(v, float) else str(v)
+    values = ((f.name, getattr(step, f.name)) for f in dataclasses.fields(step))
+    return ", ".join(f"{k}={fmt(v)}" for k, v in values if v is not None and v != {}) or "-"
