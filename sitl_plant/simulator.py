@@ -27,6 +27,7 @@ from sitl_plant.firmware.navigator import Navigator, yaw_of
 from sitl_plant.firmware.onboard import Onboard
 from sitl_plant.firmware.param_protocol import ParamProtocol
 from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
+from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.physics import quaternion as Q
@@ -55,6 +56,11 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
+
+
+def _sensor_reason(bits: int) -> str:
+    names = [n for b, n in ((1, "gyro"), (2, "accel"), (32, "GPS")) if bits & b]
+    return " and ".join(names) + " sensor failure" if names else ""
 
 
 @dataclass(frozen=True)
@@ -118,8 +124,6 @@ class Plant:
         self._hb_state = None
         self.rx_rejected = 0
         self.load_permille = 0.0
-        self.failed_sensor_bits = 0
-        self.gps_failed = False
         self._init_vehicle()
 
     def _init_vehicle(self) -> None:
@@ -127,6 +131,9 @@ class Plant:
         self.reset_us = 0
         self.next_control_us = 0
         self.state = VehicleState.at_rest()
+        self.est = self.state
+        self.faults = SensorFaults()
+        self.faults.schedule(self.scenario.faults, 0.0)
         self.prev_vel = self.state.vel_ned_m_s
         self.specific_force_frd = (0.0, 0.0, -GRAVITY)
         self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
@@ -153,7 +160,7 @@ class Plant:
     @property
     def euler_rad(self) -> tuple[float, float, float]:
         if self._euler_at != self.sim_us:
-            self._euler, self._euler_at = euler_zyx(self.state.q_wxyz), self.sim_us
+            self._euler, self._euler_at = euler_zyx(self.est.q_wxyz), self.sim_us
         return self._euler
 
     @property
@@ -174,17 +181,18 @@ class Plant:
             manual_fresh=manual, local_position_ok=not self.gps_failed,
             global_position_ok=not self.gps_failed, home_ok=True,
             battery_ok=self.battery.remaining > self.params["BAT_LOW_THR"],
-            sensors_ok=self.failed_sensor_bits == 0)
+            sensors_ok=self.failed_sensor_bits == 0,
+            sensor_reason=_sensor_reason(self.failed_sensor_bits))
 
     def body_yaw_to_ned(self, v):
-        yaw = yaw_of(self.state.q_wxyz)
+        yaw = yaw_of(self.est.q_wxyz)
         c, s = math.cos(yaw), math.sin(yaw)
         return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
 
     def body_to_ned(self, v):
         if any(math.isnan(x) for x in v):
             return v
-        return Q.rotate_frd_to_ned(self.state.q_wxyz, v)
+        return Q.rotate_frd_to_ned(self.est.q_wxyz, v)
 
     # ---- events -----------------------------------------------------------------------------
     def notify(self, severity: int, text: str) -> None:
@@ -201,7 +209,7 @@ class Plant:
         result = self.commander.request_mode(mode, self.view())
         if result == C.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
                                                 mode is Mode.AUTO_TAKEOFF):
-            self.navigator.enter(self.commander.mode, self.state, takeoff_down_m)
+            self.navigator.enter(self.commander.mode, self.est, takeoff_down_m)
             self.commander.mode_changed = False
         return result
 
@@ -219,7 +227,7 @@ class Plant:
         keeps the heading), ground speed param1 (-1 or NaN: MPC_XY_CRUISE); then Hold there."""
         if not self.commander.armed or self.landed:
             return C.MAV_RESULT_TEMPORARILY_REJECTED
-        here = self.state.pos_ned_m
+        here = self.est.pos_ned_m
         target = self.geo.to_local(lat if math.isfinite(lat) else 0.0,
                                    lon if math.isfinite(lon) else 0.0,
                                    alt if math.isfinite(alt) else 0.0)
@@ -228,19 +236,38 @@ class Plant:
                   target[2] if math.isfinite(alt) else here[2])
         result = self.request_mode(Mode.AUTO_LOITER)
         if result == C.MAV_RESULT_ACCEPTED:
-            yaw = yaw_rad if math.isfinite(yaw_rad) else yaw_of(self.state.q_wxyz)
+            yaw = yaw_rad if math.isfinite(yaw_rad) else yaw_of(self.est.q_wxyz)
             speed = speed_m_s if math.isfinite(speed_m_s) and speed_m_s > 0 else \
                 self.params["MPC_XY_CRUISE"]
             self.navigator.reposition(here, target, yaw, speed)
         return result
 
-    def inject_failure(self, prm) -> int:
-        return C.MAV_RESULT_UNSUPPORTED  # failure injection lands with its own issue
+    @property
+    def failed_sensor_bits(self) -> int:
+        return self.faults.health_bits_failed()
+
+    @property
+    def gps_failed(self) -> bool:
+        return self.faults.gps_off
+
+    def inject_failure(self, unit: float, kind: float, instance: float) -> int:
+        """MAV_CMD_INJECT_FAILURE (PX4 semantics, firmware/sensors.py)."""
+        ok, text = self.faults.inject(int(unit), int(kind), int(instance), self.sim_us * 1e-6,
+                                      self.state, self.motor_cmd)
+        if not ok:
+            log.info("failure injection not supported: %s", text)
+            return C.MAV_RESULT_UNSUPPORTED
+        self.notify(C.SEVERITY_WARNING, f"Failure injected: {text}")
+        self._update_estimate()
+        return C.MAV_RESULT_ACCEPTED
 
     def reset(self, pos_ned_m, yaw_rad: float) -> int:
         airborne = pos_ned_m[2] < -0.05
         rotor = self.model.hover_rotor_rad_s if airborne else 0.0
         self.state = VehicleState.at_rest(pos_ned_m, yaw_rad, (rotor,) * 4)
+        self.est = self.state
+        self.faults.channels.clear()   # a trial starts healthy; the scenario's faults re-arm
+        self.faults.schedule(self.scenario.faults, self.sim_us * 1e-6)
         self.prev_vel = self.state.vel_ned_m_s
         self.reset_us = self.sim_us
         self.scenario.reset(self.cfg.seed)
@@ -253,7 +280,7 @@ class Plant:
     # ---- messages built on demand -----------------------------------------------------------
     def odometry_msg(self, mav):
         """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD."""
-        s = self.state
+        s = self.est
         v_frd = Q.rotate_ned_to_frd(s.q_wxyz, s.vel_ned_m_s)
         nan21 = [math.nan] + [0.0] * 20
         return mav.odometry_encode(self.sim_us, mavlink.MAV_FRAME_LOCAL_NED,
@@ -272,7 +299,7 @@ class Plant:
         cmdr.update(self.sim_us, view)
         if cmdr.mode_changed:
             cmdr.mode_changed = False
-            self.navigator.enter(cmdr.mode, self.state)
+            self.navigator.enter(cmdr.mode, self.est)
         if not cmdr.armed or cmdr.terminated:
             self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
             self.onboard.reset()
@@ -280,7 +307,7 @@ class Plant:
         if cmdr.mode is Mode.OFFBOARD:
             sp = self.offboard_sp
         else:
-            sp = self.navigator.setpoint(cmdr.mode, self.state, view.landed, dt_s)
+            sp = self.navigator.setpoint(cmdr.mode, self.est, view.landed, dt_s)
             if cmdr.mode is Mode.AUTO_TAKEOFF and self.navigator.takeoff_done:
                 target = self.navigator._carrot
                 cmdr.request_mode(Mode.AUTO_LOITER, view)
@@ -288,7 +315,7 @@ class Plant:
                 self.navigator.hold_at(target, self.navigator.hold_yaw_rad)
         if isinstance(sp, TrajectorySetpoint):
             self.trajectory_target = sp
-        self.motor_cmd = self.onboard.update(sp, self.state, dt_s, view.landed)
+        self.motor_cmd = self.onboard.update(sp, self.est, dt_s, view.landed)
         if isinstance(sp, AttitudeSetpoint):
             self.attitude_target = (sp.q_wxyz, sp.thrust_norm)
         else:
@@ -306,12 +333,15 @@ class Plant:
             if self._per_step:
                 self._steps(n, dt)
             else:  # calm air, no log: one accelerated call integrates the whole chunk
-                self.state = step_n(self.state, self.motor_cmd, dt, n, self.model, NO_EXTERNAL)
+                self.state = step_n(self.state, self._actuated(), dt, n, self.model,
+                                    NO_EXTERNAL)
                 self.sim_us += n * self.physics_dt_us
             self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
                                         int(self.params["BAT1_N_CELLS"]),
-                                        self.params["BAT1_CAPACITY"])
+                                        self.params["BAT1_CAPACITY"],
+                                        self.faults.battery_empty)
             self._update_imu(n * dt)
+            self._update_estimate()
 
     def _steps(self, n: int, dt: float) -> None:
         """n physics steps, the environment sampled once per step (its random models advance
@@ -319,17 +349,32 @@ class Plant:
         sample, log_file = self.scenario.sample, self.state_log
         for _ in range(n):
             ext = sample((self.sim_us - self.reset_us) * 1e-6, dt, self.state)
-            self.state = s = step_n(self.state, self.motor_cmd, dt, 1, self.model, ext)
+            self.state = s = step_n(self.state, self._actuated(), dt, 1, self.model, ext)
             self.sim_us += self.physics_dt_us
             if log_file is not None:
                 log_file.write(STATE_LOG_RECORD.pack(
                     self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
                     *s.rotor_rad_s))
 
+    def _actuated(self):
+        """Motor commands as the motors execute them (injected motor faults applied)."""
+        if not self.faults.active:
+            return self.motor_cmd
+        return self.faults.motors(self.motor_cmd, self.sim_us * 1e-6)
+
+    def _update_estimate(self) -> None:
+        """The firmware's estimate: truth, or truth with the active sensor faults."""
+        f = self.faults
+        if f.scheduled and f.scheduled[0][0] <= self.sim_us * 1e-6:
+            for text in f.update(self.sim_us * 1e-6, self.state):
+                self.notify(C.SEVERITY_WARNING, f"Scenario fault: {text}")
+        self.est = f.measure(self.state, self.sim_us * 1e-6) if f.active else self.state
+
     def _update_imu(self, dt_s: float) -> None:
         v, pv = self.state.vel_ned_m_s, self.prev_vel
         a = ((v[0] - pv[0]) / dt_s, (v[1] - pv[1]) / dt_s, (v[2] - pv[2]) / dt_s - GRAVITY)
-        self.specific_force_frd = Q.rotate_ned_to_frd(self.state.q_wxyz, a)
+        self.specific_force_frd = self.faults.accel(Q.rotate_ned_to_frd(self.state.q_wxyz, a),
+                                                    self.sim_us * 1e-6)
         self.prev_vel = v
 
     # ---- I/O --------------------------------------------------------------------------------

@@ -198,7 +198,18 @@ class Commander:
             if (now_us - self.armed_at_us) * 1e-6 >= p["COM_DISARM_PRFLT"]:
                 self.disarm("auto preflight disarming")
                 return
+        self._position_failsafe(view)
         self._offboard_failsafe(now_us, view)
+
+    def _position_failsafe(self, view: VehicleView) -> None:
+        """No local position in a mode that needs it: PX4 descends (here: Land)."""
+        needs = self.mode in (Mode.AUTO_LOITER, Mode.AUTO_TAKEOFF, Mode.AUTO_RTL,
+                              Mode.AUTO_MISSION, Mode.POSCTL) or (
+            self.mode is Mode.OFFBOARD and view.offboard_is_position)
+        if needs and not view.local_position_ok and not view.landed:
+            self.failsafe = True
+            self._set_mode(Mode.AUTO_LAND)
+            self.notify(SEVERITY_CRITICAL, "Failsafe activated: no local position, landing")
 
     def _offboard_failsafe(self, now_us: int, view: VehicleView) -> None:
         if self.mode is Mode.OFFBOARD and not view.offboard_fresh:

@@ -171,7 +171,10 @@ class Handlers:
     def cmd_420(self, prm, msg, link):  # MAV_CMD_INJECT_FAILURE
         if self.p.params["SYS_FAILURE_EN"] == 0:
             return C.MAV_RESULT_DENIED
-        return self.p.inject_failure(prm)
+        unit = self._need(prm[0], "param1 (unit)")
+        kind = self._need(prm[1], "param2 (type)")
+        instance = prm[2] if math.isfinite(prm[2]) else 0.0
+        return self.p.inject_failure(unit, kind, instance)
 
     def cmd_31010(self, prm, msg, link):  # reset
         vals = [v if math.isfinite(v) else 0.0 for v in prm[:4]]

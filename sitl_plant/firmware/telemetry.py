@@ -134,8 +134,8 @@ def _system_time(p: "Plant", mav):
 
 
 def _gps_raw_int(p: "Plant", mav):
-    lat, lon, alt_mm = p.geo.to_global(p.state.pos_ned_m)
-    v = p.state.vel_ned_m_s
+    lat, lon, alt_mm = p.geo.to_global(p.est.pos_ned_m)
+    v = p.est.vel_ned_m_s
     gs = math.hypot(v[0], v[1])
     cog = int(math.degrees(math.atan2(v[1], v[0])) % 360 * 100) if gs > 0.1 else UINT16_MAX
     fix = 0 if p.gps_failed else 3
@@ -145,27 +145,27 @@ def _gps_raw_int(p: "Plant", mav):
 
 def _attitude(p: "Plant", mav):
     r, pi, y = p.euler_rad
-    w = p.state.omega_frd_rad_s
+    w = p.est.omega_frd_rad_s
     return mav.attitude_encode(p.time_boot_ms, r, pi, y, w[0], w[1], w[2])
 
 
 def _attitude_quaternion(p: "Plant", mav):
-    q, w = p.state.q_wxyz, p.state.omega_frd_rad_s
+    q, w = p.est.q_wxyz, p.est.omega_frd_rad_s
     return mav.attitude_quaternion_encode(p.time_boot_ms, q[0], q[1], q[2], q[3],
                                           w[0], w[1], w[2])
 
 
 def _local_position_ned(p: "Plant", mav):
-    x, v = p.state.pos_ned_m, p.state.vel_ned_m_s
+    x, v = p.est.pos_ned_m, p.est.vel_ned_m_s
     return mav.local_position_ned_encode(p.time_boot_ms, x[0], x[1], x[2], v[0], v[1], v[2])
 
 
 def _global_position_int(p: "Plant", mav):
-    lat, lon, alt_mm = p.geo.to_global(p.state.pos_ned_m)
-    v = p.state.vel_ned_m_s
+    lat, lon, alt_mm = p.geo.to_global(p.est.pos_ned_m)
+    v = p.est.vel_ned_m_s
     hdg = int(math.degrees(p.euler_rad[2]) % 360 * 100)
     return mav.global_position_int_encode(p.time_boot_ms, lat, lon, alt_mm,
-                                          int(-p.state.pos_ned_m[2] * 1000), int(v[0] * 100),
+                                          int(-p.est.pos_ned_m[2] * 1000), int(v[0] * 100),
                                           int(v[1] * 100), int(v[2] * 100), hdg)
 
 
@@ -201,8 +201,8 @@ def _odometry(p: "Plant", mav):
 
 
 def _highres_imu(p: "Plant", mav):
-    a, w = p.specific_force_frd, p.state.omega_frd_rad_s
-    alt = p.geo.alt_mm * 1e-3 - p.state.pos_ned_m[2]
+    a, w = p.specific_force_frd, p.est.omega_frd_rad_s
+    alt = p.geo.alt_mm * 1e-3 - p.est.pos_ned_m[2]
     pressure_hpa = 1013.25 * (1.0 - 2.25577e-5 * alt) ** 5.25588
     return mav.highres_imu_encode(p.time_usec, a[0], a[1], a[2], w[0], w[1], w[2],
                                   0.21, 0.0, 0.42, pressure_hpa, 0.0, alt, 25.0, 0x1FFF)
@@ -231,11 +231,11 @@ def _servo_output_raw(p: "Plant", mav):
 
 
 def _vfr_hud(p: "Plant", mav):
-    v = p.state.vel_ned_m_s
+    v = p.est.vel_ned_m_s
     gs = math.hypot(v[0], v[1])
     throttle = int(100 * sum(p.motor_cmd) / 4)
     return mav.vfr_hud_encode(gs, gs, int(math.degrees(p.euler_rad[2]) % 360), throttle,
-                              p.geo.alt_mm * 1e-3 - p.state.pos_ned_m[2], -v[2])
+                              p.geo.alt_mm * 1e-3 - p.est.pos_ned_m[2], -v[2])
 
 
 def _timesync(p: "Plant", mav):
