@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from gcs_cli.connection import GcsError, Vehicle, connect
-from gcs_cli.mission_file import Mission, TrajectoryStep, load_mission
+from gcs_cli.mission_file import Mission, MissionError, TrajectoryStep, load_mission
 from gcs_cli.mission_flight import Flight, StepResult
 
 MISSIONS_DIR = Path(__file__).with_name("missions")
@@ -49,7 +49,7 @@ def check_feasible(mission: Mission, airframe: str) -> None:
             except ValueError as exc:   # AirframeError
                 raise GcsError(str(exc)) from None
             if not verdict.feasible:
-                raise GcsError(f"{mission.path}: step {n} (trajectory): {verdict.verdict}; "
+                raise MissionError(f"{mission.path}: step {n} (trajectory): {verdict.verdict}; "
                                "fix: slow the reference down (set = {...}) before flying")
 
 

@@ -101,7 +101,8 @@ class Monitor:
         wall_end = time.monotonic() + sim_timeout_s + 3 * SILENCE_S
         while not done():
             if self.sim_s - t0 >= sim_timeout_s:
-                raise StepFailed(f"{what}: not within {sim_timeout_s:g} s (sim)")
+                raise StepFailed(f"{what}: not within {sim_timeout_s:g} s (sim)"
+                                 + (f"; {every()}" if every is not None else ""))
             now = time.monotonic()
             if now - self.heard_wall > SILENCE_S or now > wall_end:
                 raise GcsError(f"no telemetry from the vehicle for {SILENCE_S:g} s wall while "
@@ -120,6 +121,12 @@ class Monitor:
 
 def _fmt_ned(p) -> str:
     return f"N {p[0]:.2f} E {p[1]:.2f} D {p[2]:.2f}"
+
+
+def _alt(pos_ned_m) -> str:
+    """Altitude above home (m) without a '-0.00' on the ground."""
+    alt_m = -pos_ned_m[2]
+    return f"{0.0 if abs(alt_m) < 0.005 else alt_m:.2f} m"
 
 
 class Flight:
@@ -148,7 +155,7 @@ class Flight:
         self._require(self.vehicle.command(22, *([math.nan] * 6), amsl), "takeoff")
         mon.wait(lambda: mon.mode is Mode.AUTO_LOITER and abs(-mon.pos_ned_m[2] - target) < 0.3,
                  s.timeout_s, f"altitude {target:g} m",
-                 lambda: f"altitude {-mon.pos_ned_m[2]:.2f} m")
+                 lambda: f"altitude {_alt(mon.pos_ned_m)}")
         alt = -mon.pos_ned_m[2]
         return f"altitude {alt:.2f} m (target {target:g}, error {abs(alt - target):.2f} m)"
 
@@ -224,10 +231,11 @@ class Flight:
             pass
         action.hold(self.vehicle)
         off_end = math.dist(mon.pos_ned_m, end)
-        first = f"rmse {rmse[0]:.3f} m" if len(rmse) == 1 else \
-            f"rmse {rmse[0]:.3f} -> {rmse[-1]:.3f} m over {len(rmse)} iterations"
-        return (f"{s.kind} with {law}: {first}, max {m.get('EMAX_POS', math.nan):.3f} m; "
-                f"Hold {off_end:.2f} m from the end point")
+        emax = m.get("EMAX_POS", math.nan)
+        errors = f"rmse {rmse[0]:.3f} m, max {emax:.3f} m" if len(rmse) == 1 else \
+            f"rmse {rmse[0]:.3f} -> {rmse[-1]:.3f} m over {len(rmse)} iterations (last max " \
+            f"{emax:.3f} m)"
+        return f"{s.kind} with {law}: {errors}; Hold {off_end:.2f} m from the end point"
 
     def _trial(self, act: int, what: str) -> None:
         result = self.vehicle.command(CMD_TRIAL, act, compid=OFFBOARD_COMPID)
@@ -288,7 +296,7 @@ class Flight:
         action.land(self.vehicle)
         mon = self.mon
         mon.wait(lambda: not mon.armed, s.timeout_s, "touchdown and disarm",
-                 lambda: f"altitude {-mon.pos_ned_m[2]:.2f} m")
+                 lambda: f"altitude {_alt(mon.pos_ned_m)}")
         return f"landed and disarmed at N {mon.pos_ned_m[0]:.2f} E {mon.pos_ned_m[1]:.2f}"
 
     def param(self, s: ParamStep) -> str:

@@ -1,0 +1,122 @@
+"""`gcs mission`: file validation (before anything connects), and missions flown end to end as a
+real process against a spawned plant + offboard in lockstep (`--spawn`).
+"""
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+
+import pytest
+
+from gcs_cli.mission import MISSIONS_DIR, cmd_mission
+from gcs_cli.mission_file import MissionError, load_mission
+from offboard.params import LAW_NAMES
+from test_gcs_plan import DRIVER  # same driver: gcs_cli.cli once it registers both
+
+GOOD_HEAD = '[mission]\nname = "t"\n'
+
+
+def gcs(*argv: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", DRIVER, *argv], capture_output=True,
+                          text=True, timeout=timeout_s)
+
+
+@pytest.mark.parametrize("body, expected", [
+    ('[[step]]\naction = "takeof"\naltitude_m = 2\n',
+     "step 1: unknown action 'takeof' (did you mean 'takeoff'?)"),
+    ('[[step]]\naction = "takeoff"\naltitude_m = 2\n[[step]]\naction = "goto"\nnorth_m = 1\n'
+     'east_m = 0\nalt_m = 2\ntolerence_m = 0.5\n',
+     "step 2 (goto): unknown key 'tolerence_m' (did you mean 'tolerance_m'?)"),
+    ('[[step]]\naction = "goto"\nnorth_m = 1\nalt_m = 2\n', "step 1 (goto): missing east_m"),
+    ('[[step]]\naction = "goto"\nnorth_m = 1\neast_m = 0\n',
+     "step 1 (goto): give exactly one of down_m or alt_m"),
+    ('[[step]]\naction = "hold"\nseconds = "3"\n', "step 1 (hold): seconds = '3' must be a number"),
+    ('[[step]]\naction = "land"\n[[step]]\naction = "trajectory"\nkind = "circle"\n'
+     'set = { radus_m = 2 }\n', "step 2 (trajectory): circle: unknown parameter 'radus_m' "
+     "(did you mean 'radius_m'?)"),
+    ('[[step]]\naction = "trajectory"\nkind = "square"\ncontroller = "smcc"\n',
+     "step 1 (trajectory): unknown controller 'smcc' (did you mean 'smc'?)"),
+    ('[[step]]\naction = "trajectory"\nkind = "hover"\nstart = "later"\n',
+     "step 1 (trajectory): start = 'later' must be one of fly-back, now"),
+    ('[[step]]\naction = "param"\nname = "MPC_XY_CRUISE"\nvalue = 3\ncomponent = "gcs"\n',
+     "step 1 (param): component = 'gcs' must be one of plant, offboard"),
+    ('[[steps]]\naction = "land"\n', "unknown table 'steps' (did you mean 'step'?)"),
+    ('', "no steps"),
+    ('[[step]]\naction = "land"\n[mission.x]\n', "[mission]: unknown key 'x'"),
+    ('[[step]]\naction = "land"\ntimeout_s = 0\n', "step 1 (land): timeout_s = 0 must be > 0"),
+    ('[[step]\naction = "land"\n', "invalid TOML"),
+])
+def test_malformed_files_name_file_step_and_key(tmp_path, body, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(GOOD_HEAD + body if not body.startswith("[mission") else body)
+    with pytest.raises(MissionError) as info:
+        load_mission(path, LAW_NAMES)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ")
+    assert expected in message, message
+    assert "\n" not in message
+
+
+def test_infeasible_trajectory_is_refused_before_connecting(tmp_path, capsys):
+    path = tmp_path / "fast.toml"
+    path.write_text(GOOD_HEAD + '[[step]]\naction = "trajectory"\nkind = "circle"\n'
+                    'set = { period_s = 0.5 }\n')
+
+    class Args:   # no --spawn: a connect attempt would print "no vehicle answered"
+        file, spawn, airframe, scenario, seed = str(path), False, None, None, None
+        connect, timeout = "udpout:127.0.0.1:9", 0.1
+    with pytest.raises(MissionError, match=r"step 1 \(trajectory\): infeasible on x500"):
+        cmd_mission(Args)
+    assert "no vehicle answered" not in capsys.readouterr().out
+
+
+def test_shipped_missions_validate():
+    names = sorted(p.stem for p in MISSIONS_DIR.glob("*.toml"))
+    assert {"demo", "seed003_square"} <= set(names)
+    for name in names:
+        mission = load_mission(MISSIONS_DIR / f"{name}.toml", LAW_NAMES)
+        assert mission.info.name == name and mission.steps
+
+
+def _table(stdout: str) -> dict[int, tuple[str, str, str]]:
+    """{step number: (action, status, measured)} from the summary table."""
+    rows = {}
+    for m in re.finditer(r"^\s+(\d+)\s+(\w+)\s+(ok|failed|skipped)\s+[\d.]+\s+[\d.]+\s*(.*)$",
+                         stdout, re.M):
+        rows[int(m.group(1))] = (m.group(2), m.group(3), m.group(4))
+    return rows
+
+
+def test_demo_mission_flies_end_to_end():
+    proc = gcs("mission", "demo", "--spawn")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    out = proc.stdout
+    assert "spawning sitl-plant + offboard in lockstep" in out
+    assert "mission demo: 5/5 steps ok" in out
+    rows = _table(out)
+    assert [rows[n][:2] for n in sorted(rows)] == [
+        ("takeoff", "ok"), ("goto", "ok"), ("trajectory", "ok"), ("hold", "ok"), ("land", "ok")]
+    arrival = float(re.search(r"arrival error ([\d.]+) m", rows[2][2]).group(1))
+    assert arrival <= 0.3   # the goto's tolerance_m in demo.toml
+    rmse = float(re.search(r"rmse ([\d.]+) m", rows[3][2]).group(1))
+    assert math.isfinite(rmse) and "circle with baseline_pid" in rows[3][2]
+    assert "landed and disarmed" in rows[5][2]
+    assert "Traceback" not in proc.stderr
+
+
+def test_unreachable_goto_fails_and_lands(tmp_path):
+    path = tmp_path / "far.toml"
+    path.write_text(GOOD_HEAD + '[[step]]\naction = "takeoff"\naltitude_m = 2\n'
+                    '[[step]]\naction = "goto"\nnorth_m = 500\neast_m = 0\nalt_m = 2\n'
+                    'timeout_s = 3\n[[step]]\naction = "hold"\nseconds = 1\n')
+    proc = gcs("mission", str(path), "--spawn")
+    assert proc.returncode == 1
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("gcs mission: step 2 (goto) failed: ")
+    assert "not within 3 s (sim)" in err[0]
+    rows = _table(proc.stdout)
+    assert [rows[n][1] for n in sorted(rows)] == ["ok", "failed", "skipped"]
+    assert "safety: landing in place" in proc.stdout
+    assert "safety: landed and disarmed" in proc.stdout
