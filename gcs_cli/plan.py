@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import textwrap
 from typing import Sequence
 
 from gcs_cli.connection import GcsError
@@ -35,9 +36,9 @@ def parse_sets(items: Sequence[str]) -> dict[str, str]:
     return out
 
 
-def _default_text(kind: str, info, resolved) -> str:
+def _default_text(info, resolved) -> str:
     if info.default is None:   # resolved by the kind (quintic: per segment)
-        return f"per segment ({getattr(resolved, info.name):g} for the default)"
+        return f"auto ({getattr(resolved, info.name):g} at the defaults)"
     return f"{info.default:g}" if isinstance(info.default, float) else str(info.default)
 
 
@@ -49,7 +50,7 @@ def kinds_help() -> str:
         lines.append(f"\n  {kind}")
         for info in describe(kind):
             extra = f" (one of: {', '.join(info.choices)})" if info.choices else ""
-            lines.append(f"    {info.name:<18} default {_default_text(kind, info, resolved):<24}"
+            lines.append(f"    {info.name:<18} default {_default_text(info, resolved):<9}"
                          f" {info.doc}{extra} [{info.source}]")
     lines.append("\nexit status: 0 feasible, 1 infeasible on the airframe, 2 bad kind/key/value")
     return "\n".join(lines)
@@ -185,9 +186,11 @@ def add_plan_command(subparsers, common_parent=None) -> argparse.ArgumentParser:
     """Register `gcs plan` (offline: common_parent's --connect does not apply and is unused)."""
     p = subparsers.add_parser(
         "plan", help="build a reference trajectory, check feasibility, plot or export it",
-        description="Build a reference trajectory (offboard.trajectories), print its duration "
-                    "and peak speed, acceleration, tilt and thrust with their times, and "
-                    "whether the airframe can fly it. Offline: no vehicle needed.",
+        description=textwrap.fill(
+            "Build a reference trajectory (offboard.trajectories), print its duration and peak "
+            "speed, acceleration, tilt and thrust with their times, and whether the airframe "
+            "can fly it (thrust within 90 % of its maximum, tilt within 35 deg). Offline: no "
+            "vehicle needed.", 79),
         epilog=kinds_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("kind", metavar="KIND", help=f"trajectory kind: {', '.join(KINDS)}")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -143,7 +143,8 @@ def test_help_lists_every_kind_parameter_and_default():
                     else str(info.default)
                 assert f"default {shown} " in line, line
             else:
-                assert "per segment" in line
+                resolved = getattr(make_trajectory(kind).params, info.name)
+                assert f"default auto ({resolved:g} at the defaults)" in line
 
 
 def test_as_a_real_process_infeasible_exit_status():
