@@ -87,8 +87,11 @@ def _label(traj) -> str:
 
 def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
     """3-D path (east, north, up) and the profiles vs time, written as a PNG (matplotlib Agg)."""
-    import matplotlib
-    matplotlib.use("Agg")
+    try:
+        import matplotlib
+    except ImportError:
+        raise GcsError("--plot needs matplotlib: pip install matplotlib") from None
+    matplotlib.use("Agg")   # files only: no display needed
     import matplotlib.pyplot as plt
 
     pts = samples(traj, dt_s)
