@@ -167,7 +167,7 @@ def recovery_time_s(res: AttitudeResult, axis: int, t_event_s: float, tol_rad: f
 def simulate_attitude(controller: Any, test: AttitudeTest, condition: str = "calm",
                       duration_s: float = 15.0, airframe_name: str = "seed002", seed: int = 0,
                       control_rate_hz: float = 250.0, actuators: str = "mixer",
-                      altitude_m: float = 200.0) -> AttitudeResult:
+                      altitude_m: float = 2000.0) -> AttitudeResult:
     """Hover at altitude_m, fly test with controller.update_attitude under condition
     (CONDITIONS: calm, gust, fault, gust_fault) for duration_s; metrics from test.t0_s on."""
     if actuators not in ("mixer", "ideal"):

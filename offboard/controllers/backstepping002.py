@@ -63,10 +63,10 @@ Vec3 = tuple[float, float, float]
 @dataclasses.dataclass(frozen=True)
 class Bs002Gains(Gains):
     c1_1_s: float = 4.0                 # virtual control gain c_1 (Table 2); chosen
-    c2_1_s: float = 4.0                 # classic backstepping z2 gain (backstepping_002); chosen
+    c2_1_s: float = 10.0                # classic backstepping z2 gain (backstepping_002); chosen
     lambda_1_s: float = 3.0             # sliding surface lambda (Table 2); chosen
     k1_rad_s2: float = 1.0              # switching gain k_1 (Table 2 k_1, k_3, k_5); chosen
-    k2_1_s: float = 5.0                 # exponential reaching gain k_2 (k_4, k_6); chosen
+    k2_1_s: float = 7.0                 # exponential reaching gain k_2 (k_4, k_6); chosen
     phi_rad_s: float = 0.2              # boundary layer of tanh(s / Phi); chosen
     k_drag_nm_s_rad: float = 0.01       # 002 Table 1 k_phi = k_theta = k_psi
     a_n_nm_rad: float = 0.0             # robust compensator a_N (0 off; hybrid sets it)
@@ -80,6 +80,7 @@ class Bs002Gains(Gains):
     use_pf: float = 0.0                 # 1: d_hat from the particle filter (smb_pf_002)
     pf_particles: int = 100             # 002 simulation section
     pf_rao_blackwellized: float = 1.0   # 1: RBPF (002), 0: plain bootstrap PF
+    pf_actuator_tau_s: float = 0.03     # torque lag the PF assumes (seed002 motor_tau_s; 0 ideal)
     torque_max_frd_nm: tuple = ()       # command clamp; () = the model's max_torque_frd_nm
     tilt_max_rad: float = math.radians(35.0)   # outer loop tilt limit; chosen
 
@@ -104,7 +105,8 @@ class Backstepping002:
         self._pf = (ParticleDisturbanceEstimator(
             model.inertia_kg_m2, (gains.k_drag_nm_s_rad,) * 3,
             PfConfig(particles=int(gains.pf_particles),
-                     rao_blackwellized=gains.pf_rao_blackwellized >= 0.5))
+                     rao_blackwellized=gains.pf_rao_blackwellized >= 0.5,
+                     actuator_tau_s=gains.pf_actuator_tau_s))
             if gains.use_pf >= 0.5 else None)
         self.reset()
 

@@ -22,7 +22,7 @@ q (log-uniform prior, itself a slow random walk in log q, a few particles redraw
 every step: the adaptive part of the process noise)
 and a scalar Kalman filter for d (the Rao-Blackwellised part); weights are the Kalman predictive
 likelihoods N(y; m_i, P_i + R). R is adapted every step from the innovation of the mixture
-(Sage-Husa, forgetting factor ``r_forget``). The three axes are independent given the measured
+(Sage-Husa residual form, forgetting factor ``r_forget``). The three axes are independent given the measured
 rates, so every array is (particles, 3). ``rao_blackwellized=False`` gives the plain bootstrap
 filter (particles of d itself, fixed q) for comparison.
 
@@ -156,9 +156,6 @@ class ParticleDisturbanceEstimator:
         q = np.exp(log_q)
         p_pred = self._p + q * dt
         m = self._m
-        w_prior = np.exp(self._logw - self._logw.max(axis=0))
-        w_prior /= w_prior.sum(axis=0)
-        mix_prior = (w_prior * m).sum(axis=0)
         nu = y - m                                  # (N, 3) innovations
         s = p_pred + self._r
         w = self._weights(-0.5 * (np.log(s) + nu * nu / s))
@@ -167,10 +164,11 @@ class ParticleDisturbanceEstimator:
         p = (1.0 - k) * p_pred
         d_hat = (w * m).sum(axis=0)
         var = (w * (p + (m - d_hat) ** 2)).sum(axis=0)
-        # Sage-Husa: R ~ E[nu^2] - P_pred of the mixture, floored
-        nu_mix = y - mix_prior
-        p_mix = (w_prior * p_pred).sum(axis=0)
-        self._r = np.maximum((1.0 - c.r_forget) * self._r + c.r_forget * (nu_mix ** 2 - p_mix),
+        # Sage-Husa, residual form: R ~ E[eps^2] + P_post with eps = y - d_hat (after the
+        # update). The innovation form E[nu^2] - P_pred goes negative here: the few particles
+        # redrawn from the prior carry a large P_pred.
+        eps = y - d_hat
+        self._r = np.maximum((1.0 - c.r_forget) * self._r + c.r_forget * (eps ** 2 + var),
                              c.r_min_nm2)
         ess = 1.0 / (w * w).sum(axis=0)
         q_mean = (w * q).sum(axis=0)
