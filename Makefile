@@ -18,7 +18,7 @@ $(VENV)/.installed-bench: $(VENV)/.installed-test
 	touch $@
 
 demo: $(VENV)/.installed-test
-	$(PY) -m sitl_plant.demo
+	$(VENV)/bin/gcs demo
 
 test: $(VENV)/.installed-test
 	$(PY) -m pytest -q

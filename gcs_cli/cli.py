@@ -126,6 +126,18 @@ def build_parser() -> argparse.ArgumentParser:
         if pname == "list":
             q.add_argument("--filter", metavar="TEXT", help="only names containing TEXT")
         q.set_defaults(fn=cmd_param)
+    p = sub.add_parser("trial", help="ILC campaigns: run, list, show, compare, export")
+    tsub = p.add_subparsers(dest="trial_command", required=True, metavar="ACTION")
+    from gcs_cli.campaign_cli import add_campaign_commands
+    from gcs_cli.trial_view import add_trial_view_commands
+    add_campaign_commands(sub, tsub, common)
+    add_trial_view_commands(tsub)
+    for module, adder in (("gcs_cli.plan", "add_plan_command"),
+                          ("gcs_cli.mission", "add_mission_command")):
+        try:
+            getattr(__import__(module, fromlist=[adder]), adder)(sub, common)
+        except (ImportError, AttributeError):
+            pass   # not built yet
     return ap
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from offboard import params as P
 from offboard.controllers import AttitudeCommand, VehicleEstimate, make_controller
 from offboard.trajectories import make_trajectory
-from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner
+from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner  # noqa: F401
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
@@ -33,6 +33,7 @@ CMD_RESET, CMD_LOCKSTEP = 31010, 31011   # the plant's (docs/architecture.md)
 ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
 OFFBOARD_MAIN_MODE = 6
 ODOMETRY_ID = 331
+HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 ATT_MASK = 1 | 2          # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
 
 
@@ -105,6 +106,7 @@ class OffboardNode:
             if learner_old is not None and learner_new is not None:
                 learner_new.set_state(learner_old.state())
         self.controller, self.trajectory = controller, trajectory
+        self.hold_law = make_controller(HOLD_LAW, self.model)
         self.runner = TrialRunner(trajectory, v["OFB_SETTLE_TOL"], v["OFB_APPR_SPD"],
                                   v["OFB_APPR_TO"], v["OFB_EBOUND"])
         self._built_version = self.params.version
@@ -199,31 +201,41 @@ class OffboardNode:
         self.tick(est, dt if dt > 0 else 1.0 / self.rate_hz, msg.time_usec)
 
     def tick(self, est: VehicleEstimate, dt_s: float, stamp_us: int) -> None:
+        """One control period. The chosen law flies only the RUN phase, on trial time
+        (t = 0 at the reference's start, the grid its learner indexes); every other phase
+        (idle, switching, fly-back, final hold) is flown by the feedback-only hold law, so
+        nothing is learned or fed forward outside a trial."""
         offboard = self.plant_mode == OFFBOARD_MAIN_MODE
         runner, ctrl = self.runner, self.controller
         step = runner.step(est, est.t_s, offboard, saturated=False)
-        if step.phase is Phase.IDLE and not offboard:
-            ctrl.reset()   # commands are ignored outside OFFBOARD: no integrator wind-up
-        if step.phase is Phase.RUN and self._run_started is None:
-            self._run_started = est.t_s   # sim time of the reference's t = 0, for recorders
-            self.link.send(self.link.mav.named_value_float_encode(
-                (stamp_us // 1000) & 0xFFFFFFFF, b"T_RUN0", est.t_s))
-            ctrl.reset()
-            if hasattr(ctrl, "begin_iteration"):
-                ctrl.begin_iteration(runner.iteration)
-        cmd = ctrl.update(est, step.ref, dt_s)
-        if self.send_command(cmd, stamp_us) and runner.metrics is not None and step.learning:
+        if step.finished is not None:
+            report = ctrl.end_iteration() if hasattr(ctrl, "end_iteration") else None
+            self._finish(step.finished, report)
+        if step.phase is Phase.RUN:
+            if self._run_started is None:
+                self._run_started = est.t_s   # sim time of the reference's t = 0
+                self.link.send(self.link.mav.named_value_float_encode(
+                    (stamp_us // 1000) & 0xFFFFFFFF, b"T_RUN0", est.t_s))
+                ctrl.reset()
+                if hasattr(ctrl, "begin_iteration"):
+                    ctrl.begin_iteration(runner.iteration)
+            cmd = ctrl.update(est._replace(t_s=est.t_s - self._run_started), step.ref, dt_s)
+        else:
+            if not offboard:
+                self.hold_law.reset()   # commands are ignored outside OFFBOARD: no wind-up
+            cmd = self.hold_law.update(est, step.ref, dt_s)
+        if self.send_command(cmd, stamp_us) and step.learning:
             runner.metrics.saturations += 1
         if step.want_offboard and not offboard:
             self._request_offboard()
+        if step.want_reset:   # on the reference: its position, heading and velocity at t = 0
+            s = self.trajectory.sample(0.0)
+            self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
         if self.start_request is not None and step.phase is Phase.RUN and \
                 time.monotonic() >= self._next_progress:
             self.ack(self.start_request, CMD_TRIAL, IN_PROGRESS, step.progress)
             self._next_progress = time.monotonic() + 0.5
-        if step.finished is not None:
-            report = ctrl.end_iteration() if hasattr(ctrl, "end_iteration") else None
-            self._finish(step.finished, report)
-        elif step.failed:
+        if step.failed:
             self._fail(step.failed)
 
     def _request_offboard(self) -> None:
@@ -324,10 +336,6 @@ class OffboardNode:
         self.start_request = sender
         self.ack(sender, CMD_TRIAL, IN_PROGRESS, 0)
         self._next_progress = time.monotonic() + 0.5
-        if mode == START_SIM_RESET:
-            s = self.runner.start
-            yaw = s.yaw_rad
-            self.plant_command(CMD_RESET, *s.pos_ned_m, yaw)
 
     def on_plant_ack(self, msg) -> None:
         if msg.command == CMD_RESET:

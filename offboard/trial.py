@@ -4,9 +4,10 @@ Phases (docs/protocol.md):
 
   IDLE       no trial: hold where the vehicle is (re-captured while the plant is not in
              OFFBOARD, so a switch to OFFBOARD holds in place); the law is reset meanwhile.
-  RESET      (start mode "sim") wait for the plant's ack of the reset to the start state.
-  SWITCH     stream setpoints holding the start (or current) point until the plant is in
-             OFFBOARD; the node asks for the switch.
+  SWITCH     stream setpoints holding the start ("now") or the current point until the plant
+             is in OFFBOARD; the node asks for the switch.
+  RESET      (start mode "sim") the node sends the plant's reset to the start state (on the
+             reference: position, heading, velocity); RUN begins with its ack.
   APPROACH   (start mode "fly-back") fly a smooth line to the trajectory's start at
              OFB_APPR_SPD, then settle: |e| < OFB_SETTLE_TOL and |v| < OFB_SETTLE_TOL / s for
              1 s, within OFB_APPR_TO.
@@ -46,6 +47,7 @@ class Step(NamedTuple):
     learning: bool           # the learner records this tick (RUN only)
     want_offboard: bool      # the node should switch the plant to OFFBOARD
     progress: int            # percent of RUN done (0..100)
+    want_reset: bool = False  # the node should send the plant's reset to the start state now
     finished: IterationMetrics | None = None
     failed: str = ""
 
@@ -97,12 +99,15 @@ class TrialRunner:
         self._t0 = t_s
         self._start_mode = start_mode
         here = hold_sample(est.pos_ned_m, _yaw(est.q_wxyz))
-        self.hold = self.start if start_mode != START_FLY_BACK else here
-        self.phase = Phase.RESET if start_mode == START_SIM_RESET else Phase.SWITCH
+        # "now" holds the start; fly-back and sim reset hold where the vehicle is until the
+        # plant is in OFFBOARD (a reset comes after the switch, so the trial starts at once)
+        self.hold = self.start if start_mode == START_NOW else here
+        self.phase = Phase.SWITCH
 
     def reset_done(self, t_s: float) -> None:
+        """The plant acknowledged the reset: the next tick is the reference's t = 0."""
         if self.phase is Phase.RESET:
-            self.phase, self._t0 = Phase.SWITCH, t_s
+            self.phase, self._t0 = Phase.RUN, math.inf   # t0 taken at the first RUN tick
 
     def abort(self) -> None:
         self.phase = Phase.IDLE
@@ -114,11 +119,19 @@ class TrialRunner:
             if not plant_offboard or self.hold is None:
                 self.hold = hold_sample(est.pos_ned_m, _yaw(est.q_wxyz))
             return Step(self.hold, ph, False, False, 0)
-        if ph in (Phase.RESET, Phase.SWITCH):
-            if ph is Phase.SWITCH and plant_offboard:
-                self._enter_after_switch(est, t_s)
-                return self.step(est, t_s, plant_offboard, saturated)
-            return Step(self.hold, ph, False, ph is Phase.SWITCH, 0)
+        if ph is Phase.RESET:
+            return Step(self.hold, ph, False, False, 0)
+        if ph is Phase.SWITCH:
+            if not plant_offboard:
+                return Step(self.hold, ph, False, True, 0)
+            if self._start_mode == START_SIM_RESET:
+                self.phase = Phase.RESET
+                return Step(self.hold, Phase.RESET, False, False, 0, want_reset=True)
+            self._enter_after_switch(est, t_s)
+            return self.step(est, t_s, plant_offboard, saturated)
+        if not plant_offboard and ph is Phase.HOLD:   # the GCS took over after the run
+            self.phase = Phase.IDLE
+            return Step(self.hold, Phase.IDLE, False, False, 100)
         if not plant_offboard:  # someone took the vehicle out of OFFBOARD mid-iteration
             self.phase = Phase.IDLE
             return Step(self.hold, Phase.IDLE, False, False, 0,
@@ -162,6 +175,8 @@ class TrialRunner:
         return Step(ref, Phase.APPROACH, False, False, 0)
 
     def _run(self, est, t_s: float, saturated: bool) -> Step:
+        if self._t0 == math.inf:
+            self._t0 = t_s
         t = t_s - self._t0
         traj = self.trajectory
         ref = traj.sample(t)

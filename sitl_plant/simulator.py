@@ -261,10 +261,14 @@ class Plant:
         self._update_estimate()
         return C.MAV_RESULT_ACCEPTED
 
-    def reset(self, pos_ned_m, yaw_rad: float) -> int:
+    def reset(self, pos_ned_m, yaw_rad: float, vel_ned_m_s=(0.0, 0.0, 0.0)) -> int:
+        """Place the vehicle level at pos_ned_m with heading yaw_rad and velocity vel_ned_m_s
+        (rotors at hover speed above ground; on the ground at rest)."""
         airborne = pos_ned_m[2] < -0.05
         rotor = self.model.hover_rotor_rad_s if airborne else 0.0
         self.state = VehicleState.at_rest(pos_ned_m, yaw_rad, (rotor,) * 4)
+        if airborne:
+            self.state = self.state._replace(vel_ned_m_s=tuple(vel_ned_m_s))
         self.est = self.state
         self.faults.channels.clear()   # a trial starts healthy; the scenario's faults re-arm
         self.faults.schedule(self.scenario.faults, self.sim_us * 1e-6)

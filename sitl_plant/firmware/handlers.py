@@ -176,11 +176,13 @@ class Handlers:
         instance = prm[2] if math.isfinite(prm[2]) else 0.0
         return self.p.inject_failure(unit, kind, instance)
 
-    def cmd_31010(self, prm, msg, link):  # reset
-        vals = [v if math.isfinite(v) else 0.0 for v in prm[:4]]
-        if any(math.isinf(v) for v in prm[:4]):
-            raise Rejected("reset position/yaw must be finite or NaN", C.MAV_RESULT_DENIED)
-        return self.p.reset(tuple(vals[:3]), vals[3])
+    def cmd_31010(self, prm, msg, link):  # reset: N, E, D (m), yaw (rad), vN, vE, vD (m/s)
+        if any(math.isinf(v) for v in prm):
+            raise Rejected("reset values must be finite or NaN", C.MAV_RESULT_DENIED)
+        vals = [v if math.isfinite(v) else 0.0 for v in prm]
+        if any(abs(v) > 50.0 for v in vals[4:]):
+            raise Rejected("reset velocity above 50 m/s", C.MAV_RESULT_DENIED)
+        return self.p.reset(tuple(vals[:3]), vals[3], tuple(vals[4:7]))
 
     def cmd_31011(self, prm, msg, link):  # lockstep
         enable = self._need(prm[0], "param1 (enable)")

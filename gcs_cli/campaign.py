@@ -1,0 +1,244 @@
+"""ILC campaigns over the link: iteration after iteration, metrics, tlogs, learner snapshots.
+
+For each iteration the GCS tells the offboard computer (compid 191, docs/protocol.md) to START
+iteration k from the start state (fly back and settle, or the plant's sim reset), records every
+message it receives meanwhile in the iteration's .tlog, collects the NAMED_VALUE_FLOAT metrics,
+and commits the iteration to the store in one transaction. With --spawn (the default when
+nothing answers) it starts plant and offboard in lockstep itself and stops them afterwards.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from gcs_cli import action, param
+from gcs_cli.connection import OFFBOARD_COMPID, GcsError, Vehicle, connect
+from offboard import params as P
+from offboard.trajectories import TrajectoryError, make_trajectory
+
+CMD_TRIAL = 31012
+ACT_LOAD, ACT_START, ACT_ABORT = 1, 2, 3
+RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
+RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
+METRIC_NAMES = ("RMSE_POS", "RMSE_ATT", "EMAX_POS", "ISE", "IAE", "T_SETTLE", "VIOL", "SAT",
+                "DUR", "LRN_DU")
+
+
+@dataclass
+class CampaignSpec:
+    """Everything a campaign is run from (stored with it as its full configuration)."""
+
+    traj: str = "lemniscate"
+    traj_set: dict[str, str] = field(default_factory=dict)
+    controller: str = "sm_ailc"
+    gains: dict[str, float] = field(default_factory=dict)   # offboard parameter -> value
+    iterations: int = 8
+    scenario: str = "calm"
+    seed: int | None = None
+    airframe: str = "x500"
+    reset: str = "sim"
+    rate_hz: float = 100.0
+    name: str = ""
+
+    def validate(self) -> None:
+        if self.controller not in P.LAW_NAMES:
+            raise GcsError(f"unknown controller {self.controller!r}; known: "
+                           f"{', '.join(P.LAW_NAMES)}")
+        if self.reset not in RESET_MODES:
+            raise GcsError(f"--reset must be one of {', '.join(RESET_MODES)}")
+        if self.iterations < 1:
+            raise GcsError("--iterations must be at least 1")
+        try:
+            self.trajectory()
+        except TrajectoryError as exc:
+            raise GcsError(str(exc)) from None
+        names = {p.name for p in P.OFFBOARD_PARAMS}
+        for g in self.gains:
+            if g not in names:
+                raise GcsError(f"unknown offboard parameter {g!r} in --gain; see "
+                               "`offboard --list-params`")
+
+    def trajectory(self):
+        return make_trajectory(self.traj, self.traj_set)
+
+
+class Progress:
+    """One progress line per iteration on a terminal (a plain line per 25 % otherwise)."""
+
+    def __init__(self, total: int, out=sys.stderr):
+        self.total, self.out, self.tty = total, out, out.isatty()
+        self._last = -1
+
+    def update(self, k: int, percent: int) -> None:
+        if self.tty:
+            bar = "#" * (percent // 5) + "." * (20 - percent // 5)
+            self.out.write(f"\r  iteration {k + 1}/{self.total} [{bar}] {percent:3d} %")
+            self.out.flush()
+        elif percent // 25 != self._last:
+            self._last = percent // 25
+            self.out.write(f"  iteration {k + 1}/{self.total}: {percent} %\n")
+
+    def done(self, k: int, text: str) -> None:
+        self._last = -1
+        self.out.write(("\r" if self.tty else "") + f"  iteration {k + 1}/{self.total}: "
+                       f"{text}\n")
+        self.out.flush()
+
+
+def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
+    traj = spec.trajectory()
+    values = {"OFB_CTRL": P.LAW_NAMES.index(spec.controller), "OFB_RATE_HZ": spec.rate_hz,
+              **P.trajectory_values(spec.traj, traj.params), **spec.gains}
+    for name, value in values.items():
+        param.set_(vehicle, name, value, OFFBOARD_COMPID)
+    result = vehicle.command(CMD_TRIAL, ACT_LOAD, compid=OFFBOARD_COMPID)
+    if result != 0:
+        raise GcsError(f"the offboard refused to load the trajectory/controller: "
+                       f"{vehicle.last_statustext or result}")
+
+
+def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
+    """Arm and take off to altitude_m above home, then wait for Hold.
+
+    Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
+    disarms when no takeoff follows arming within COM_DISARM_PRFLT (sim seconds)."""
+    def plant_hb(m):
+        return m.get_srcComponent() == 1
+
+    hb = vehicle.recv("HEARTBEAT", 2.0, plant_hb)
+    if hb is not None and hb.base_mode & 128 and (hb.custom_mode >> 16) & 0xFF == 4:
+        return   # already flying in an auto mode
+    param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
+    action.arm(vehicle)
+    action.takeoff(vehicle)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
+        if hb is None:
+            continue
+        if not hb.base_mode & 128:
+            raise GcsError(f"the vehicle disarmed during takeoff: "
+                           f"{vehicle.last_statustext or 'see the plant log'}")
+        if (hb.custom_mode >> 16) & 0xFF == 4 and hb.custom_mode >> 24 == 3:
+            return
+    raise GcsError("takeoff did not complete (no Hold within 60 s)")
+
+
+def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
+                  timeout_s: float) -> tuple[int, dict[str, float], str]:
+    """START iteration k and follow it to its final ack; every message goes to tlog."""
+    vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
+    metrics: dict[str, float] = {}
+    reason = ""
+    deadline = time.monotonic() + timeout_s
+    started = False
+    while time.monotonic() < deadline:
+        m = vehicle.conn.recv_match(blocking=True, timeout=0.2)
+        if m is None:
+            if not started and time.monotonic() > deadline - timeout_s + 3.0:
+                vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode,
+                                     compid=OFFBOARD_COMPID)
+                deadline = time.monotonic() + timeout_s
+            continue
+        if m.get_type() == "BAD_DATA":
+            continue
+        tlog.write(m)
+        mtype, comp = m.get_type(), m.get_srcComponent()
+        if mtype == "NAMED_VALUE_FLOAT" and comp == OFFBOARD_COMPID:
+            metrics[m.name] = m.value
+        elif mtype == "STATUSTEXT" and comp == OFFBOARD_COMPID:
+            reason = m.text
+        elif mtype == "COMMAND_ACK" and m.command == CMD_TRIAL and comp == OFFBOARD_COMPID:
+            if m.result == 5:
+                started = True
+                progress.update(k, m.progress)
+                deadline = time.monotonic() + timeout_s
+                continue
+            return m.result, metrics, reason
+    vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
+    return 4, metrics, f"no progress from the offboard for {timeout_s:g} s"
+
+
+def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
+        out=sys.stdout) -> int:
+    """Fly the campaign; returns the campaign id. Raises GcsError on failure to start."""
+    spec.validate()
+    stack = contextlib.ExitStack()
+    with stack:
+        memory = None
+        if spawn:
+            from gcs_cli.spawn import spawned
+            log_dir = Path(store.root) / "logs" / time.strftime("%Y%m%d-%H%M%S")
+            memory = log_dir / "learner.json"
+            log_dir.mkdir(parents=True, exist_ok=True)
+            sp = stack.enter_context(spawned(spec.airframe, spec.scenario, spec.seed,
+                                             ["--memory", str(memory)], log_dir=log_dir))
+            connect_url = sp.gcs_url
+            print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
+        vehicle = connect(connect_url, timeout_s=5.0)
+        stack.callback(vehicle.close)
+        if vehicle.recv("HEARTBEAT", 3.0, lambda m: m.get_srcComponent() ==
+                        OFFBOARD_COMPID) is None:
+            raise GcsError("no offboard computer (compid 191) heard through the vehicle: start "
+                           "`offboard` on its API link, or use --spawn")
+        _configure_offboard(vehicle, spec)
+        for msg_id in (32, 30):   # LOCAL_POSITION_NED, ATTITUDE for the tlogs and plots
+            vehicle.command(511, msg_id, 1e6 / RECORD_RATE_HZ)
+        start = spec.trajectory().start_sample()
+        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
+        cid = store.create_campaign(_campaign_config(spec, spawn))
+        progress = Progress(spec.iterations)
+        wall0 = time.monotonic()
+        status = "done"
+        try:
+            for k in range(spec.iterations):
+                iid = store.begin_iteration(cid, k, math.nan)
+                tlog_path = store.tlog_path(cid, k)
+                from gcs_cli.tlog import TlogWriter
+                with TlogWriter(tlog_path) as tlog:
+                    result, metrics, reason = fly_iteration(
+                        vehicle, k, RESET_MODES[spec.reset], tlog, progress,
+                        timeout_s=max(30.0, 3 * spec.trajectory().duration_s))
+                if result != 0:
+                    store.fail_iteration(iid, reason or f"offboard result {result}")
+                    progress.done(k, f"FAILED: {reason or result}")
+                    status = "failed"
+                    break
+                learner_path = None
+                if memory is not None and memory.exists():
+                    learner_path = store.learner_path(cid, k)
+                    shutil.copyfile(memory, learner_path)
+                store.finish_iteration(iid, {n: metrics[n] for n in METRIC_NAMES
+                                             if n in metrics}, tlog_path, learner_path,
+                                       sim_start_s=metrics.get("T_RUN0", math.nan),
+                                       sim_end_s=metrics.get("T_RUN0", math.nan)
+                                       + metrics.get("DUR", math.nan))
+                progress.done(k, f"RMSE {metrics.get('RMSE_POS', math.nan):.3f} m, max "
+                              f"{metrics.get('EMAX_POS', math.nan):.3f} m")
+        except KeyboardInterrupt:
+            status = "interrupted"
+            vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
+            raise
+        finally:
+            store.finish_campaign(cid, status, time.monotonic() - wall0, math.nan)
+            with contextlib.suppress(GcsError):
+                action.hold(vehicle)
+        if status != "done":
+            raise GcsError(f"campaign {cid} stopped: an iteration failed ({reason or result}); "
+                           f"`gcs trial show {cid}` has the details")
+        return cid
+
+
+def _campaign_config(spec: CampaignSpec, spawn: bool) -> dict:
+    from gcs_cli.store import CampaignConfig
+    traj = spec.trajectory()
+    return CampaignConfig(
+        name=spec.name or f"{spec.controller} on {spec.traj}", trajectory_spec=traj.to_spec(),
+        controller=spec.controller, gains=spec.gains, scenario=spec.scenario, seed=spec.seed,
+        airframe=spec.airframe, reset_mode=spec.reset, iterations_planned=spec.iterations,
+        config={**asdict(spec), "spawn": spawn})

@@ -1,0 +1,156 @@
+"""`gcs trial run` and `gcs demo`: campaign options, the result table, the plots."""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+from gcs_cli.connection import DEFAULT_URL, GcsError
+
+# seed 000 Table 4 (position RMSE, m) at iterations 0, 3, 7
+PAPER_000 = {0: 0.25, 3: 0.08, 7: 0.02}
+TABLE_COLUMNS = (("RMSE_POS", "rmse m"), ("RMSE_ATT", "att rad"), ("EMAX_POS", "max m"),
+                 ("ISE", "ISE m2s"), ("IAE", "IAE ms"), ("T_SETTLE", "settle s"),
+                 ("VIOL", "viol"), ("SAT", "sat"))
+
+
+def _pairs(items: list[str], what: str) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise GcsError(f"{what} {item!r}: expected KEY=VALUE")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _nothing_answers(url: str) -> bool:
+    from gcs_cli.connection import connect
+    try:
+        connect(url, timeout_s=1.5).close()
+        return False
+    except GcsError:
+        return True
+
+
+def result_table(store, cid: int, paper: dict[int, float] | None = None) -> str:
+    rows = store.iterations(cid)
+    head = ["k"] + [h for _, h in TABLE_COLUMNS] + (["paper rmse"] if paper else [])
+    lines = []
+    for it in rows:
+        m = it.metrics
+        cells = [str(it.k)] + [("-" if not math.isfinite(m.get(n, math.nan)) else
+                                f"{m[n]:.3f}" if n not in ("VIOL", "SAT") else f"{m[n]:.0f}")
+                               for n, _ in TABLE_COLUMNS]
+        if paper:
+            cells.append(f"{paper[it.k]:.2f}" if it.k in paper else "")
+        if it.status != "done":
+            cells.append(it.status)
+        lines.append(cells)
+    widths = [max(len(r[i]) if i < len(r) else 0 for r in [head] + lines)
+              for i in range(len(head))]
+    fmt = "  ".join(f"{{:>{w}}}" for w in widths)
+    out = [fmt.format(*head), fmt.format(*("-" * w for w in widths))]
+    out += [fmt.format(*(r + [""] * (len(head) - len(r)))[:len(head)]) +
+            ("  " + r[-1] if len(r) > len(head) else "") for r in lines]
+    return "\n".join(out)
+
+
+def _spec_from_args(args):
+    from gcs_cli.campaign import CampaignSpec
+    gains = {k.upper(): float(v) for k, v in _pairs(args.gain, "--gain").items()} \
+        if args.gain else {}
+    return CampaignSpec(traj=args.traj, traj_set=_pairs(args.set, "--set"),
+                        controller=args.controller, gains=gains, iterations=args.iterations,
+                        scenario=args.scenario, seed=args.seed, airframe=args.airframe,
+                        reset=args.reset, rate_hz=args.rate_hz, name=args.name or "")
+
+
+def run_and_report(spec, args, paper=None) -> int:
+    from gcs_cli import campaign
+    from gcs_cli.plots import plot_campaign
+    from gcs_cli.store import Store
+    store = Store.open(args.store)
+    spawn = args.spawn or (args.connect is None and _nothing_answers(DEFAULT_URL))
+    if spawn and not args.spawn:
+        print(f"nothing answers on {DEFAULT_URL}: spawning plant + offboard (--spawn)")
+    t0 = time.monotonic()
+    print(f"campaign: {spec.controller} on {spec.traj}, {spec.iterations} iterations, scenario "
+          f"{spec.scenario}, airframe {spec.airframe}, reset {spec.reset}")
+    cid = campaign.run(spec, store, None if spawn else (args.connect or DEFAULT_URL), spawn)
+    print(f"\ncampaign {cid} done in {time.monotonic() - t0:.1f} s wall "
+          f"(store {store.root})\n")
+    print(result_table(store, cid, paper))
+    if not args.no_plots:
+        paths = plot_campaign(store, cid, args.plots, paper="000" if paper else None,
+                              skip_missing=True)
+        if paths:
+            print(f"\nplots: {paths[0].parent}  ({len(paths)} PNG files)")
+    return 0
+
+
+def cmd_trial_run(args) -> int:
+    return run_and_report(_spec_from_args(args), args)
+
+
+def cmd_demo(args) -> int:
+    from gcs_cli.campaign import CampaignSpec
+    from offboard.controllers.sm_ailc import SEED000_AILC
+    from offboard.params import law_param_names
+    names = law_param_names("sm_ailc")
+    gains = {names[k]: float(v) for k, v in SEED000_AILC.items() if k in names}
+    spec = CampaignSpec(traj="lemniscate", controller="sm_ailc", gains=gains, iterations=8,
+                        scenario="seed000_lemniscate_feasible", seed=0, airframe="seed000",
+                        reset="sim", rate_hz=100.0, name="demo: seed 000 SM-AILC")
+    print("gcs demo: seed 000 lemniscate (about a 2 m base altitude) with SM-AILC, 8 iterations,"
+          "\n  plant + offboard spawned in lockstep. Scenario seed000_lemniscate_feasible: the "
+          "paper's\n  disturbance torques exceed this airframe's actuators 9-18x, so they are "
+          "scaled to half\n  the available torque (docs/controllers/results-seed000.md).")
+    args.spawn, args.connect = True, None
+    return run_and_report(spec, args, paper=PAPER_000)
+
+
+def add_campaign_commands(sub, trial_sub, common) -> None:
+    from gcs_cli.store import add_store_argument
+    from offboard.params import KIND_NAMES, LAW_NAMES
+
+    def output_options(p):
+        add_store_argument(p)
+        p.add_argument("--plots", metavar="DIR", help="write the PNG plots here (default: the "
+                       "store's plots/<campaign>/)")
+        p.add_argument("--no-plots", action="store_true", help="skip the plots")
+
+    p = trial_sub.add_parser("run", help="fly an ILC campaign over the link",
+                             description="Fly N iterations of a trajectory with a controller, "
+                             "bring the vehicle to the start state before each, store metrics, "
+                             "tlogs and learner snapshots, print a table and write plots.")
+    p.add_argument("--traj", required=True, choices=KIND_NAMES, help="trajectory kind")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="trajectory parameter (see `gcs plan --help`), repeatable")
+    p.add_argument("--controller", required=True, choices=LAW_NAMES, help="control law")
+    p.add_argument("--gain", action="append", default=[], metavar="PARAM=VALUE",
+                   help="offboard gain parameter, e.g. SMC_LAM_POS=3 (`offboard --list-params`)")
+    p.add_argument("--iterations", type=int, default=5, metavar="N", help="iterations (5)")
+    p.add_argument("--scenario", default="calm", metavar="NAME|FILE",
+                   help="plant scenario when spawning (default calm)")
+    p.add_argument("--seed", type=int, help="scenario seed when spawning")
+    p.add_argument("--airframe", default="x500", help="airframe when spawning (default x500)")
+    p.add_argument("--reset", choices=("fly-back", "sim"), default="sim",
+                   help="start state before each iteration: fly back and settle, or the "
+                        "plant's reset command (default sim)")
+    p.add_argument("--rate-hz", type=float, default=100.0, help="control rate (100)")
+    p.add_argument("--name", help="a name for the campaign")
+    p.add_argument("--spawn", action="store_true",
+                   help="start plant + offboard in lockstep on free ports (default when "
+                        f"nothing answers on {DEFAULT_URL})")
+    p.add_argument("--connect", metavar="URL",
+                   help="use processes already running, e.g. udpin:0.0.0.0:14550")
+    output_options(p)
+    p.set_defaults(fn=cmd_trial_run, command="trial run")
+
+    p = sub.add_parser("demo", help="the main job: seed 000 SM-AILC campaign, 8 iterations, "
+                       "spawned in lockstep, table beside the paper, plots",
+                       description="Runs with embedded defaults and no arguments.")
+    output_options(p)
+    p.set_defaults(fn=cmd_demo)
