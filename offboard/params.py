@@ -18,7 +18,7 @@ import math
 import re
 from typing import Any, Mapping
 
-from offboard.controllers import CONTROLLERS
+from offboard.controllers import CONTROLLERS, Gains
 from offboard.trajectories import KINDS, make_trajectory
 from sitl_plant.firmware.paramdefs import ParamDef
 
@@ -107,10 +107,9 @@ def _law_slots() -> list[Slot]:
     model = load_airframe("x500")
     out = []
     for law in LAW_NAMES:
-        gains = getattr(CONTROLLERS[law](model), "gains", None)
-        if not dataclasses.is_dataclass(gains):
-            continue
-        for f in dataclasses.fields(gains):
+        ctrl = CONTROLLERS[law](model)
+        records = [v for v in vars(ctrl).values() if isinstance(v, Gains)]  # e.g. SMC + ILC
+        for gains, f in ((g, f) for g in records for f in dataclasses.fields(g)):
             default = getattr(gains, f.name)
             values = default if isinstance(default, tuple) else (default,)
             if any(isinstance(v, str) for v in values):
