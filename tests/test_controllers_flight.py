@@ -37,18 +37,27 @@ def _fly(name, traj, duration_s, state0=None):
                     state0=state0)
 
 
+# Laws written for another seed's airframe and gains fly their own seed's tests instead.
+OTHER_AIRFRAME_LAWS = {"ab_abftsmc": "test_controllers_003.py", "smc_003": "test_controllers_003.py",
+                       "ibs_003": "test_controllers_003.py", "stsmc_003": "test_controllers_003.py"}
+OTHER_AIRFRAME_LAWS.update({n: "test_controllers_002*.py" for n in CONTROLLERS
+                            if n.endswith("_002")})
+SEED000_LAWS = sorted(set(CONTROLLERS) - set(OTHER_AIRFRAME_LAWS))
+
+
 def test_bounds_cover_every_law():
-    assert set(LEMNISCATE_RMSE_M) == set(CONTROLLERS)
+    """Every discovered law is flown here (seed000) or in its own seed's test file."""
+    assert set(LEMNISCATE_RMSE_M) == set(SEED000_LAWS)
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("name", SEED000_LAWS)
 def test_hover_holds_within_10_cm(name):
     r = _fly(name, FunctionTrajectory(lambda t: HOLD), 4.0)
     assert not r.diverged
     assert r.max_pos_err_m < 0.1, r.max_pos_err_m
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("name", SEED000_LAWS)
 def test_step_1m_settles_with_bounded_overshoot(name):
     s0 = VehicleState.at_rest(HOLD, 0.0, (W,) * 4)
     r = _fly(name, FunctionTrajectory(lambda t: (1.0, 0.0, -2.0)), 8.0, s0)
@@ -58,7 +67,7 @@ def test_step_1m_settles_with_bounded_overshoot(name):
     assert max(abs(p[2] + 2.0) for p in r.pos_ned_m) < 0.3         # altitude kept
 
 
-@pytest.mark.parametrize("name", sorted(CONTROLLERS))
+@pytest.mark.parametrize("name", SEED000_LAWS)
 def test_lemniscate_rmse_bounded(name):
     r = _fly(name, lemniscate_000(), 10.0)
     assert not r.diverged
