@@ -11,7 +11,8 @@ Table 2), Table 3 (fault tolerance). Per channel (roll shown; eta = Euler angle,
     backstepping_002:  v = alpha_dot - z1 - c2 z2              (002's first row, classic BS)
     smb_002:           v = alpha_dot - lambda (z2 - c1 z1) - k1 tanh(s / Phi) - k2 s - d_hat/I
     U = I (v - f),  f = (I_y - I_z)/I_x q r - k_phi p / I_x     (b1 = 1/I_x; body rates)
-    smb_pf_002:  d_hat from the particle filter (pf_estimator.py) + u_R = F(s)(-a_N z1)
+    smb_pf_002:  d_hat from the particle filter (pf_estimator.py) through a low-pass Q-filter
+                 (ours, as in disturbance-observer designs) + u_R = F(s)(-a_N z1)
     smb_ft_002:  smb_pf_002 + Table 3: f_hat' = -gamma e,  U_m = U - I f_hat + beta e,
                  e = eta_d - eta
 
@@ -81,6 +82,7 @@ class Bs002Gains(Gains):
     pf_particles: int = 100             # 002 simulation section
     pf_rao_blackwellized: float = 1.0   # 1: RBPF (002), 0: plain bootstrap PF
     pf_actuator_tau_s: float = 0.03     # torque lag the PF assumes (seed002 motor_tau_s; 0 ideal)
+    d_hat_lp_hz: float = 10.0           # Q-filter on d_hat before feed-forward (0 off); chosen
     torque_max_frd_nm: tuple = ()       # command clamp; () = the model's max_torque_frd_nm
     tilt_max_rad: float = math.radians(35.0)   # outer loop tilt limit; chosen
 
@@ -141,7 +143,13 @@ class Backstepping002:
         g, J = self.gains, self.model.inertia_kg_m2
         w = est.omega_frd_rad_s
         if self._pf is not None:
-            self.d_hat_frd_nm = self._pf.update(w, self._last_tau, dt).d_hat_frd_nm
+            raw = self._pf.update(w, self._last_tau, dt).d_hat_frd_nm
+            # DOB-style Q-filter: the PF's gain is ~1 per step in a noise-free loop, so any
+            # unmodelled actuator dynamics would otherwise circulate through the feed-forward.
+            a = (1.0 - math.exp(-2.0 * math.pi * g.d_hat_lp_hz * dt)) if g.d_hat_lp_hz > 0 else 1.0
+            d = self.d_hat_frd_nm
+            self.d_hat_frd_nm = (d[0] + a * (raw[0] - d[0]), d[1] + a * (raw[1] - d[1]),
+                                 d[2] + a * (raw[2] - d[2]))
         eta = self._corrected_angles(q_to_euler(est.q_wxyz), w, dt)
         eta_dot = euler_rates(eta[0], eta[1], w)
         f = ((J[1] - J[2]) / J[0] * w[1] * w[2] - g.k_drag_nm_s_rad * w[0] / J[0],

@@ -26,8 +26,9 @@ likelihoods N(y; m_i, P_i + R). R is adapted every step from the innovation of t
 rates, so every array is (particles, 3). ``rao_blackwellized=False`` gives the plain bootstrap
 filter (particles of d itself, fixed q) for comparison.
 
-tau_applied: the law's last torque command passed through a first-order lag of the rotor time
-constant (the plant's motor_tau_s; torque ~ rotor speed^2 follows the command with ~ that lag).
+tau_applied: the mean over the interval of the law's last torque command passed through a
+first-order lag of the rotor time constant (the plant's motor_tau_s; torque ~ rotor speed^2
+follows the command with about that lag); 0 for the harness's ideal-actuator mode.
 
 Pure: numpy only, the random generator seeded from ``seed`` at reset (same inputs -> same output).
 """
@@ -103,12 +104,12 @@ class ParticleDisturbanceEstimator:
         self._tau_f = np.zeros(3)
         self.last = ZERO_ESTIMATE
 
-    def _pseudo_measurement(self, omega: np.ndarray, dt: float) -> np.ndarray:
+    def _pseudo_measurement(self, omega: np.ndarray, dt: float, tau: np.ndarray) -> np.ndarray:
         w0 = self._prev_omega
         wb = 0.5 * (omega + w0)
         iw = self.inertia * wb
         gyro = np.cross(wb, iw)
-        return self.inertia * (omega - w0) / dt - (self._tau_f - gyro - self.k_drag * wb)
+        return self.inertia * (omega - w0) / dt - (tau - gyro - self.k_drag * wb)
 
     def update(self, omega_frd_rad_s: Vec3, torque_cmd_frd_nm: Vec3,
                dt_s: float) -> DisturbanceEstimate:
@@ -121,11 +122,15 @@ class ParticleDisturbanceEstimator:
         if self._prev_omega is None or not np.all(np.isfinite(omega)):
             self._prev_omega = omega if np.all(np.isfinite(omega)) else None
             return self.last
-        y = self._pseudo_measurement(omega, dt_s)
-        # the torque lag advances after y: y used the torque acting over the past interval
-        a = 1.0 - math.exp(-dt_s / self.config.actuator_tau_s) if self.config.actuator_tau_s > 0 \
-            else 1.0
-        self._tau_f = self._tau_f + a * (np.asarray(torque_cmd_frd_nm, dtype=float) - self._tau_f)
+        # Torque acting over the interval: the command through a first-order lag tau_a, exact
+        # interval average cmd + (tau_0 - cmd) (tau_a / dt) (1 - e^(-dt/tau_a)).
+        cmd = np.asarray(torque_cmd_frd_nm, dtype=float)
+        ta = self.config.actuator_tau_s
+        decay = math.exp(-dt_s / ta) if ta > 0.0 else 0.0
+        mean_frac = ta / dt_s * (1.0 - decay) if ta > 0.0 else 0.0
+        tau_mean = cmd + (self._tau_f - cmd) * mean_frac
+        self._tau_f = cmd + (self._tau_f - cmd) * decay
+        y = self._pseudo_measurement(omega, dt_s, tau_mean)
         self._prev_omega = omega
         if not np.all(np.isfinite(y)):
             return self.last
