@@ -7,7 +7,7 @@ import pytest
 
 from offboard.controllers import make_controller
 from offboard.controllers.learning import (AdaptivePdUpdate, IterativeLearner, OnlineUpdate,
-                                           moving_average)
+                                           moving_average, zero_phase_lowpass)
 from offboard.controllers.sm_ailc import SEED000_AILC
 from offboard.sim import run_campaign
 from sitl_plant.physics.airframe import load_airframe
@@ -54,6 +54,29 @@ def test_moving_average_is_centred():
     assert moving_average([0.0, 3.0, 0.0, 0.0], 3) == [1.5, 1.0, 1.0, 0.0]
 
 
+def test_zero_phase_lowpass_is_filtfilt():
+    signal = pytest.importorskip("scipy.signal")
+    x = [math.sin(2 * math.pi * 0.3 * 0.01 * i) + 0.5 * math.sin(2 * math.pi * 4.0 * 0.01 * i)
+         + 0.002 * i for i in range(600)]
+    b, a = signal.butter(2, 1.0 / 50.0)
+    ref = signal.filtfilt(b, a, x, padtype="odd", padlen=300)
+    y = zero_phase_lowpass(x, 1.0, 0.01)
+    assert max(abs(y[i] - ref[i]) for i in range(600)) < 1e-9
+    # zero phase: the 0.3 Hz component passes with its peak in place, the 4 Hz one is removed
+    assert max(abs(y[i] - math.sin(2 * math.pi * 0.3 * 0.01 * i) - 0.002 * i)
+               for i in range(100, 500)) < 0.02
+
+
+def test_online_update_q_filter_smooths_what_is_stored():
+    lr = IterativeLearner(("x",), 0.01, OnlineUpdate(q_cutoff_hz=1.0))
+    lr.begin_iteration(0)
+    for i in range(600):        # 0.5 + a 20 Hz ripple, far above the 1 Hz cut-off
+        lr.record(0.01 * i, (0.0,), (0.0,), (0.5 + math.sin(2 * math.pi * 20.0 * 0.01 * i),))
+    lr.end_iteration()
+    # (filtfilt-style odd padding keeps the end values, so the ends are left out)
+    assert max(abs(lr.feedforward(0.01 * i)[0] - 0.5) for i in range(150, 450)) < 0.01
+
+
 def test_save_load_round_trip(tmp_path):
     lr = IterativeLearner(("x", "y"), 0.01, AdaptivePdUpdate((1.0, 1.0), (0.5, 0.5)))
     for k in range(2):
@@ -87,12 +110,26 @@ def test_position_rmse_falls_over_iterations_with_repeating_disturbance(name):
     rmse = res.rmse_pos_m
     assert rmse[5] < 0.7 * rmse[0], rmse
     assert res.reports[5].error_rmse_total < 0.7 * res.reports[0].error_rmse_total
+    assert not any(r.diverged for r in res.runs)
 
 
-@pytest.mark.xfail(strict=True, reason="001's online ILC does not converge on seed000 in our "
-                   "loop (docs/controllers/pd_ilc.md): the stored attitude inputs diverge")
 @pytest.mark.parametrize("name", ["pd_ilc", "spd_ilc"])
 def test_online_ilc_rmse_falls(name):
-    res = run_campaign(lambda: make_controller(name, AF, q_window=51), lemniscate_000(),
-                       "seed000", "seed000_lemniscate_feasible", 0, 10.0, 6)
-    assert res.rmse_pos_m[5] < 0.7 * res.rmse_pos_m[0], res.rmse_pos_m
+    """001's online laws with their defaults (zero-phase Q filter, bounded s(k)): a real
+    reduction by iteration 5 that holds to iteration 7."""
+    res = run_campaign(lambda: make_controller(name, AF), lemniscate_000(),
+                       "seed000", "seed000_lemniscate_feasible", 0, 10.0, 8)
+    rmse = res.rmse_pos_m
+    assert not any(r.diverged for r in res.runs), rmse
+    assert rmse[5] < 0.7 * rmse[0], rmse
+    assert max(rmse[5:]) < 0.7 * rmse[0], rmse
+
+
+def test_spd_ilc_gain_scale_is_bounded():
+    c = make_controller("spd_ilc", AF)
+    scales = []
+    for k in range(6):
+        c.learner.iteration = k
+        scales.append(c.gain_scale())
+    assert scales[0] == 1.0 and scales == sorted(scales)
+    assert max(scales) == c.gains.s_max < 2.0

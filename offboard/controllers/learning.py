@@ -15,11 +15,18 @@ Update laws:
   nominal gain" for large De and "reduces" it for small De, i.e. a gain *magnitude*; the signed
   product anti-learns whenever the error grows. ``signed=False`` (default) uses |tanh(.)|,
   ``signed=True`` the literal product. Optional, off by default, standard ILC practice not in
-  000: ``lead_samples`` (use e_k(t + lead dt) to compensate the loop delay) and ``q_window``
-  (centred moving average of the update, a zero-phase Q filter).
+  000: ``lead_samples`` (use e_k(t + lead dt): a phase lead for the closed loop's lag),
+  ``q_cutoff_hz`` (zero-phase Q filter: forward-backward 2nd-order Butterworth low-pass of the
+  update) and ``q_window`` (centred moving average of the update, the older zero-phase Q filter).
 - ``OnlineUpdate`` (001 eqs. 18, 22-23): online ILC stores the input actually applied in trial
   k, u_{k}(t) + K_on e_k(t) + ..., as u_{k+1}(t); the PD part is computed by the law itself.
-  Optional ``q_window`` (not in 001): moving average of what is stored.
+  Optional (not in 001): ``q_cutoff_hz`` / ``q_window``, the same Q filters on what is stored.
+
+Why a Q filter at all: with a Q filter the iteration map is u_{k+1} = Q (I - L T) u_k + ...
+(offline) or u_{k+1} = Q S u_k + ... (online, S the feedback loop's sensitivity); without one
+(Q = 1) every frequency where |1 - L T| >= 1 or |S| >= 1 grows from trial to trial. Bode's
+integral forces |S| > 1 somewhere for a loop of relative degree >= 2 (any quadrotor cascade),
+so 001's unfiltered online ILC diverges slowly in a sampled loop with actuator lag.
 """
 from __future__ import annotations
 
@@ -48,9 +55,12 @@ class AdaptivePdUpdate(NamedTuple):
     signed: bool = False
     lead_samples: int = 0
     q_window: int = 1
+    q_cutoff_hz: float = 0.0          # 0: no Butterworth Q filter
 
     def delta(self, e: Sequence[float], ed: Sequence[float], e_prev: Sequence[float],
-              ed_prev: Sequence[float], c: int) -> list[float]:
+              ed_prev: Sequence[float], c: int, dt_s: float = 0.0) -> list[float]:
+        """u_{k+1} - u_k of channel c (before the saturation projection); dt_s: the grid's
+        period, needed only by the Butterworth Q filter."""
         n, lead, mu = len(e), self.lead_samples, self.mu
         out = [0.0] * n
         for i in range(n):
@@ -60,14 +70,64 @@ class AdaptivePdUpdate(NamedTuple):
             if not self.signed:
                 gp, gd = abs(gp), abs(gd)
             out[i] = self.kp[c] * gp * e[j] + self.kd[c] * gd * ed[j]
-        return moving_average(out, self.q_window)
+        return q_filter(out, self.q_window, self.q_cutoff_hz, dt_s)
 
 
 class OnlineUpdate(NamedTuple):
     """001's online ILC: the next feed-forward is the input applied in this trial, optionally
-    smoothed by a centred moving average of q_window samples (a Q filter, not in 001)."""
+    low-passed by a Q filter (not in 001): zero-phase Butterworth at q_cutoff_hz and / or a
+    centred moving average of q_window samples."""
 
     q_window: int = 1
+    q_cutoff_hz: float = 0.0
+
+
+def q_filter(x: list[float], window: int, cutoff_hz: float, dt_s: float) -> list[float]:
+    """The Q filter of an update: moving average (window > 1), then zero-phase low-pass
+    (cutoff_hz > 0); both off = copy."""
+    y = moving_average(x, window)
+    return zero_phase_lowpass(y, cutoff_hz, dt_s) if cutoff_hz > 0.0 else y
+
+
+def _biquad_lowpass(cutoff_hz: float, dt_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """2nd-order Butterworth low-pass by the bilinear transform with pre-warping: (b, a)."""
+    k = math.tan(math.pi * min(cutoff_hz * dt_s, 0.49))
+    q = math.sqrt(2.0)
+    norm = 1.0 / (1.0 + q * k + k * k)
+    b0 = k * k * norm
+    return (b0, 2.0 * b0, b0), (1.0, 2.0 * (k * k - 1.0) * norm, (1.0 - q * k + k * k) * norm)
+
+
+def _lfilter(b: tuple[float, ...], a: tuple[float, ...], x: list[float]) -> list[float]:
+    """Direct-form II transposed biquad, started in steady state for the constant x[0]."""
+    if not x:
+        return []
+    x0 = x[0]      # steady state of the constant input x0 (unit DC gain: y = x0)
+    z1, z2 = (1.0 - b[0]) * x0, (b[2] - a[2]) * x0
+    out = []
+    for v in x:
+        y = b[0] * v + z1
+        z1 = b[1] * v - a[1] * y + z2
+        z2 = b[2] * v - a[2] * y
+        out.append(y)
+    return out
+
+
+def zero_phase_lowpass(x: Sequence[float], cutoff_hz: float, dt_s: float) -> list[float]:
+    """Forward-backward 2nd-order Butterworth (as scipy.signal.filtfilt with padtype 'odd'):
+    zero phase, |Q(f)| = 1 / (1 + (f / cutoff)^4). The ends are padded by odd reflection over
+    3 time constants so that the learned input is not pulled towards 0 at t = 0 and t = T."""
+    x = list(x)
+    n = len(x)
+    if n < 3 or not cutoff_hz > 0.0:
+        return x
+    pad = min(n - 1, max(3, int(round(3.0 / (cutoff_hz * dt_s)))))
+    ext = ([2.0 * x[0] - x[i] for i in range(pad, 0, -1)] + x
+           + [2.0 * x[-1] - x[n - 2 - i] for i in range(pad)])
+    b, a = _biquad_lowpass(cutoff_hz, dt_s)
+    y = _lfilter(b, a, ext)
+    y = _lfilter(b, a, y[::-1])[::-1]
+    return y[pad:pad + n]
 
 
 def moving_average(x: list[float], window: int) -> list[float]:
@@ -144,12 +204,12 @@ class IterativeLearner:
             old = (self.u[c] + [0.0] * n)[:n] if n else list(self.u[c])
             if isinstance(self.update, OnlineUpdate):
                 applied = self._applied[c]
-                u_next = (moving_average(applied, self.update.q_window) + old[len(applied):])[:n] \
-                    if applied else old
+                q = q_filter(applied, self.update.q_window, self.update.q_cutoff_hz, self.dt_s)
+                u_next = (q + old[len(applied):])[:n] if applied else old
             else:
                 ep = (self._e_prev[c] + [0.0] * n)[:n]
                 edp = (self._ed_prev[c] + [0.0] * n)[:n]
-                d = self.update.delta(self._e[c], self._ed[c], ep, edp, c)
+                d = self.update.delta(self._e[c], self._ed[c], ep, edp, c, self.dt_s)
                 u_next = [old[i] + d[i] for i in range(n)]
             upd.append(_rms([u_next[i] - old[i] for i in range(n)]))
             new_u.append(u_next)
@@ -188,4 +248,4 @@ class IterativeLearner:
 
 
 __all__ = ["IterativeLearner", "LearnerReport", "AdaptivePdUpdate", "OnlineUpdate",
-           "moving_average"]
+           "moving_average", "q_filter", "zero_phase_lowpass"]

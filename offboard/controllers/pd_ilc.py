@@ -65,11 +65,12 @@ class PdIlcGains(Gains):
     kd: tuple[float, float, float, float, float, float] = (0.15, 0.15, 4.0, 16.0, 16.0, 5.0)
     k_on: float = 1.0                   # eq. 31: scales the whole set
     euler: str = "eq24"                 # "eq24" (as written) or "zxy"
-    s_max: float = 5.0                  # cap of s(k) (spd_ilc only)
+    s_max: float = 1.25                 # cap of s(k) (spd_ilc only); not in 001
     u_dot_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(45.0)
     sample_dt_s: float = 0.01
     q_window: int = 1                   # moving average of the stored input (not in 001)
+    q_cutoff_hz: float = 0.4            # zero-phase Q filter of the stored input (not in 001)
     learn_attitude: bool = True         # False: u_2..u_4 pure online PD, nothing stored
 
     def __post_init__(self) -> None:
@@ -112,7 +113,8 @@ class PdIlc:
     def __init__(self, model: ModelParams, gains: PdIlcGains, switching: bool) -> None:
         self.model, self.gains, self.switching = model, gains, switching
         self.name = "spd_ilc" if switching else "pd_ilc"
-        self.learner = IterativeLearner(CHANNELS, gains.sample_dt_s, OnlineUpdate(gains.q_window))
+        self.learner = IterativeLearner(CHANNELS, gains.sample_dt_s, OnlineUpdate(gains.q_window,
+                                                                       gains.q_cutoff_hz))
         self.reset()
 
     def reset(self) -> None:

@@ -40,14 +40,19 @@ class AilcGains(Gains):
     k_d_1_s: float = 10.0       # 000 sec. 5: K_D = 10 I
     mu: float = 1.0             # 000 sec. 5
     signed_schedule: bool = False
-    lead_samples: int = 0
-    q_window: int = 1
+    lead_samples: int = 0       # phase lead (samples of sample_dt_s); not in 000
+    q_window: int = 1           # moving-average Q filter (samples); not in 000
+    q_cutoff_hz: float = 0.0    # zero-phase Butterworth Q filter (Hz, 0 = off); not in 000
+    k_z_scale: float = 1.0      # z channel's K_P, K_D multiplied by this; not in 000
     sample_dt_s: float = 0.01   # the learner's grid: the offboard control period
 
 
-# Chosen on seed000 (docs/controllers/sm_ailc.md): mu large makes |tanh| ~ 1 (000's mu = 1 with
-# errors of centimetres gives tanh ~ 0.01 and learning stalls), lead ~ the loop's delay.
-SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "mu": 50.0, "lead_samples": 30, "q_window": 31}
+# Chosen on seed000 (docs/controllers/sm_ailc.md): PD learning filter with a 0.3 s lead, phased
+# against the *measured* ff-to-error response of the closed loop (L T within +-45 deg from 0.1
+# to 2 Hz); z gains x2 (its measured |T| is ~3x smaller at 0.1 Hz); mu = 50 1/m: full gain
+# while the error changes by more than ~2 cm per trial, 000's gentle end game below; Q at 1 Hz.
+SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "k_z_scale": 2.0, "mu": 50.0,
+                "lead_samples": 30, "q_cutoff_hz": 1.0}
 
 
 def _split(gains: dict[str, Any]) -> tuple[SmcGains, AilcGains]:
@@ -63,11 +68,11 @@ class _Learning:
     learner: IterativeLearner
 
     def _make_learner(self, channels: tuple[str, ...], a: AilcGains) -> None:
-        n = len(channels)
+        scale = tuple(a.k_z_scale if ch == "z" else 1.0 for ch in channels)
         self.ailc = a
         self.learner = IterativeLearner(channels, a.sample_dt_s, AdaptivePdUpdate(
-            (a.k_p_1_s2,) * n, (a.k_d_1_s,) * n, a.mu, a.signed_schedule, a.lead_samples,
-            a.q_window))
+            tuple(a.k_p_1_s2 * f for f in scale), tuple(a.k_d_1_s * f for f in scale), a.mu,
+            a.signed_schedule, a.lead_samples, a.q_window, a.q_cutoff_hz))
 
     def begin_iteration(self, k: int) -> None:
         self.learner.begin_iteration(k)
