@@ -110,7 +110,7 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     def plant_hb(m):
         return m.get_srcComponent() == 1
 
-    hb = vehicle.recv("HEARTBEAT", 2.0, plant_hb)
+    hb = vehicle.recv("HEARTBEAT", 0.2, plant_hb) or vehicle.last_heartbeat
     if hb is not None and hb.base_mode & 128 and (hb.custom_mode >> 16) & 0xFF == 4:
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
@@ -182,10 +182,11 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
         vehicle = connect(connect_url, timeout_s=5.0)
         stack.callback(vehicle.close)
-        if vehicle.recv("HEARTBEAT", 3.0, lambda m: m.get_srcComponent() ==
-                        OFFBOARD_COMPID) is None:
-            raise GcsError("no offboard computer (compid 191) heard through the vehicle: start "
-                           "`offboard` on its API link, or use --spawn")
+        try:   # a parameter read answers at once (heartbeats come only once a second)
+            param.get(vehicle, "OFB_CTRL", OFFBOARD_COMPID)
+        except GcsError:
+            raise GcsError("no offboard computer (compid 191) answers through the vehicle: "
+                           "start `offboard` on its API link, or use --spawn") from None
         _configure_offboard(vehicle, spec)
         for msg_id in (32, 30):   # LOCAL_POSITION_NED, ATTITUDE for the tlogs and plots
             vehicle.command(511, msg_id, 1e6 / RECORD_RATE_HZ)

@@ -35,6 +35,7 @@ class Vehicle:
     url: str
     sysid: int
     last_statustext: str = ""
+    last_heartbeat: object = None   # the vehicle's (compid 1) newest HEARTBEAT seen by connect
 
     def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID) -> None:
         p = list(params) + [0.0] * (7 - len(params))
@@ -95,7 +96,7 @@ def connect(url: str = DEFAULT_URL, timeout_s: float = 5.0) -> Vehicle:
         if hb is not None and hb.get_srcComponent() == PLANT_COMPID and hb.autopilot != 8:
             # Let the vehicle learn where we are (PX4 adopts the first peer it hears).
             conn.mav.heartbeat_send(6, 8, 0, 0, 4)
-            return Vehicle(conn, url, hb.get_srcSystem())
+            return Vehicle(conn, url, hb.get_srcSystem(), last_heartbeat=hb)
     conn.close()
     raise GcsError(f"no vehicle heartbeat on {url} within {timeout_s:g} s. Start one with "
                    "`sitl-plant` (it sends to 127.0.0.1:14550), or pass --connect URL")

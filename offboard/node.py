@@ -376,7 +376,9 @@ class OffboardNode:
             except ParamRejected as exc:
                 log.warning("param: %s", exc)
 
-    def housekeeping(self) -> None:
+    def housekeeping(self, idle: bool = True) -> None:
+        """Heartbeat, lockstep and telemetry watchdog. The watchdog only fires when the link is
+        idle, so a slow tick of our own (e.g. a learner update) is not taken for a lost plant."""
         now = time.monotonic()
         if now >= self._next_hb:
             self._heartbeat()
@@ -387,7 +389,7 @@ class OffboardNode:
             period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
             self.plant_command(CMD_LOCKSTEP, 1, period)
             self._lockstep_sent = now
-        if self.last_odom_wall is not None and not self.telemetry_lost and \
+        if idle and self.last_odom_wall is not None and not self.telemetry_lost and \
                 now - self.last_odom_wall > self.cfg.telemetry_timeout_s:
             self.telemetry_lost = True
             self.lockstep_on = False
@@ -412,7 +414,7 @@ class OffboardNode:
                                 self.handle(msg)
                             except Exception:   # a bug must not stop the node; it is logged
                                 log.exception("handling %s failed", msg.get_type())
-            self.housekeeping()
+            self.housekeeping(idle=not ready)
 
     def close(self) -> None:
         self._save_memory()
