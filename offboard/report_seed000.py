@@ -5,22 +5,31 @@
 
 Setting: seed000 airframe (model = plant, no mismatch), offboard at 100 Hz, firmware at 250 Hz,
 physics at 1 kHz (offboard.sim); 000's lemniscate (offboard.trajectories 'lemniscate') about
-2 m altitude, one 10 s period per trial (000 gives no trial length), 8 trials k = 0..7 started
-on the reference, the scenario clock restarting each trial so the disturbance repeats.
+2 m altitude, one 10 s period per trial (000 gives no trial length), 8 trials k = 0..7, the
+scenario clock restarting each trial so the disturbance repeats exactly.
+
+Two initial states: the harness's (offboard.sim.run_campaign: the reference's position and
+velocity, *level*, rotors at hover speed) and 000's convergence assumption x~_k(0) = 0 (000
+sec. 4, assumption 3 and conclusion 2): also the reference's flat-output attitude and the rotor
+speed of its thrust. The lemniscate starts with a 4.7 m/s^2 lateral acceleration (26 deg of
+tilt); from level, the seed000 airframe needs ~0.4 s to tilt (0.49 N m on 0.042 kg m^2), which
+no feed-forward shortens.
 """
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from offboard.controllers import CONTROLLERS, make_controller
 from offboard.controllers.sm_ailc import SEED000_AILC
 from offboard.controllers.smc import PAPER_GAINS
-from offboard.sim import run_campaign
+from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
 from offboard.trajectories import make_trajectory
-from sitl_plant.physics.airframe import load_airframe
+from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
 
 SCENARIOS = (("seed000_lemniscate_feasible",
               "FEASIBLE: 000's d(t) with torque channels scaled to ~46 % of authority (not the paper)"),
@@ -28,30 +37,93 @@ SCENARIOS = (("seed000_lemniscate_feasible",
               "AS IN THE PAPER: d(t) torques 9-18x the airframe's torque authority"))
 PAPER_TABLE4 = {0: 0.25, 3: 0.08, 7: 0.02}
 ITERATIONS, DURATION_S = 8, 10.0
+FEASIBLE = SCENARIOS[0][0]
 
-# (label, law, gains): every law with its defaults, plus 000's own gains where they differ.
-RUNS = [(n, n, {}) for n in sorted(CONTROLLERS) if n not in ("sm_ailc", "sm_ailc_torque")] + [
+# (label, law, gains) of the learning campaigns; the feedback-only laws fly k = 0 only.
+LEARNING = [
     ("sm_ailc (SEED000_AILC)", "sm_ailc", SEED000_AILC),
     ("sm_ailc_torque (SEED000_AILC)", "sm_ailc_torque", SEED000_AILC),
+    ("pd_ilc (defaults: Q 0.4 Hz, u_1, u_x, u_y stored)", "pd_ilc", {}),
+    ("spd_ilc (defaults: Q 0.4 Hz, s(k) = min(k, 1.25))", "spd_ilc", {}),
+    ("pd_ilc (Q 0.4 Hz, angle inputs stored too)", "pd_ilc", {"learn_attitude": True}),
     ("sm_ailc (000 gains: K_P 0.1, K_D 10, mu 1)", "sm_ailc", {}),
     ("sm_ailc (000 gains incl. SMC lambda 2, eta 5, Phi 0.1)", "sm_ailc", PAPER_GAINS),
-    ("pd_ilc (q_window 51)", "pd_ilc", {"q_window": 51}),
+    ("pd_ilc (as printed: no Q filter, all inputs stored)", "pd_ilc",
+     {"q_cutoff_hz": 0.0, "learn_attitude": True}),
+    ("spd_ilc (as printed: no Q filter, all stored, s(k) = k)", "spd_ilc",
+     {"q_cutoff_hz": 0.0, "learn_attitude": True, "s_max": 1e9}),
 ]
+FLAT_START = LEARNING[:5]
 
 
-def table(scenario: str, af) -> tuple[list[str], float]:
+def _feedback_only(af) -> list[str]:
+    return [n for n in sorted(CONTROLLERS)
+            if not hasattr(make_controller(n, af), "begin_iteration")]
+
+
+def flat_output_state(trajectory: Any, af):
+    """000's x~(0) = 0: the reference's position, velocity, flat-output attitude (thrust along
+    a_ref - g e3 at yaw_ref) and the rotor speed of the thrust m |a_ref - g e3| (body rates 0)."""
+    ref0 = trajectory.sample(0.0)
+    a = ref0.acc_ned_m_s2
+    thrust_n = af.mass_kg * math.sqrt(a[0] ** 2 + a[1] ** 2 + (a[2] - GRAVITY_M_S2) ** 2)
+    w = math.sqrt(thrust_n / (4.0 * af.k_thrust_n_s2))
+    return initial_state(ref0, af, True)._replace(q_wxyz=_flat_attitude(ref0),
+                                                   rotor_rad_s=(w, w, w, w))
+
+
+def campaign_from(state0, factory, trajectory, scenario: str) -> list:
+    """run_campaign's loop with a given initial state (run_campaign has no state0 argument)."""
+    ctrl, runs = factory(), []
+    for k in range(ITERATIONS):
+        ctrl.reset()
+        ctrl.begin_iteration(k)
+        runs.append(simulate(ctrl, trajectory, "seed000", scenario, 0, DURATION_S, 100.0, None,
+                             True, state0))
+        ctrl.end_iteration()
+    return runs
+
+
+def _gains(g: dict) -> str:
+    return ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in g.items()) \
+        or "defaults"
+
+
+def _row(label: str, runs: list, gains: str) -> str:
+    cells = ["diverged" if r.diverged else f"{r.rmse_pos_m:.3f}" for r in runs]
+    cells += [""] * (ITERATIONS - len(cells))
+    return f"| {label} | " + " | ".join(cells) + f" | {gains} |"
+
+
+def _head() -> list[str]:
+    return ["| law | " + " | ".join(f"k={k}" for k in range(ITERATIONS)) + " | gains |",
+            "|" + "---|" * (ITERATIONS + 2),
+            "| **000 Table 4** | " + " | ".join(
+                f"~{PAPER_TABLE4[k]}" if k in PAPER_TABLE4 else "" for k in range(ITERATIONS))
+            + " | 000 sec. 5 |"]
+
+
+def table(scenario: str, af, flat: bool = False) -> tuple[list[str], float, int]:
     traj = make_trajectory("lemniscate", base_altitude_m=2.0)
-    head = "| law (gains) | " + " | ".join(f"k={k}" for k in range(ITERATIONS)) + " |"
-    lines = [head, "|" + "---|" * (ITERATIONS + 1)]
-    lines.append("| **000 Table 4** | " + " | ".join(
-        f"~{PAPER_TABLE4[k]}" if k in PAPER_TABLE4 else "" for k in range(ITERATIONS)) + " |")
-    t0 = time.perf_counter()
-    for label, law, gains in RUNS:
+    lines, trials, t0 = _head(), 0, time.perf_counter()
+    if flat:
+        state0 = flat_output_state(traj, af)
+        for label, law, gains in FLAT_START:
+            runs = campaign_from(state0, lambda: make_controller(law, af, **gains), traj, scenario)
+            lines.append(_row(label, runs, _gains(gains)))
+            trials += len(runs)
+        return lines, time.perf_counter() - t0, trials
+    for law in _feedback_only(af):
+        res = run_campaign(lambda: make_controller(law, af), traj, "seed000", scenario, 0,
+                           DURATION_S, 1)
+        lines.append(_row(f"{law} (feedback only)", list(res.runs), "defaults"))
+        trials += 1
+    for label, law, gains in LEARNING:
         res = run_campaign(lambda: make_controller(law, af, **gains), traj, "seed000", scenario,
                            0, DURATION_S, ITERATIONS)
-        cells = ["diverged" if r.diverged else f"{r.rmse_pos_m:.3f}" for r in res.runs]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return lines, time.perf_counter() - t0
+        lines.append(_row(label, list(res.runs), _gains(gains)))
+        trials += ITERATIONS
+    return lines, time.perf_counter() - t0, trials
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -60,11 +132,15 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     af = load_airframe("seed000")
     out = []
-    for scenario, label in SCENARIOS:
-        lines, cost = table(scenario, af)
+    cases = [(FEASIBLE, SCENARIOS[0][1] + "; harness start: level, hover rotors", False),
+             (FEASIBLE, SCENARIOS[0][1] + "; 000's x~(0) = 0: flat-output attitude and thrust",
+              True),
+             (SCENARIOS[1][0], SCENARIOS[1][1] + "; harness start", False)]
+    for scenario, label, flat in cases:
+        lines, cost, trials = table(scenario, af, flat)
         out += [f"### `{scenario}` ({label})", "", "Position RMSE (m) per iteration k:", "",
-                *lines, "", f"({len(RUNS) * ITERATIONS} trials of {DURATION_S:.0f} s simulated "
-                f"in {cost:.1f} s wall)", ""]
+                *lines, "", f"({trials} trials of {DURATION_S:.0f} s simulated in {cost:.1f} s "
+                "wall)", ""]
     text = "\n".join(out)
     print(text)
     if args.write:

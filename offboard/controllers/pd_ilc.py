@@ -31,8 +31,27 @@ Reconstruction and mapping notes:
   comparison; its angles are then read as ZYX by the plant, an O(phi theta) approximation).
 - u_x_dot, u_y_dot: backward differences over dt, low-passed at ``u_dot_lp_hz``.
 - psi_d = 0 (eq. 25) generalised to the reference heading; u_x, u_y are rotated into it.
-- s(k) = k grows without bound in 001; ``s_max`` caps it (default 5) because the discrete
-  loop (100 Hz, 20 ms motors) becomes unstable at large online gains.
+- s(k) = k grows without bound in 001; here s(k) = min(k, s_max), s_max = 1.25 (not in 001).
+  Measured on seed000 (one trial, gains x s): x 2 flies (0.85 m), x 3 and above lose attitude
+  (the outer loop's velocity bandwidth meets the 60 1/s^2 attitude loop in a 100 Hz loop with
+  20 ms motors). In the campaign s_max 1.5 already makes trials 1-3 worse than trial 0 (the
+  learned input of trial k, formed at gain s(k), meets a stiffer loop in trial k+1); 1.25
+  converges faster than pd_ilc. 001's "unbounded gains" (eq. 19-20) hold for the static
+  condition rho = |(I + K CB)^-1| < 1, not for the sampled cascade's dynamics.
+- Zero-phase Q filter (``q_cutoff_hz`` 0.4, not in 001): the stored input is the forward-
+  backward 2nd-order Butterworth low-pass of the applied input. Online ILC maps
+  u_{k+1} = Q S u_k + Q C S (r - d) (S the feedback loop's sensitivity), so it converges where
+  |Q S| < 1; without Q every frequency with |S| > 1 (there always are some: Bode's integral)
+  grows from trial to trial; that is why 001's law as printed breaks up on seed000 after 3-5
+  trials. The x-y loop at Table 2's 0.1 rad/m has ~1 rad/s bandwidth, hence the low cut-off
+  (0.5 Hz: slower; 1 Hz: diverges at k = 6, docs/controllers/pd_ilc.md).
+- ``learn_attitude`` False (not in 001, whose eq. 22 stores u_1..u_4): only u_1 (z) and the
+  dummy inputs u_x, u_y (eq. 23) are stored; u_2..u_4 stay online PD on the angle error. Stored
+  angle inputs learn the inner loop's answer to the outer loop's phi_d, theta_d, which change
+  from trial to trial; from a tilted start (000's x~(0) = 0) the campaign then breaks up at
+  k = 3 even with the Q filter (10 m RMSE), while the position-level memory converges from
+  either start (results-seed000.md).
+- Fixed point (Q = 1 below the cut-off): U = (r - d) / P there, the feedback's share -> 0.
 """
 from __future__ import annotations
 
@@ -65,13 +84,13 @@ class PdIlcGains(Gains):
     kd: tuple[float, float, float, float, float, float] = (0.15, 0.15, 4.0, 16.0, 16.0, 5.0)
     k_on: float = 1.0                   # eq. 31: scales the whole set
     euler: str = "eq24"                 # "eq24" (as written) or "zxy"
-    s_max: float = 1.25                 # cap of s(k) (spd_ilc only); not in 001
+    s_max: float = 1.25                 # cap of s(k) (spd_ilc only); not in 001, see above
     u_dot_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(45.0)
     sample_dt_s: float = 0.01
     q_window: int = 1                   # moving average of the stored input (not in 001)
     q_cutoff_hz: float = 0.4            # zero-phase Q filter of the stored input (not in 001)
-    learn_attitude: bool = True         # False: u_2..u_4 pure online PD, nothing stored
+    learn_attitude: bool = False        # False: u_2..u_4 pure online PD, nothing stored (not 001)
 
     def __post_init__(self) -> None:
         super().__post_init__()

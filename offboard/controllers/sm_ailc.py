@@ -12,14 +12,34 @@ with 000 sec. 5's K_P = 0.1 I, K_D = 10 I, mu = 1 (K_P multiplies the error e, K
 Reconstruction notes (see also offboard/controllers/learning.py):
 - Units: u^ILC is added per channel in *acceleration* units (m/s^2 to the translational
   command, rad/s^2 to the attitude command, i.e. divided by m or I_ii), so K_P, K_D are in
-  1/s^2 and 1/s whatever the airframe; 000 leaves the units of its gains open.
+  1/s^2 and 1/s whatever the airframe; 000 leaves the units of its gains open. mu is in 1/m
+  (1/rad) since it multiplies an error.
 - tanh as a gain magnitude (|tanh|), e_{-1} = 0 (learning starts in iteration 0); the literal
   signed form is available (``signed_schedule=True``).
 - Channels: attitude mode learns x, y, z (the translational command); torque mode learns x, y,
   z, phi, theta, psi. 000's output vector is (z, phi, theta, psi); x, y are added because 000
   says the x and y errors fall "as the ILC learns the appropriate attitude commands", which in
   our cascade happens through the translational command.
-- Optional ``lead_samples`` / ``q_window`` (not in 000, default off): see learning.py.
+
+Deviations from 000 in the chosen set ``SEED000_AILC`` (the defaults stay 000's K_P 0.1,
+K_D 10, mu 1, which diverge on seed000: docs/controllers/sm_ailc.md), all standard ILC practice:
+- Phase lead (``lead_samples`` 30 = 0.3 s): the update at t uses e_k(t + 0.3 s). Chosen from
+  the measured response T of the closed loop (SMC + the plant's cascade) from a feed-forward
+  acceleration pulse to the position error: its phase is about -90 deg at 0.2 Hz, -140 at
+  0.5 Hz and -220 deg at 1 Hz (x, y; z -50 / -100 / -142). PD (K_D/K_P = 0.5 s) plus 0.3 s lead
+  keeps the phase of L T within about +-45 deg from 0.1 to 2 Hz on every channel, so each
+  frequency there is learned in the right direction. The lead is mostly the SMC's slow
+  error dynamics (vanishing stiffness of the |s|^alpha law near s = 0), not transport delay.
+- Zero-phase Q filter (``q_cutoff_hz`` 1.0): forward-backward 2nd-order Butterworth of the
+  update; above ~2 Hz the learning phase is no longer controlled and, unfiltered, those
+  components grow slowly from trial to trial.
+- ``k_z_scale`` 2: the z channel's K_P, K_D doubled; its measured |T| at 0.1 Hz is ~3x smaller
+  than x, y (the altitude SMC is stiffer at its larger errors), so equal gains learn z slower.
+- mu = 50 1/m: |tanh(mu De)| ~ 1 while the error changes by more than ~2 cm per trial (a plain
+  PD-ILC), 000's "fine-tune gently" below that. With mu = 1 (000) the schedule is ~0.01 on
+  centimetre errors and learning stalls; mu = 1e6 (schedule off) drifts up after k = 6.
+Like every law of 000's form, any e_k with e_k = e_{k-1} is a fixed point of the update
+(Gamma = 0): it converges to "error stops changing", not to "error zero".
 
 The learner's memory persists across reset(); begin_iteration(k) / end_iteration() bracket a
 trial (offboard.sim.run_campaign, or the offboard node between plant resets).
