@@ -61,6 +61,8 @@ JOBS = (
         50.0),
     Job("controllers", "benchmarks.controllers", (), ("--samples", "300"), {},
         "worst_us", "us per update (slowest law)", None),
+    Job("particle_filter", "benchmarks.particle_filter", (), ("--updates", "200"), {},
+        "us_per_update_100", "us per update (100 particles)", None),
     Job("campaign_8x20s", "benchmarks.campaign", (), ("--iterations", "2", "--duration-s", "10"),
         {}, "wall_s", "s wall (8 x 20 s lemniscate, start-up incl.)", None),
     Job("rotorpy_circle", "benchmarks.rotorpy_circle", (), ("--duration-s", "5"), {},
@@ -70,6 +72,11 @@ JOBS = (
 )
 # Extra figures printed under the table: (job, key, label, unit).
 DETAILS = (
+    ("particle_filter", "us_per_update_500", "particle filter, 500 particles", "us per update"),
+    ("particle_filter", "us_per_update_1000", "particle filter, 1000 particles",
+     "us per update"),
+    ("campaign_8x20s", "sim_per_wall", "campaign, sim time per wall time", "x"),
+    ("controllers", "worst_fraction_of_period", "slowest law, share of the 10 ms period", ""),
     ("physics_c", "physics_us_per_step", "physics step, C backend", "us per 1 kHz step"),
     ("physics_python", "physics_us_per_step", "physics step, Python backend",
      "us per 1 kHz step"),

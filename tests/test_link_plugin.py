@@ -22,7 +22,7 @@ def test_plant_record_matches_ready_line(sitl_plant):
 def test_two_plants_run_side_by_side(sitl_plant_factory, mavlink_peer):
     first, second = sitl_plant_factory(), sitl_plant_factory(instance=1)
     assert mavlink_peer(first.gcs_url).wait("HEARTBEAT", 3.0) is not None
-    # sysid = instance + 1 (docs/CONTRACTS.md)
+    # sysid = instance + 1 (docs/architecture.md)
     assert mavlink_peer(second.gcs_url, plant_id=(2, 1)).wait("HEARTBEAT", 3.0, src=(2, 1))
 
 

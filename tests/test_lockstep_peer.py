@@ -54,7 +54,7 @@ def test_thrust_is_clamped():
 
 
 class _ScriptedPlant(threading.Thread):
-    """Acts the plant's side of docs/CONTRACTS.md lockstep on a socket, records what it gets."""
+    """Acts the plant's side of docs/architecture.md lockstep on a socket, records what it gets."""
 
     def __init__(self, peer_port: int, period_us: int, periods: int) -> None:
         super().__init__(daemon=True)

@@ -1,7 +1,7 @@
 """Scenario: the environment of one simulated flight, summed from wind and disturbance components.
 
 ``Scenario.sample(t_s, dt_s, state) -> ExternalInput`` is called once per physics step (up to
-1 kHz) with t_s = scenario time since the last reset (docs/CONTRACTS.md, "Reset").  Each call
+1 kHz) with t_s = scenario time since the last reset (docs/architecture.md, "Time" (reset)).  Each call
 advances the stochastic components by dt_s, so the plant must call it exactly once per step.
 ``reset(seed)`` restarts the clock-free components and every noise stream from the seed: same
 scenario + same seed -> bit-identical sequence.

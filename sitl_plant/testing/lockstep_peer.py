@@ -1,6 +1,6 @@
 """Minimal, fast offboard lockstep peer for the plant's API link (tests and benchmarks).
 
-Wire behaviour follows docs/CONTRACTS.md "Lockstep handshake": the peer binds the API remote port
+Wire behaviour follows docs/architecture.md "Time" (lockstep): the peer binds the API remote port
 (as MAVSDK's ``udpin`` does), sends HEARTBEAT as compid 191 (MAV_TYPE_ONBOARD_CONTROLLER, autopilot
 INVALID), sends COMMAND_LONG 31011 (param1 = 1, param2 = period in µs), and then answers every
 ODOMETRY(time_usec = t_k) with one SET_ATTITUDE_TARGET(time_boot_ms = t_k // 1000).  Optional arm
@@ -34,7 +34,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 
-LOCKSTEP_CMD = 31011            # MAV_CMD_USER_2, docs/CONTRACTS.md
+LOCKSTEP_CMD = 31011            # MAV_CMD_USER_2, docs/architecture.md
 RESET_CMD = 31010               # MAV_CMD_USER_1
 GRAVITY_M_S2 = 9.80665
 # SET_ATTITUDE_TARGET type_mask: ignore roll (1), pitch (2) and yaw (4) body rates.
@@ -72,7 +72,7 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
 
     pos_ned_m, vel_ned_m_s, pos_ref_ned_m: NED (m, m/s); yaw_ref_rad from north.
     hover_throttle: normalised thrust that balances gravity (thrust is linear in the command,
-    docs/CONTRACTS.md "Records"), so thrust = hover_throttle * |a_thrust| / g.
+    sitl_plant/physics/state.py), so thrust = hover_throttle * |a_thrust| / g.
     """
     g = gains
     ax = g.kp_xy_1_s2 * (pos_ref_ned_m[0] - pos_ned_m[0]) - g.kd_xy_1_s * vel_ned_m_s[0]
@@ -278,7 +278,7 @@ class LockstepPeer:
 
         Retries the command every 0.5 s until acked (UDP may drop it before the plant is up).
         ODOMETRY received before the ack is real-time telemetry and is dropped; :meth:`run`
-        starts from the first ODOMETRY after it (t_k, docs/CONTRACTS.md).
+        starts from the first ODOMETRY after it (t_k, docs/architecture.md).
         """
         deadline = time.monotonic() + timeout_s
         self.last_odom = None
