@@ -1,5 +1,7 @@
-"""`gcs`: the ground-station command line (vehicle actions, parameters, planning, missions, ILC
-campaigns). Every failure is one readable line naming the fix, and a non-zero exit."""
+"""Ground station for the SITL quadrotor: vehicle actions, parameters, trajectory planning,
+missions and ILC campaigns over MAVLink.
+
+Every failure is one readable line naming the fix, and a non-zero exit."""
 from __future__ import annotations
 
 import argparse
@@ -76,7 +78,9 @@ def cmd_param(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="gcs", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="gcs", description=__doc__.split("\n\n")[0].replace("\n", " "),
+        epilog="Start with `gcs demo`; docs/user-guide.md walks through the rest.")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                         help=f"MAVLink URL of the vehicle's GCS link (default {DEFAULT_URL}, "
