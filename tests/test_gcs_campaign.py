@@ -1,0 +1,254 @@
+"""Acceptance: the `gcs` CLI's campaign commands as a user runs them (subprocesses, --spawn in
+lockstep on free loopback ports), the trial store they leave, and readable failures.
+
+Checked against docs/protocol.md (results of an iteration), gcs_cli/store.py's layout and
+recovery contract (WAL, SIGKILL leaves committed iterations intact, interrupted marked on open),
+gcs_cli/tlog.py (tlogs readable by pymavlink's own mavlogdump.py) and gcs_cli/cli.py ("every
+failure is one readable line naming the fix, and a non-zero exit").
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import sqlite3
+import subprocess
+import sys
+import sysconfig
+import time
+from pathlib import Path
+
+import pytest
+from conftest import run_client
+
+from offboard import params as P
+from offboard.controllers.sm_ailc import SEED000_AILC
+from sitl_plant.testing.launch import free_udp_ports
+
+GCS = [sys.executable, "-m", "gcs_cli.cli"]
+CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
+            "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible", "--spawn",
+            "--no-plots"]
+CHILD_GRACE_S = 10.0     # plant/offboard of a killed gcs: telemetry timeouts are ~1 s
+
+
+def demo_gains() -> list[str]:
+    """--gain arguments of the seed 000 AILC gains `gcs demo` flies."""
+    names = P.law_param_names("sm_ailc")
+    return [a for k, v in SEED000_AILC.items() if k in names
+            for a in ("--gain", f"{names[k]}={v}")]
+
+
+def gcs(*args, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
+    return run_client([*GCS, *map(str, args)], timeout_s)
+
+
+def export(store: Path, cid: int) -> dict:
+    out = gcs("trial", "export", cid, "--format", "json", "--store", store)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def rmse_by_k(doc: dict) -> dict[int, float]:
+    return {it["k"]: it["metrics"]["RMSE_POS"] for it in doc["iterations"]
+            if it["status"] == "done"}
+
+
+def mavlogdump() -> Path:
+    for d in (Path(sys.executable).parent, Path(sysconfig.get_path("scripts"))):
+        if (d / "mavlogdump.py").is_file():
+            return d / "mavlogdump.py"
+    pytest.fail("pymavlink's mavlogdump.py is not installed next to this python")
+
+
+def campaign_id(stdout: str) -> int:
+    m = re.search(r"campaign (\d+) done", stdout)
+    assert m, stdout
+    return int(m.group(1))
+
+
+def spawned_pids(store: Path) -> list[int]:
+    """Processes whose command line names the store (the spawned plant and offboard log there)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit() and int(d.name) != os.getpid():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
+            except OSError:
+                continue
+            if str(store) in cmd and "gcs_cli.cli" not in cmd and state != "Z":
+                out.append(int(d.name))
+    return out
+
+
+# ---- a campaign end to end -----------------------------------------------------------------
+def test_trial_run_show_list_export_and_tlogs(tmp_path, record_property):
+    store = tmp_path / "store"
+    t0 = time.monotonic()
+    out = gcs(*CAMPAIGN, "--iterations", 3, *demo_gains(), "--store", store)
+    record_property("wall_s", time.monotonic() - t0)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "Traceback" not in out.stderr
+    assert re.search(r"^k\s+rmse m\s+att rad\s+max m", out.stdout, re.M), out.stdout
+    assert len(re.findall(r"^\s*[012]\s+\d+\.\d{3}\s", out.stdout, re.M)) == 3, out.stdout
+    cid = campaign_id(out.stdout)
+
+    doc = export(store, cid)
+    rmse = rmse_by_k(doc)
+    record_property("rmse_m", rmse)
+    print("gcs trial run RMSE per iteration (m):", rmse)
+    assert sorted(rmse) == [0, 1, 2] and rmse[2] < rmse[0], rmse
+    assert doc["campaign"]["status"] == "done" and doc["campaign"]["controller"] == "sm_ailc"
+
+    show = gcs("trial", "show", cid, "--store", store)
+    assert show.returncode == 0, show.stderr
+    assert f"campaign #{cid}" in show.stdout and "3 done of 3 planned" in show.stdout
+    for it in doc["iterations"]:
+        assert f"{it['metrics']['RMSE_POS']:.4g}" in show.stdout
+    listing = gcs("trial", "list", "--store", store)
+    assert listing.returncode == 0 and re.search(rf"^\s*{cid}\s.*sm_ailc", listing.stdout, re.M)
+
+    script = mavlogdump()
+    for it in doc["iterations"]:
+        tlog = Path(it["tlog_path"])
+        assert tlog.is_file() and Path(it["learner_path"]).is_file(), it
+        dump = run_client([sys.executable, str(script), "--types", "LOCAL_POSITION_NED",
+                           str(tlog)], 30.0)
+        assert dump.returncode == 0, dump.stderr
+        lines = [ln for ln in dump.stdout.splitlines() if "LOCAL_POSITION_NED" in ln]
+        # 50 Hz asked for in sim time over a 10 s run (plus the reset and the final hold)
+        assert len(lines) >= 400, (tlog, len(lines))
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: `gcs trial run --controller sm_ailc` without "
+                   "--gain flies sm_ailc's default (000 sec. 5) learning gains, which diverge "
+                   "on seed000 (RMSE 0.54 -> 1.30 -> 2.90 m); only `gcs demo` passes the "
+                   "SEED000_AILC gains that learn")
+def test_trial_run_default_gains_learn(tmp_path):
+    store = tmp_path / "store"
+    out = gcs(*CAMPAIGN, "--iterations", 3, "--store", store)
+    assert out.returncode == 0, out.stdout + out.stderr
+    rmse = rmse_by_k(export(store, campaign_id(out.stdout)))
+    print("default gains RMSE per iteration (m):", rmse)
+    assert rmse[2] < rmse[0], rmse
+
+
+# ---- a campaign killed mid-iteration -------------------------------------------------------
+def _count(db: Path, status: str) -> int:
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0) as conn:
+            return conn.execute("SELECT count(*) FROM iterations WHERE status = ?",
+                                (status,)).fetchone()[0]
+    except sqlite3.OperationalError:   # schema not created yet
+        return 0
+
+
+@pytest.fixture(scope="module")
+def killed(tmp_path_factory):
+    """A `gcs trial run` SIGKILLed while iteration >= 1 runs: (store, children alive after the
+    grace period, their pids). Leftover children are killed by pid afterwards."""
+    store = tmp_path_factory.mktemp("killed") / "store"
+    db = store / "trials.db"
+    proc = subprocess.Popen([*GCS, *CAMPAIGN, "--iterations", "8", *demo_gains(), "--store",
+                             str(store)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline and proc.poll() is None and not (
+            _count(db, "done") >= 1 and _count(db, "running") == 1):
+        time.sleep(0.02)
+    children = spawned_pids(store)
+    proc.send_signal(signal.SIGKILL)
+    output = proc.communicate(timeout=10)[0].decode(errors="replace")
+    assert proc.returncode == -signal.SIGKILL, f"gcs ended before the kill:\n{output}"
+    assert len(children) == 2, children          # sitl-plant and offboard
+    deadline = time.monotonic() + CHILD_GRACE_S
+    while time.monotonic() < deadline and any(_alive(p) for p in children):
+        time.sleep(0.2)
+    alive = [p for p in children if _alive(p)]
+    yield store, alive, children
+    for pid in alive:
+        os.kill(pid, signal.SIGKILL)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_killed_campaign_leaves_a_sound_store(killed):
+    store, _, _ = killed
+    with sqlite3.connect(f"file:{store / 'trials.db'}?mode=ro", uri=True) as conn:
+        assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    show = gcs("trial", "show", 1, "--store", store)       # reopens the store: recovery
+    assert show.returncode == 0, show.stderr
+    assert "interrupted" in show.stdout.splitlines()[1], show.stdout
+    doc = export(store, 1)
+    its = doc["iterations"]
+    done = [it for it in its if it["status"] == "done"]
+    assert done and [it["k"] for it in done] == list(range(len(done))), its
+    for it in done:
+        assert set(it["metrics"]) >= {"RMSE_POS", "EMAX_POS", "ISE", "DUR"}, it
+        assert it["metrics"]["DUR"] > 9.9 and Path(it["tlog_path"]).is_file()
+    stopped = [it for it in its if it["status"] != "done"]
+    assert len(stopped) == 1 and stopped[0]["status"] == "interrupted", its
+    assert stopped[0]["k"] == len(done) and "ended" in stopped[0]["reason"], stopped
+    assert doc["campaign"]["status"] == "interrupted"
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: the sitl-plant and offboard spawned by `gcs trial "
+                   "run --spawn` keep running (in lockstep with each other) after the gcs is "
+                   "SIGKILLed: nothing ties them to their parent")
+def test_killed_campaign_children_exit(killed):
+    _, alive, children = killed
+    assert not alive, f"still running {CHILD_GRACE_S:g} s after the kill: {alive} of {children}"
+
+
+# ---- wrong input: one readable line, non-zero exit, no traceback ---------------------------
+def _one_line_failure(out: subprocess.CompletedProcess, *words: str) -> str:
+    assert out.returncode != 0, out.stdout
+    assert "Traceback" not in out.stderr, out.stderr
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, out.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+def test_readable_failures(tmp_path):
+    store = tmp_path / "store"
+    from gcs_cli.store import Store
+    Store.open(store).close()
+    port = free_udp_ports(1)[0]
+    cases = [
+        ((*CAMPAIGN, "--set", "nope=1", "--store", store), ("nope", "valid keys")),
+        (("plan", "lemniscate", "--set", "nope=1"), ("nope",)),
+        (("plan", "lemniscate", "--set", "rate_rad_s=5", "--airframe", "seed000"),
+         ("infeasible", "seed000")),
+        (("status", "--connect", "bogus://x", "--timeout", 1), ("bogus://x",)),
+        (("mission", tmp_path / "missing.toml", "--spawn"), ("missing.toml",)),
+        (("status", "--connect", f"udpin:127.0.0.1:{port}", "--timeout", 1),
+         ("no vehicle heartbeat", str(port))),
+        (("trial", "show", 999, "--store", store), ("999",)),
+        (("trial", "show", 1, "--store", tmp_path / "nowhere"), ("no trial store",)),
+    ]
+    for args, words in cases:
+        _one_line_failure(gcs(*args, timeout_s=30.0), *words)
+
+
+def test_unknown_controller_is_a_usage_error(tmp_path):
+    out = gcs("trial", "run", "--traj", "lemniscate", "--controller", "nope", "--spawn",
+              "--store", tmp_path)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    errors = [ln for ln in out.stderr.splitlines() if "error:" in ln]
+    assert len(errors) == 1 and "--controller" in errors[0] and "'nope'" in errors[0], \
+        out.stderr
+    assert not (tmp_path / "trials.db").exists()
