@@ -30,7 +30,7 @@ GCS = [sys.executable, "-m", "gcs_cli.cli"]
 CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
             "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible", "--spawn",
             "--no-plots"]
-CHILD_GRACE_S = 10.0     # plant/offboard of a killed gcs: telemetry timeouts are ~1 s
+CHILD_GRACE_S = 5.0      # plant/offboard of a killed gcs: telemetry timeouts are ~1 s
 
 
 def demo_gains() -> list[str]:

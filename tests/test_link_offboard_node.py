@@ -72,8 +72,8 @@ def rig(sitl_plant_factory, mavlink_peer, tmp_path):
     `offboard` on its API link, and a GCS peer that has heard 191 with telemetry."""
     procs = []
 
-    def make(controller: str, *off_args: str, plant=None) -> Rig:
-        plant = plant or sitl_plant_factory(airframe="seed000", scenario=SCENARIO, seed=0,
+    def make(controller: str, *off_args: str, plant=None, scenario: str = SCENARIO) -> Rig:
+        plant = plant or sitl_plant_factory(airframe="seed000", scenario=scenario, seed=0,
                                             extra_args=["--lockstep"])
         off = start_offboard(tmp_path / f"ofb{len(procs)}", plant, [
             "--lockstep", "--controller", controller, "--traj", "lemniscate",
@@ -361,3 +361,17 @@ def test_learner_memory_is_saved_and_loaded_by_a_new_process(rig, tmp_path, reco
     # not bit-equal: the START reaches the plant at a sim time set by the wall clock (battery,
     # hold before the reset differ), which moves iteration RMSEs by about 1 %
     assert resumed.rmse == pytest.approx(second.rmse, rel=0.05)
+
+
+def test_fly_back_start_settles_then_runs(rig, record_property):
+    """Start mode 1: from the takeoff hold (0, 0, -2.5) to the lemniscate's start (0, -4, -2)
+    on the hold law, settle within OFB_SETTLE_TOL, then RUN. In calm air: under the seed 000
+    disturbance (1 Hz, half the torque authority) the speed never stays under 0.1 m/s."""
+    r = rig("smc", scenario="calm")
+    ready_to_fly(r)
+    it = fly(r.gcs, 0, mode=1)
+    assert it.result == ACCEPTED, it.texts
+    record_property("rmse_m", it.rmse)
+    print(f"fly-back smc RMSE {it.rmse:.3f} m")
+    assert 0.0 < it.rmse < RMSE_BOUND_M and it.metrics["DUR"] == pytest.approx(10.0, abs=0.05)
+    assert [t for t in it.texts if "did not settle" in t] == []
