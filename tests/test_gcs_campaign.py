@@ -84,34 +84,50 @@ def spawned_pids(store: Path) -> list[int]:
 
 
 # ---- a campaign end to end -----------------------------------------------------------------
-def test_trial_run_show_list_export_and_tlogs(tmp_path, record_property):
-    store = tmp_path / "store"
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """3 iterations of `gcs trial run` with the demo's gains: (store, id, its output, export)."""
+    store = tmp_path_factory.mktemp("campaign") / "store"
     t0 = time.monotonic()
-    out = gcs(*CAMPAIGN, "--iterations", 3, *demo_gains(), "--store", store)
-    record_property("wall_s", time.monotonic() - t0)
+    out = run_client([*GCS, *CAMPAIGN, "--iterations", "3", *demo_gains(), "--store",
+                      str(store)], 60.0)
+    wall_s = time.monotonic() - t0
     assert out.returncode == 0, out.stdout + out.stderr
+    cid = campaign_id(out.stdout)
+    print(f"gcs trial run, 3 iterations: {wall_s:.1f} s wall")
+    return store, cid, out, export(store, cid)
+
+
+def test_trial_run_prints_the_table_and_learns(campaign, record_property):
+    _, cid, out, doc = campaign
     assert "Traceback" not in out.stderr
     assert re.search(r"^k\s+rmse m\s+att rad\s+max m", out.stdout, re.M), out.stdout
     assert len(re.findall(r"^\s*[012]\s+\d+\.\d{3}\s", out.stdout, re.M)) == 3, out.stdout
-    cid = campaign_id(out.stdout)
-
-    doc = export(store, cid)
     rmse = rmse_by_k(doc)
     record_property("rmse_m", rmse)
     print("gcs trial run RMSE per iteration (m):", rmse)
     assert sorted(rmse) == [0, 1, 2] and rmse[2] < rmse[0], rmse
     assert doc["campaign"]["status"] == "done" and doc["campaign"]["controller"] == "sm_ailc"
+    for it in doc["iterations"]:   # T_RUN0 and DUR place the run in sim time
+        assert it["sim_start_s"] > 0 and it["sim_end_s"] == pytest.approx(
+            it["sim_start_s"] + it["metrics"]["DUR"], abs=1e-3), it
 
+
+def test_trial_show_and_list_read_it_back(campaign):
+    store, cid, _, doc = campaign
     show = gcs("trial", "show", cid, "--store", store)
     assert show.returncode == 0, show.stderr
     assert f"campaign #{cid}" in show.stdout and "3 done of 3 planned" in show.stdout
     for it in doc["iterations"]:
         assert f"{it['metrics']['RMSE_POS']:.4g}" in show.stdout
     listing = gcs("trial", "list", "--store", store)
-    assert listing.returncode == 0 and re.search(rf"^\s*{cid}\s.*sm_ailc", listing.stdout, re.M)
+    assert listing.returncode == 0, listing.stderr
+    assert re.search(rf"^\s*{cid}\s.*sm_ailc.*3/3", listing.stdout, re.M), listing.stdout
 
+
+def test_every_tlog_reads_with_mavlogdump(campaign):
     script = mavlogdump()
-    for it in doc["iterations"]:
+    for it in campaign[3]["iterations"]:
         tlog = Path(it["tlog_path"])
         assert tlog.is_file() and Path(it["learner_path"]).is_file(), it
         dump = run_client([sys.executable, str(script), "--types", "LOCAL_POSITION_NED",
@@ -120,6 +136,16 @@ def test_trial_run_show_list_export_and_tlogs(tmp_path, record_property):
         lines = [ln for ln in dump.stdout.splitlines() if "LOCAL_POSITION_NED" in ln]
         # 50 Hz asked for in sim time over a 10 s run (plus the reset and the final hold)
         assert len(lines) >= 400, (tlog, len(lines))
+
+
+@pytest.mark.xfail(strict=True, reason="BUG: campaign.run always stores sim_s = NaN "
+                   "(finish_campaign(cid, status, wall, math.nan)); `gcs trial show` prints "
+                   "'sim time -' although every iteration's DUR is known")
+def test_campaign_records_its_sim_time(campaign):
+    doc = campaign[3]
+    assert doc["campaign"]["wall_s"] > 0
+    assert doc["campaign"]["sim_s"] == pytest.approx(
+        sum(it["metrics"]["DUR"] for it in doc["iterations"]), rel=0.5)
 
 
 @pytest.mark.xfail(strict=True, reason="BUG: `gcs trial run --controller sm_ailc` without "
