@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 from conftest import run_client
 
+from gcs_cli.store import pid_alive
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
 from sitl_plant.testing.launch import free_udp_ports
@@ -191,23 +192,12 @@ def killed(tmp_path_factory):
     assert proc.returncode == -signal.SIGKILL, f"gcs ended before the kill:\n{output}"
     assert len(children) == 2, children          # sitl-plant and offboard
     deadline = time.monotonic() + CHILD_GRACE_S
-    while time.monotonic() < deadline and any(_alive(p) for p in children):
+    while time.monotonic() < deadline and any(pid_alive(p) for p in children):
         time.sleep(0.2)
-    alive = [p for p in children if _alive(p)]
+    alive = [p for p in children if pid_alive(p)]
     yield store, alive, children
     for pid in alive:
         os.kill(pid, signal.SIGKILL)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def test_killed_campaign_leaves_a_sound_store(killed):
