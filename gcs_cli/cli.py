@@ -137,7 +137,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_campaign_commands(sub, tsub, common)
     add_trial_view_commands(tsub)
     for module, adder in (("gcs_cli.plan", "add_plan_command"),
-                          ("gcs_cli.mission", "add_mission_command")):
+                          ("gcs_cli.mission", "add_mission_command"),
+                          ("gcs_cli.compare", "add_compare_command")):
         try:
             getattr(__import__(module, fromlist=[adder]), adder)(sub, common)
         except (ImportError, AttributeError):

@@ -6,11 +6,19 @@ thrust axis along g - a_ref, heading yaw_ref), so the metric does not depend on 
 ISE = integral |e|^2 dt, IAE = integral |e| dt; settling time = first time after which |e| stays
 below the settling tolerance until the end; violations = ticks with |e| above the error bound
 (if one is set); saturations = ticks whose command had to be clamped by the node.
+
+Attitude-axis metrics (AttitudeAccumulator; seed 002 Table 4, 002_012cba0d8ba4afb8.txt sec. 5):
+per Euler channel the settling time, overshoot and IAE of offboard.attitude_sim.axis_metrics
+(2 % band of the step), over the attitude test's window; control effort and chattering of the
+torque command, for every torque-mode run.
 """
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
+
+from offboard.attitude_sim import axis_metrics   # the harness's attitude metrics, reused
+from offboard.controllers.smc import wrap_pi
 
 G_M_S2 = 9.80665
 
@@ -103,3 +111,74 @@ class MetricsAccumulator:
                                 math.sqrt(self.sum_e2 / n), math.sqrt(self.sum_att2 / n),
                                 self.max_e, self.ise, self.iae, settle, self.violations,
                                 self.saturations)
+
+
+# ---- attitude-axis metrics (seed 002 Table 4; offboard/attitude_sim.py) -----------------------
+AXIS_LETTERS = "RPY"   # roll, pitch, yaw in the NAMED_VALUE_FLOAT names (docs/protocol.md)
+
+
+class AttitudeMetrics(NamedTuple):
+    """Attitude metrics of one RUN: per axis (roll, pitch, yaw) offboard.attitude_sim.AxisMetrics
+    (None without an attitude reference); control effort = RMS of |torque command| (N m);
+    chattering = total variation of the torque commands, summed over the axes (N m)."""
+
+    axes: tuple | None
+    effort_rms_nm: float
+    chattering_nm: float
+
+    def as_named_values(self) -> dict[str, float]:
+        """NAMED_VALUE_FLOAT names (<= 10 characters) of docs/protocol.md, "Attitude tests"."""
+        out: dict[str, float] = {}
+        for letter, ax in zip(AXIS_LETTERS, self.axes or ()):
+            out.update({f"SET_{letter}": ax.settling_time_s, f"OVS_{letter}": ax.overshoot_pct,
+                        f"IAE_{letter}": ax.iae_rad_s})
+        out.update({"EFFORT": self.effort_rms_nm, "CHAT": self.chattering_nm})
+        return out
+
+
+class AttitudeAccumulator:
+    """Per control tick of the RUN: trial time, Euler error (measured - reference, rad, wrapped)
+    and torque command (FRD, N m); metrics over [t_from_s, end) as the pure harness computes
+    them (offboard.attitude_sim.axis_metrics), step_rad on step_axis for settling/overshoot."""
+
+    def __init__(self, t_from_s: float = 0.0, step_axis: int | None = None,
+                 step_rad: float | None = None):
+        self.t_from_s, self.step_axis, self.step_rad = t_from_s, step_axis, step_rad
+        self.t: list[float] = []
+        self.err: list[tuple[float, float, float]] = []
+        self.tau: list[tuple[float, float, float]] = []
+        self.has_reference = False
+
+    @classmethod
+    def for_trajectory(cls, traj) -> "AttitudeAccumulator":
+        """Window and step of an attitude test kind (offboard/trajectories/attitude.py); a
+        position trajectory: the whole run, no step."""
+        if not hasattr(traj, "attitude"):
+            return cls()
+        return cls(traj.metrics_from_s, traj.axis_index, traj.step_rad)
+
+    def add(self, t_s: float, euler_rad, euler_ref_rad, torque_frd_nm) -> None:
+        """One tick; euler_ref_rad None without an attitude reference, torque_frd_nm None for an
+        attitude-mode command (then there is nothing to measure)."""
+        if torque_frd_nm is None:
+            return
+        self.t.append(t_s)
+        self.tau.append(tuple(torque_frd_nm))
+        if euler_ref_rad is None:
+            self.err.append((0.0, 0.0, 0.0))
+        else:
+            self.has_reference = True
+            self.err.append(tuple(wrap_pi(a - r) for a, r in zip(euler_rad, euler_ref_rad)))
+
+    def result(self) -> AttitudeMetrics | None:
+        """None when no torque command was recorded (attitude-mode law)."""
+        if len(self.t) < 2:
+            return None
+        axes = tuple(axis_metrics(self.t, [e[i] for e in self.err], [u[i] for u in self.tau],
+                                  self.t_from_s, math.inf,
+                                  self.step_rad if i == self.step_axis else None)
+                     for i in range(3))
+        # without a reference the errors are zeros: only the torque columns mean something
+        return AttitudeMetrics(axes if self.has_reference else None,
+                               math.sqrt(sum(a.effort_rms_nm ** 2 for a in axes)),
+                               sum(a.chattering_nm for a in axes))

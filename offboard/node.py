@@ -15,7 +15,9 @@ import time
 from dataclasses import dataclass, field
 
 from offboard import params as P
-from offboard.controllers import AttitudeCommand, VehicleEstimate, make_controller
+from offboard.controllers import CONTROLLERS, AttitudeCommand, VehicleEstimate, make_controller
+from offboard.controllers.frames import q_to_euler
+from offboard.metrics import AttitudeAccumulator
 from offboard.trajectories import make_trajectory
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner  # noqa: F401
 from sitl_plant.firmware.links import Endpoint, Link
@@ -50,6 +52,11 @@ class NodeConfig:
     duration_s: float | None = None
 
 
+def attitude_laws(model) -> list[str]:
+    """Names of the laws that can fly an attitude test (they have update_attitude)."""
+    return [n for n in P.LAW_NAMES if hasattr(CONTROLLERS[n](model), "update_attitude")]
+
+
 class OffboardNode:
     def __init__(self, cfg: NodeConfig):
         self.cfg = cfg
@@ -74,6 +81,7 @@ class OffboardNode:
         self._next_hb = self._next_progress = 0.0
         self._lockstep_sent = self._mode_asked = 0.0
         self._run_started = None
+        self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
         self.build()
@@ -100,6 +108,9 @@ class OffboardNode:
             gains["sample_dt_s"] = 1.0 / self.rate_hz
         old = self.controller
         controller = make_controller(self.law_name, self.model, **gains)
+        if hasattr(trajectory, "attitude") and not hasattr(controller, "update_attitude"):
+            raise ValueError(f"{kind} needs a law with update_attitude: "
+                             + ", ".join(attitude_laws(self.model)))
         if old is not None and getattr(old, "name", None) == controller.name:
             learner_old, learner_new = getattr(old, "learner", None), \
                 getattr(controller, "learner", None)
@@ -136,6 +147,16 @@ class OffboardNode:
     def notify(self, text: str, severity: int = 6) -> None:
         log.info("STATUSTEXT %s", text)
         self.link.send(self.link.mav.statustext_encode(severity, text.encode()[:50]))
+
+    def notify_long(self, text: str, severity: int = 6) -> None:
+        """A text longer than one STATUSTEXT: 50-character chunks with MAVLink 2's id and
+        chunk_seq, which ground stations reassemble (PX4 does the same)."""
+        log.info("STATUSTEXT %s", text)
+        self._text_id = getattr(self, "_text_id", 0) % 65535 + 1
+        data = text.encode()
+        for seq, i in enumerate(range(0, len(data), 50)):
+            self.link.send(self.link.mav.statustext_encode(severity, data[i:i + 50],
+                                                           self._text_id, seq))
 
     def ack(self, target: tuple[int, int], command: int, result: int, progress: int = 0) -> None:
         self.link.send(self.link.mav.command_ack_encode(command, result, progress, 0, *target))
@@ -219,7 +240,9 @@ class OffboardNode:
                 ctrl.reset()
                 if hasattr(ctrl, "begin_iteration"):
                     ctrl.begin_iteration(runner.iteration)
-            cmd = ctrl.update(est._replace(t_s=est.t_s - self._run_started), step.ref, dt_s)
+                self._att = AttitudeAccumulator.for_trajectory(self.trajectory)
+            cmd = self._run_command(ctrl, est._replace(t_s=est.t_s - self._run_started),
+                                    step.ref, dt_s)
         else:
             if not offboard:
                 self.hold_law.reset()   # commands are ignored outside OFFBOARD: no wind-up
@@ -238,6 +261,20 @@ class OffboardNode:
         if step.failed:
             self._fail(step.failed)
 
+    def _run_command(self, ctrl, est: VehicleEstimate, ref, dt_s: float):
+        """The law's command in RUN (est on trial time): its attitude entry point for an
+        attitude test kind (offboard/trajectories/attitude.py; build() checked the law has it),
+        else update(); the attitude metrics record every tick."""
+        att = None
+        if hasattr(self.trajectory, "attitude"):
+            att = self.trajectory.attitude(est.t_s, self.model.weight_n)
+            cmd = ctrl.update_attitude(est, att, dt_s)
+        else:
+            cmd = ctrl.update(est, ref, dt_s)
+        self._att.add(est.t_s, q_to_euler(est.q_wxyz), att.euler_rad if att else None,
+                      getattr(cmd, "torque_frd_nm", None))
+        return cmd
+
     def _request_offboard(self) -> None:
         """DO_SET_MODE OFFBOARD, at most every 0.3 s wall while the plant is not there yet (the
         setpoints streamed meanwhile are PX4's proof of life)."""
@@ -248,7 +285,9 @@ class OffboardNode:
 
     def _finish(self, metrics, report) -> None:
         self._save_memory()
-        for name, value in metrics.as_named_values().items():
+        att = self._att.result() if self._att is not None else None
+        for name, value in {**metrics.as_named_values(),
+                            **(att.as_named_values() if att else {})}.items():
             self.link.send(self.link.mav.named_value_float_encode(
                 (self.last_stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
         if report is not None:
@@ -279,7 +318,7 @@ class OffboardNode:
             try:
                 text = self.build()
             except (ValueError, TypeError, KeyError) as exc:
-                self.notify(f"load failed: {exc}"[:50], 3)
+                self.notify_long(f"load failed: {exc}", 3)
                 log.warning("load failed: %s", exc)
                 self.ack(sender, CMD_TRIAL, DENIED)
                 return

@@ -27,7 +27,7 @@ KIND_NAMES: tuple[str, ...] = tuple(KINDS)
 BIG = 1e6
 
 _KIND_PREFIX = {"lemniscate": "LEM", "helix": "HLX", "square": "SQR", "quintic": "QNT",
-                "circle": "CIR", "hover": "HOV"}
+                "circle": "CIR", "hover": "HOV", "att_step": "AST", "att_sine": "ASN"}
 _UNIT_SUFFIX = re.compile(r"_(1_s2|1_s|m_s2|m_s|rad_s2|rad_s|rad|deg|m|s|n|nm|hz|kg)$")
 _UNITS = {"1_s2": "1/s^2", "1_s": "1/s", "m_s2": "m/s^2", "m_s": "m/s", "rad_s2": "rad/s^2",
           "rad_s": "rad/s", "nm": "N*m", "n": "N", "hz": "Hz"}

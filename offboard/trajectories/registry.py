@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Mapping
 
+from .attitude import AttSine, AttStep
 from .base import Trajectory, TrajectoryBase, TrajectoryError
 from .helix import Helix
 from .lemniscate import Lemniscate
@@ -18,7 +19,7 @@ from .simple import Circle, Hover
 from .square import Square
 
 KINDS: dict[str, type[TrajectoryBase]] = {
-    cls.name: cls for cls in (Lemniscate, Helix, Square, Quintic, Circle, Hover)}
+    cls.name: cls for cls in (Lemniscate, Helix, Square, Quintic, Circle, Hover, AttStep, AttSine)}
 
 
 def _kind_class(kind: Any) -> type[TrajectoryBase]:
