@@ -195,6 +195,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         cid = store.create_campaign(_campaign_config(spec, spawn))
         progress = Progress(spec.iterations)
         wall0 = time.monotonic()
+        sim_total_s = 0.0
         status = "done"
         try:
             for k in range(spec.iterations):
@@ -219,6 +220,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                                        sim_start_s=metrics.get("T_RUN0", math.nan),
                                        sim_end_s=metrics.get("T_RUN0", math.nan)
                                        + metrics.get("DUR", math.nan))
+                sim_total_s += metrics.get("DUR", 0.0)
                 progress.done(k, f"RMSE {metrics.get('RMSE_POS', math.nan):.3f} m, max "
                               f"{metrics.get('EMAX_POS', math.nan):.3f} m")
         except KeyboardInterrupt:
@@ -226,7 +228,8 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
             raise
         finally:
-            store.finish_campaign(cid, status, time.monotonic() - wall0, math.nan)
+            # sim time flown in the iterations' runs (fly-back and resets not counted)
+            store.finish_campaign(cid, status, time.monotonic() - wall0, sim_total_s)
             with contextlib.suppress(GcsError):
                 action.hold(vehicle)
         if status != "done":

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from offboard.controllers import CONTROLLERS, make_controller
-from offboard.controllers.sm_ailc import SEED000_AILC
+from offboard.controllers.sm_ailc import PAPER_AILC, SEED000_AILC
 from offboard.controllers.smc import PAPER_GAINS
 from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
 from offboard.trajectories import make_trajectory
@@ -46,8 +46,9 @@ LEARNING = [
     ("pd_ilc (defaults: Q 0.4 Hz, u_1, u_x, u_y stored)", "pd_ilc", {}),
     ("spd_ilc (defaults: Q 0.4 Hz, s(k) = min(k, 1.25))", "spd_ilc", {}),
     ("pd_ilc (Q 0.4 Hz, angle inputs stored too)", "pd_ilc", {"learn_attitude": True}),
-    ("sm_ailc (000 gains: K_P 0.1, K_D 10, mu 1)", "sm_ailc", {}),
-    ("sm_ailc (000 gains incl. SMC lambda 2, eta 5, Phi 0.1)", "sm_ailc", PAPER_GAINS),
+    ("sm_ailc (000 gains: K_P 0.1, K_D 10, mu 1)", "sm_ailc", PAPER_AILC),
+    ("sm_ailc (000 gains incl. SMC lambda 2, eta 5, Phi 0.1)", "sm_ailc",
+     {**PAPER_AILC, **PAPER_GAINS}),
     ("pd_ilc (as printed: no Q filter, all inputs stored)", "pd_ilc",
      {"q_cutoff_hz": 0.0, "learn_attitude": True}),
     ("spd_ilc (as printed: no Q filter, all stored, s(k) = k)", "spd_ilc",

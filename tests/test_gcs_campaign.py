@@ -139,9 +139,6 @@ def test_every_tlog_reads_with_mavlogdump(campaign):
         assert len(lines) >= 400, (tlog, len(lines))
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: campaign.run always stores sim_s = NaN "
-                   "(finish_campaign(cid, status, wall, math.nan)); `gcs trial show` prints "
-                   "'sim time -' although every iteration's DUR is known")
 def test_campaign_records_its_sim_time(campaign):
     doc = campaign[3]
     assert doc["campaign"]["wall_s"] > 0
@@ -149,10 +146,6 @@ def test_campaign_records_its_sim_time(campaign):
         sum(it["metrics"]["DUR"] for it in doc["iterations"]), rel=0.5)
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: `gcs trial run --controller sm_ailc` without "
-                   "--gain flies sm_ailc's default (000 sec. 5) learning gains, which diverge "
-                   "on seed000 (RMSE 0.54 -> 1.30 -> 2.90 m); only `gcs demo` passes the "
-                   "SEED000_AILC gains that learn")
 def test_trial_run_default_gains_learn(tmp_path):
     store = tmp_path / "store"
     out = gcs(*CAMPAIGN, "--iterations", 3, "--store", store)
@@ -220,9 +213,6 @@ def test_killed_campaign_leaves_a_sound_store(killed):
     assert doc["campaign"]["status"] == "interrupted"
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: the sitl-plant and offboard spawned by `gcs trial "
-                   "run --spawn` keep running (in lockstep with each other) after the gcs is "
-                   "SIGKILLed: nothing ties them to their parent")
 def test_killed_campaign_children_exit(killed):
     _, alive, children = killed
     assert not alive, f"still running {CHILD_GRACE_S:g} s after the kill: {alive} of {children}"

@@ -56,14 +56,18 @@ from .smc import ATT_CHANNELS, POS_CHANNELS, Smc, SmcGains, SmcTorque
 
 @dataclasses.dataclass(frozen=True)
 class AilcGains(Gains):
-    k_p_1_s2: float = 0.1       # 000 sec. 5: K_P = 0.1 I
-    k_d_1_s: float = 10.0       # 000 sec. 5: K_D = 10 I
-    mu: float = 1.0             # 000 sec. 5
+    """Defaults: the chosen set that learns (SEED000_AILC below); PAPER_AILC holds 000's own
+    K_P 0.1, K_D 10, mu 1, which stall or diverge on the plant (docs/controllers/sm_ailc.md),
+    so a user who runs sm_ailc without gains gets a learner that learns."""
+
+    k_p_1_s2: float = 2.0       # chosen; 000 sec. 5: K_P = 0.1 I
+    k_d_1_s: float = 1.0        # chosen; 000 sec. 5: K_D = 10 I
+    mu: float = 50.0            # chosen (1/m); 000 sec. 5: mu = 1
     signed_schedule: bool = False
-    lead_samples: int = 0       # phase lead (samples of sample_dt_s); not in 000
+    lead_samples: int = 30      # phase lead (samples of sample_dt_s, 0.3 s at 100 Hz); not in 000
     q_window: int = 1           # moving-average Q filter (samples); not in 000
-    q_cutoff_hz: float = 0.0    # zero-phase Butterworth Q filter (Hz, 0 = off); not in 000
-    k_z_scale: float = 1.0      # z channel's K_P, K_D multiplied by this; not in 000
+    q_cutoff_hz: float = 1.0    # zero-phase Butterworth Q filter (Hz, 0 = off); not in 000
+    k_z_scale: float = 2.0      # z channel's K_P, K_D multiplied by this; not in 000
     sample_dt_s: float = 0.01   # the learner's grid: the offboard control period
 
 
@@ -73,6 +77,9 @@ class AilcGains(Gains):
 # while the error changes by more than ~2 cm per trial, 000's gentle end game below; Q at 1 Hz.
 SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "k_z_scale": 2.0, "mu": 50.0,
                 "lead_samples": 30, "q_cutoff_hz": 1.0}
+# 000 sec. 5's learning gains, with none of the additions (lead, Q filter, z scaling).
+PAPER_AILC = {"k_p_1_s2": 0.1, "k_d_1_s": 10.0, "mu": 1.0, "lead_samples": 0,
+              "q_cutoff_hz": 0.0, "k_z_scale": 1.0}
 
 
 def _split(gains: dict[str, Any]) -> tuple[SmcGains, AilcGains]:

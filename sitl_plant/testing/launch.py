@@ -20,6 +20,19 @@ from pathlib import Path
 from typing import Sequence
 
 
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: get SIGTERM when the parent dies (Linux prctl), so a killed
+    test runner or GCS does not leave a plant and its lockstep peer driving each other."""
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):   # not Linux: the children stop by their own timeouts
+        pass
+
+
 READY_TIMEOUT_S = 30.0       # interpreter start-up on a loaded 2-core CI machine
 HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (px4-wire-contract §1)
 STOP_TIMEOUT_S = 10.0
@@ -151,7 +164,8 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
             raise PlantStartError(f"port {port} taken meanwhile (in use): {exc}") from None
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     with open(stdout_file, "wb") as out, open(stderr_file, "wb") as err:
-        proc = subprocess.Popen(args, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env)
+        proc = subprocess.Popen(args, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env,
+                                preexec_fn=_die_with_parent)
     plant = SitlPlant(instance, gcs_bind, gcs_remote, api_bind, api_remote, proc, log_file,
                       stdout_file, stderr_file)
     try:
@@ -218,7 +232,8 @@ def start_offboard(log_dir: Path, plant: SitlPlant, extra_args: Sequence[str] = 
             "--log-file", str(log), *extra_args]
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     with open(out, "wb") as fo, open(err, "wb") as fe:
-        proc = subprocess.Popen(args, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=env)
+        proc = subprocess.Popen(args, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=env,
+                                preexec_fn=_die_with_parent)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if _OFFBOARD_READY_RE.search(tail(out)):
