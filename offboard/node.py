@@ -23,6 +23,7 @@ from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, Tr
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
+from sitl_plant.mavfast import OdometryFrame, decode_odometry, is_odometry, source
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.quaternion import rotate_frd_to_ned
 
@@ -62,6 +63,7 @@ class OffboardNode:
         self.cfg = cfg
         n = cfg.instance
         self.sysid = n + 1
+        self._plant_id = (self.sysid, 1)
         self.model = load_airframe(cfg.airframe)
         self.params = ParamStore(P.OFFBOARD_PARAMS, cfg.overrides)
         bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
@@ -205,10 +207,10 @@ class OffboardNode:
         return clamped
 
     # ---- the tick -----------------------------------------------------------------------------
-    def on_odometry(self, msg) -> None:
+    def on_odometry(self, msg: OdometryFrame) -> None:
         if msg.time_usec <= self.last_stamp_us:   # the stream and lockstep copies of one state
             return
-        q = tuple(msg.q)
+        q = (msg.q1, msg.q2, msg.q3, msg.q4)
         vel_ned = rotate_frd_to_ned(q, (msg.vx, msg.vy, msg.vz))   # PX4: velocity in BODY_FRD
         est = VehicleEstimate(msg.time_usec * 1e-6, (msg.x, msg.y, msg.z), vel_ned, q,
                               (msg.rollspeed, msg.pitchspeed, msg.yawspeed))
@@ -394,8 +396,10 @@ class OffboardNode:
     def handle(self, msg) -> None:
         mtype = msg.get_type()
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        if mtype == "ODOMETRY" and src == (self.sysid, 1):
-            self.on_odometry(msg)
+        if mtype == "ODOMETRY" and src == (self.sysid, 1):   # frames the fast path left
+            self.on_odometry(OdometryFrame(msg.time_usec, msg.x, msg.y, msg.z, *msg.q, msg.vx,
+                                           msg.vy, msg.vz, msg.rollspeed, msg.pitchspeed,
+                                           msg.yawspeed))
         elif mtype == "HEARTBEAT" and src == (self.sysid, 1):
             self.plant_mode = (msg.custom_mode >> 16) & 0xFF
             self.plant_armed = bool(msg.base_mode & 128)
@@ -447,6 +451,11 @@ class OffboardNode:
                 continue
             if ready:
                 for data, _addr in self.link.receive():
+                    if is_odometry(data) and source(data) == self._plant_id:
+                        odom = decode_odometry(data)   # the per-tick message: fast path
+                        if odom is not None:
+                            self.on_odometry(odom)
+                            continue
                     for msg in self.link.parse(data):
                         if msg is not None and msg.get_type() != "BAD_DATA":
                             try:

@@ -140,12 +140,14 @@ def test_fast_odometry_decode_matches_pymavlink_and_checks_crc():
     ref = mavlink2.MAVLink(None).decode(bytearray(frame))
     got = decode_odometry(frame)
     assert got is not None
-    assert got == (ref.time_usec, ref.x, ref.y, ref.z, ref.vx, ref.vy, ref.vz)
+    assert got == (ref.time_usec, ref.x, ref.y, ref.z, *ref.q, ref.vx, ref.vy, ref.vz,
+                   ref.rollspeed, ref.pitchspeed, ref.yawspeed)
     # MAVLink 2 trims trailing zeros: a frame with zero covariances and ids is shorter.
     short = bytes(mav.odometry_encode(42, 0, 0, 0.5, 0, 0, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0,
                                       [0.0] * 21, [0.0] * 21).pack(mav))
     assert len(short) < len(frame)
-    assert decode_odometry(short) == (42, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert decode_odometry(short) == (42, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                      0.0, 0.0, 0.0)
     corrupt = bytearray(frame)
     corrupt[20] ^= 0x01
     assert decode_odometry(bytes(corrupt)) is None

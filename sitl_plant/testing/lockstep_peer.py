@@ -24,13 +24,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import operator
 import socket
 import sys
 import time
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from sitl_plant.mavfast import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
 from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 
@@ -94,53 +95,8 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
     return AttitudeSetpoint(q, thrust)
 
 
-class OdometrySample(NamedTuple):
-    """The ODOMETRY fields the peer uses: time_usec (sim µs), position NED (m), velocity (m/s)."""
-
-    time_usec: int
-    x: float
-    y: float
-    z: float
-    vx: float
-    vy: float
-    vz: float
-
-
-def _wire_index(msgtype, name: str) -> int:
-    """Index of field `name` in msgtype.unpacker's tuple (wire order, arrays expanded)."""
-    idx = 0
-    for field, length in zip(msgtype.ordered_fieldnames, msgtype.lengths):
-        if field == name:
-            return idx
-        idx += length
-    raise KeyError(name)
-
-
-_ODOM = mavlink2.MAVLink_odometry_message
-_ODOM_IDX = tuple(_wire_index(_ODOM, f) for f in OdometrySample._fields)
-_ODOM_EXTRA = bytes((_ODOM.crc_extra,))
-_ODOM_SIZE = _ODOM.unpacker.size
-_ODOM_UNPACK_FROM = _ODOM.unpacker.unpack_from
-_ODOM_FIELDS = operator.itemgetter(*_ODOM_IDX)
-_ODOM_ZEROS = bytes(_ODOM_SIZE)
-_new_sample = tuple.__new__
-
-
-def decode_odometry(frame: bytes) -> OdometrySample | None:
-    """ODOMETRY fields from one unsigned MAVLink 2 frame; None if it is not one or its CRC fails.
-
-    Framing, CRC (with crc_extra) and the payload layout are pymavlink's own (x25crc, the
-    message class's unpacker and field order); only the generic per-field object construction of
-    ``MAVLink.decode`` is skipped, which is most of its cost for the 42 covariance floats.
-    """
-    n = len(frame) - 12
-    if n < 0 or frame[0] != 0xFD or frame[1] != n or frame[2] & 0x01:
-        return None
-    if mavlink2.x25crc(frame[1:10 + n] + _ODOM_EXTRA).crc != frame[10 + n] | frame[11 + n] << 8:
-        return None
-    # MAVLink 2 trims trailing zero bytes: pad them back.
-    payload = frame[10:10 + n] + _ODOM_ZEROS if n < _ODOM_SIZE else frame[10:10 + n]
-    return _new_sample(OdometrySample, _ODOM_FIELDS(_ODOM_UNPACK_FROM(payload)))
+# The fast ODOMETRY decode is shared with the offboard node (sitl_plant/mavfast.py).
+OdometrySample = OdometryFrame
 
 
 class PeerReport(NamedTuple):
