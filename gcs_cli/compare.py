@@ -108,8 +108,7 @@ def fly_all(test: CompareTest, controllers: list[str], axis: int, scenario: str,
     out = []
     for law in controllers:
         spec = campaign.CampaignSpec(
-            traj=test.kind, traj_set={**test.traj_set, **({"axis": AXES[axis]}
-                                                         if test.attitude else {})},
+            traj=test.kind, traj_set=test.traj_set,
             controller=law, iterations=1, scenario=scenario, airframe=airframe, reset="sim",
             rate_hz=test.rate_hz, name=f"compare {test.kind}: {law}")
         try:
@@ -165,8 +164,7 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
     reference time, every law, with the reference dashed."""
     from matplotlib.figure import Figure
     from offboard.trajectories import make_trajectory
-    traj = make_trajectory(test.kind, {**test.traj_set, **({"axis": AXES[axis]}
-                                                           if test.attitude else {})})
+    traj = make_trajectory(test.kind, test.traj_set)
     ts = [i * 0.01 for i in range(int(traj.duration_s * 100) + 1)]
     fig = Figure(figsize=(8.0, 4.5 if test.attitude else 7.0), dpi=110, layout="constrained")
     if test.attitude:
@@ -197,6 +195,19 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
     return out_path
 
 
+def _with_overrides(test: CompareTest, items: list[str], axis: int) -> CompareTest:
+    """The test with --set KEY=VALUE trajectory overrides and the axis; GcsError if invalid."""
+    from gcs_cli.campaign_cli import _pairs
+    from offboard.trajectories import TrajectoryError, make_trajectory
+    traj_set = {**test.traj_set, **({"axis": AXES[axis]} if test.attitude else {}),
+                **_pairs(items, "--set")}
+    try:
+        make_trajectory(test.kind, traj_set)
+    except TrajectoryError as exc:
+        raise GcsError(str(exc)) from None
+    return test._replace(traj_set=traj_set)
+
+
 def cmd_compare(args) -> int:
     from gcs_cli.campaign_cli import _nothing_answers
     from gcs_cli.store import Store
@@ -216,6 +227,7 @@ def cmd_compare(args) -> int:
         raise GcsError("--spawn and --connect exclude each other")
     spawn = args.spawn or (not explicit and _nothing_answers(DEFAULT_URL))
     scenario, airframe = args.scenario or test.scenario, args.airframe or test.airframe
+    test = _with_overrides(test, args.set, axis)
     store = Store.open(args.store)
     print(f"compare {args.test}{' ' + args.axis if test.attitude else ''}: "
           f"{', '.join(names)} on {airframe}, scenario {scenario}, "
@@ -247,6 +259,9 @@ def add_compare_command(sub, common) -> None:
                    + ")")
     p.add_argument("--axis", default="roll", metavar="|".join(AXES),
                    help="attitude tests: the channel (default roll)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="trajectory parameter of the test's kind, e.g. duration_s=15 "
+                        "(docs/trajectories.md), repeatable")
     p.add_argument("--scenario", metavar="NAME", help="plant scenario (default: the test's)")
     p.add_argument("--airframe", metavar="NAME", help="airframe (default: the test's)")
     p.add_argument("--spawn", action="store_true", help="start plant + offboard in lockstep "
