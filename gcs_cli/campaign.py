@@ -25,8 +25,7 @@ CMD_TRIAL = 31012
 ACT_LOAD, ACT_START, ACT_ABORT = 1, 2, 3
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
-METRIC_NAMES = ("RMSE_POS", "RMSE_ATT", "EMAX_POS", "ISE", "IAE", "T_SETTLE", "VIOL", "SAT",
-                "DUR", "LRN_DU")
+NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
 
 
 @dataclass
@@ -215,8 +214,8 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 if memory is not None and memory.exists():
                     learner_path = store.learner_path(cid, k)
                     shutil.copyfile(memory, learner_path)
-                store.finish_iteration(iid, {n: metrics[n] for n in METRIC_NAMES
-                                             if n in metrics}, tlog_path, learner_path,
+                store.finish_iteration(iid, {n: v for n, v in metrics.items()
+                                             if n not in NOT_METRICS}, tlog_path, learner_path,
                                        sim_start_s=metrics.get("T_RUN0", math.nan),
                                        sim_end_s=metrics.get("T_RUN0", math.nan)
                                        + metrics.get("DUR", math.nan))

@@ -36,6 +36,7 @@ class Vehicle:
     sysid: int
     last_statustext: str = ""
     last_heartbeat: object = None   # the vehicle's (compid 1) newest HEARTBEAT seen by connect
+    _text_id: int = 0
 
     def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID) -> None:
         p = list(params) + [0.0] * (7 - len(params))
@@ -53,7 +54,11 @@ class Vehicle:
                 ack = self.conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True,
                                            timeout=0.1)
                 if ack is not None and ack.get_type() == "STATUSTEXT":
-                    self.last_statustext = ack.text  # the reason PX4 gives before a refusal
+                    # the reason PX4 gives before a refusal; MAVLink 2 chunks (id != 0) joined
+                    if ack.id and ack.chunk_seq and ack.id == self._text_id:
+                        self.last_statustext += ack.text
+                    else:
+                        self.last_statustext, self._text_id = ack.text, ack.id
                     continue
                 if ack is None or ack.command != command or ack.get_srcComponent() != compid:
                     continue
