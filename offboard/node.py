@@ -245,17 +245,28 @@ class OffboardNode:
                 self._att = AttitudeAccumulator.for_trajectory(self.trajectory)
             cmd = self._run_command(ctrl, est._replace(t_s=est.t_s - self._run_started),
                                     step.ref, dt_s)
+        elif step.want_reset:
+            # This setpoint is flown for the first period after the plant's reset: compute it
+            # for the reset state itself, from a fresh hold law, so every trial starts alike.
+            s = self.trajectory.sample(0.0)
+            self._reset_to = s
+            at_start = VehicleEstimate(est.t_s, s.pos_ned_m, s.vel_ned_m_s,
+                                       (math.cos(s.yaw_rad / 2), 0.0, 0.0,
+                                        math.sin(s.yaw_rad / 2)), (0.0, 0.0, 0.0))
+            self.hold_law.reset()
+            cmd = self.hold_law.update(at_start, step.ref._replace(
+                pos_ned_m=s.pos_ned_m, vel_ned_m_s=s.vel_ned_m_s), dt_s)
         else:
             if not offboard:
                 self.hold_law.reset()   # commands are ignored outside OFFBOARD: no wind-up
             cmd = self.hold_law.update(est, step.ref, dt_s)
+        if step.want_reset:   # before the setpoint, so the plant applies it this period
+            s = self._reset_to    # on the reference: its position, heading, velocity at t = 0
+            self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
         if self.send_command(cmd, stamp_us) and step.learning:
             runner.metrics.saturations += 1
         if step.want_offboard and not offboard:
             self._request_offboard()
-        if step.want_reset:   # on the reference: its position, heading and velocity at t = 0
-            s = self.trajectory.sample(0.0)
-            self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
         if self.start_request is not None and step.phase is Phase.RUN and \
                 time.monotonic() >= self._next_progress:
             self.ack(self.start_request, CMD_TRIAL, IN_PROGRESS, step.progress)

@@ -119,7 +119,6 @@ class Plant:
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
-        self._per_step = self.state_log is not None or not self.scenario.is_empty
         self.running = True
         self._hb_state = None
         self.rx_rejected = 0
@@ -274,6 +273,9 @@ class Plant:
         self.faults.schedule(self.scenario.faults, self.sim_us * 1e-6)
         self.prev_vel = self.state.vel_ned_m_s
         self.reset_us = self.sim_us
+        # The controller's grid restarts at the reset, so every trial sees the same phase of
+        # control ticks (and so the same integration chunks) relative to its start.
+        self.next_control_us = self.sim_us
         self.scenario.reset(self.cfg.seed)
         self.onboard.reset()
         self.navigator.hold_at(pos_ned_m, yaw_rad)
@@ -334,12 +336,15 @@ class Plant:
             end = min(self.next_control_us, target_us)
             n = max(1, (end - self.sim_us) // self.physics_dt_us)
             dt = self.physics_dt_us * 1e-6
-            if self._per_step:
-                self._steps(n, dt)
-            else:  # calm air, no log: one accelerated call integrates the whole chunk
-                self.state = step_n(self.state, self._actuated(), dt, n, self.model,
-                                    NO_EXTERNAL)
+            # The environment is sampled once per chunk (at most one control period) and held
+            # over it: chunk boundaries fall at fixed sim times, so runs stay deterministic.
+            ext = NO_EXTERNAL if self.scenario.is_empty else self.scenario.sample(
+                (self.sim_us - self.reset_us) * 1e-6, n * dt, self.state)
+            if self.state_log is None:   # one accelerated call integrates the whole chunk
+                self.state = step_n(self.state, self._actuated(), dt, n, self.model, ext)
                 self.sim_us += n * self.physics_dt_us
+            else:
+                self._steps(n, dt, ext)
             self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
                                         int(self.params["BAT1_N_CELLS"]),
                                         self.params["BAT1_CAPACITY"],
@@ -347,18 +352,16 @@ class Plant:
             self._update_imu(n * dt)
             self._update_estimate()
 
-    def _steps(self, n: int, dt: float) -> None:
-        """n physics steps, the environment sampled once per step (its random models advance
-        by exactly one step each call), one state-log record per step."""
-        sample, log_file = self.scenario.sample, self.state_log
+    def _steps(self, n: int, dt: float, ext) -> None:
+        """n single physics steps with one state-log record each; the same floats as one
+        n-step call (the accelerator loops the same RK4 step)."""
+        log_file, cmd = self.state_log, self._actuated()
         for _ in range(n):
-            ext = sample((self.sim_us - self.reset_us) * 1e-6, dt, self.state)
-            self.state = s = step_n(self.state, self._actuated(), dt, 1, self.model, ext)
+            self.state = s = step_n(self.state, cmd, dt, 1, self.model, ext)
             self.sim_us += self.physics_dt_us
-            if log_file is not None:
-                log_file.write(STATE_LOG_RECORD.pack(
-                    self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
-                    *s.rotor_rad_s))
+            log_file.write(STATE_LOG_RECORD.pack(
+                self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
+                *s.rotor_rad_s))
 
     def _actuated(self):
         """Motor commands as the motors execute them (injected motor faults applied)."""

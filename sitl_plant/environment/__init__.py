@@ -4,7 +4,7 @@ Public API (docs/scenarios.md):
 
     load_scenario(name_or_path="calm", seed=None) -> Scenario
     list_scenarios() -> list[str]
-    Scenario.sample(t_s, dt_s, state) -> ExternalInput     # once per physics step
+    Scenario.sample(t_s, dt_s, state) -> ExternalInput     # once per integration chunk
     Scenario.reset(seed=None); Scenario.apply_mismatch(airframe) -> airframe
     Scenario.name / description / airframe / base_altitude_m / mismatch / faults / seed
 

@@ -1,8 +1,10 @@
 """Scenario: the environment of one simulated flight, summed from wind and disturbance components.
 
-``Scenario.sample(t_s, dt_s, state) -> ExternalInput`` is called once per physics step (up to
-1 kHz) with t_s = scenario time since the last reset (docs/architecture.md, "Time" (reset)).  Each call
-advances the stochastic components by dt_s, so the plant must call it exactly once per step.
+``Scenario.sample(t_s, dt_s, state) -> ExternalInput`` is called once per integration step of the
+caller (the plant: once per chunk of at most one control period, held over it; the physics
+benchmark: every 1 kHz step) with t_s = scenario time since the last reset (docs/architecture.md,
+"Time" (reset)). Each call advances the stochastic components by dt_s, so a caller must call it
+exactly once per step it integrates.
 ``reset(seed)`` restarts the clock-free components and every noise stream from the seed: same
 scenario + same seed -> bit-identical sequence.
 
