@@ -174,14 +174,12 @@ class Plant:
                  self.sim_us - self.offboard_us <= self.params["COM_OF_LOSS_T"] * 1e6)
         manual = (self.manual_control_us is not None and
                   self.sim_us - self.manual_control_us < 1_000_000)
+        failed = self.faults.health_bits_failed() if self.faults.active else 0
+        gps_ok = not self.faults.gps_off if self.faults.active else True
         return VehicleView(
-            landed=self.landed, offboard_fresh=fresh,
-            offboard_is_position=isinstance(self.offboard_sp, TrajectorySetpoint),
-            manual_fresh=manual, local_position_ok=not self.gps_failed,
-            global_position_ok=not self.gps_failed, home_ok=True,
-            battery_ok=self.battery.remaining > self.params["BAT_LOW_THR"],
-            sensors_ok=self.failed_sensor_bits == 0,
-            sensor_reason=_sensor_reason(self.failed_sensor_bits))
+            self.landed, fresh, isinstance(self.offboard_sp, TrajectorySetpoint), manual,
+            gps_ok, gps_ok, True, self.battery.remaining > self.params["BAT_LOW_THR"],
+            failed == 0, _sensor_reason(failed) if failed else "")
 
     def body_yaw_to_ned(self, v):
         yaw = yaw_of(self.est.q_wxyz)
