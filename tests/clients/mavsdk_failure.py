@@ -23,31 +23,11 @@ from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
+from mavsdk_flight import StepFailed, first, log  # the shared client helpers
 
 TAKEOFF_ALT_M = 5.0      # room to sink with a weak motor and recover
 SINK_M = 0.5             # altitude lost with motor 1 wrong before it is switched back to OK
 RECOVER_WATCH_S = 4.0    # watch the altitude this long after motor 1 is OK again
-
-
-class StepFailed(Exception):
-    """A step did not reach its condition in time."""
-
-
-def log(text: str) -> None:
-    print(f"-- {text}", flush=True)
-
-
-async def first(subscription, predicate, timeout_s: float, what: str):
-    """First item of a telemetry subscription satisfying predicate, within timeout_s."""
-    async def scan():
-        async with contextlib.aclosing(subscription) as updates:
-            async for item in updates:
-                if predicate(item):
-                    return item
-    try:
-        return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
-        raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
 async def inject(failure: FailureAsync, unit, kind, instance: int = 0) -> str:
