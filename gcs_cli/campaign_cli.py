@@ -1,11 +1,10 @@
 """`gcs trial run` and `gcs demo`: campaign options, the result table, the plots."""
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import time
 
+from gcs_cli.args import parse_pairs
 from gcs_cli.connection import DEFAULT_URL, GcsError
 
 # seed 000 Table 4 (position RMSE, m) at iterations 0, 3, 7
@@ -13,16 +12,6 @@ PAPER_000 = {0: 0.25, 3: 0.08, 7: 0.02}
 TABLE_COLUMNS = (("RMSE_POS", "rmse m"), ("RMSE_ATT", "att rad"), ("EMAX_POS", "max m"),
                  ("ISE", "ISE m2s"), ("IAE", "IAE ms"), ("T_SETTLE", "settle s"),
                  ("VIOL", "viol"), ("SAT", "sat"))
-
-
-def _pairs(items: list[str], what: str) -> dict[str, str]:
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise GcsError(f"{what} {item!r}: expected KEY=VALUE")
-        out[key.strip()] = value.strip()
-    return out
 
 
 def _nothing_answers(url: str) -> bool:
@@ -59,9 +48,9 @@ def result_table(store, cid: int, paper: dict[int, float] | None = None) -> str:
 
 def _spec_from_args(args):
     from gcs_cli.campaign import CampaignSpec
-    gains = {k.upper(): float(v) for k, v in _pairs(args.gain, "--gain").items()} \
+    gains = {k.upper(): float(v) for k, v in parse_pairs(args.gain, "--gain", example="SMC_LAM_POS=3").items()} \
         if args.gain else {}
-    return CampaignSpec(traj=args.traj, traj_set=_pairs(args.set, "--set"),
+    return CampaignSpec(traj=args.traj, traj_set=parse_pairs(args.set, "--set"),
                         controller=args.controller, gains=gains, iterations=args.iterations,
                         scenario=args.scenario, seed=args.seed, airframe=args.airframe,
                         reset=args.reset, rate_hz=args.rate_hz, name=args.name or "")

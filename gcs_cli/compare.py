@@ -197,10 +197,10 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
 
 def _with_overrides(test: CompareTest, items: list[str], axis: int) -> CompareTest:
     """The test with --set KEY=VALUE trajectory overrides and the axis; GcsError if invalid."""
-    from gcs_cli.campaign_cli import _pairs
+    from gcs_cli.args import parse_pairs
     from offboard.trajectories import TrajectoryError, make_trajectory
     traj_set = {**test.traj_set, **({"axis": AXES[axis]} if test.attitude else {}),
-                **_pairs(items, "--set")}
+                **parse_pairs(items, "--set")}
     try:
         make_trajectory(test.kind, traj_set)
     except TrajectoryError as exc:

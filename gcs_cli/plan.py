@@ -14,6 +14,7 @@ import sys
 import textwrap
 from typing import Sequence
 
+from gcs_cli.args import parse_pairs
 from gcs_cli.connection import GcsError
 from offboard.trajectories import (KINDS, TrajectoryError, describe, make_trajectory, samples,
                                    summarize, to_csv)
@@ -27,13 +28,7 @@ TILT_LIMIT_DEG, THRUST_MARGIN = 35.0, 0.9   # summarize's defaults (PX4 MPC_TILT
 
 def parse_sets(items: Sequence[str]) -> dict[str, str]:
     """['key=value', ...] -> {key: value}; raises TrajectoryError for an item without '='."""
-    out: dict[str, str] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise TrajectoryError(f"--set {item!r}: expected key=value, e.g. --set radius_m=2")
-        out[key.strip()] = value.strip()
-    return out
+    return parse_pairs(items, "--set", TrajectoryError, "radius_m=2")
 
 
 def _default_text(info, resolved) -> str:
