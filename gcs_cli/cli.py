@@ -50,6 +50,11 @@ def cmd_action(args) -> int:
         action.disarm(vehicle, args.force)
     elif name == "takeoff":
         action.takeoff(vehicle, args.altitude)
+        hb = vehicle.last_heartbeat
+        if hb is not None and not hb.base_mode & 128:
+            print("takeoff: accepted; the vehicle is not armed, it takes off once armed "
+                  "(`gcs arm`), as PX4 does")
+            return 0
     elif name == "land":
         action.land(vehicle)
     elif name == "hold":
