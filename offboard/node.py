@@ -32,7 +32,7 @@ log = logging.getLogger("offboard")
 COMPID = 191                   # MAV_COMP_ID_ONBOARD_COMPUTER
 CMD_TRIAL = 31012              # MAV_CMD_USER_3 on compid 191: the trial protocol
 ACT_LOAD, ACT_START, ACT_ABORT, ACT_RESET_LEARNER, ACT_STATUS = 1, 2, 3, 4, 5
-CMD_RESET, CMD_LOCKSTEP = 31010, 31011   # the plant's (docs/architecture.md)
+CMD_RESET, CMD_LOCKSTEP, CMD_RESET_ACC = 31010, 31011, 31013   # the plant's (architecture.md)
 ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
 OFFBOARD_MAIN_MODE = 6
 ODOMETRY_ID = 331
@@ -263,6 +263,8 @@ class OffboardNode:
         if step.want_reset:   # before the setpoint, so the plant applies it this period
             s = self._reset_to    # on the reference: its position, heading, velocity at t = 0
             self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
+            if any(s.acc_ned_m_s2):   # and already tilted into its acceleration
+                self.plant_command(CMD_RESET_ACC, *s.acc_ned_m_s2)
         if self.send_command(cmd, stamp_us) and step.learning:
             runner.metrics.saturations += 1
         if step.want_offboard and not offboard:

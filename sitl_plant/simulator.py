@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
+from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 from sitl_plant.firmware.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
 from sitl_plant.firmware.handlers import Handlers
 from sitl_plant.firmware.links import Endpoint, Link, Router
@@ -279,6 +280,25 @@ class Plant:
         self.navigator.hold_at(pos_ned_m, yaw_rad)
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
                     f" D{pos_ned_m[2]:.2f}")
+        return C.MAV_RESULT_ACCEPTED
+
+    def reset_acceleration(self, acc_ned_m_s2) -> int:
+        """After a reset in the air: tilt the vehicle and set its rotors so that it is already
+        accelerating at acc_ned_m_s2 (the reference's flat-output attitude and thrust), as if
+        it had been flying the reference (MAV_CMD_USER_4, docs/architecture.md "Reset")."""
+        s = self.state
+        if s.pos_ned_m[2] >= -0.05:
+            return C.MAV_RESULT_DENIED   # on the ground there is nothing to tilt into
+        m = self.model
+        gx, gy, gz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], GRAVITY - acc_ned_m_s2[2]
+        thrust_n = m.mass_kg * math.sqrt(gx * gx + gy * gy + gz * gz)
+        if gz <= 0.0 or thrust_n > m.max_total_thrust_n:
+            return C.MAV_RESULT_DENIED   # needs more than the motors give, or upside down
+        q = bodyz_to_attitude((gx, gy, gz), yaw_of(s.q_wxyz))
+        w = min(m.rotor_max_rad_s, math.sqrt(thrust_n / 4.0 / m.k_thrust_n_s2))
+        self.state = s._replace(q_wxyz=q, rotor_rad_s=(w, w, w, w))
+        self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
+        self.onboard.reset()
         return C.MAV_RESULT_ACCEPTED
 
     # ---- messages built on demand -----------------------------------------------------------

@@ -28,6 +28,7 @@ log = logging.getLogger("sitl_plant.rx")
 
 CMD_RESET = 31010      # MAV_CMD_USER_1: reset the vehicle state (docs/architecture.md)
 CMD_LOCKSTEP = 31011   # MAV_CMD_USER_2: lockstep enable/disable
+CMD_RESET_ACC = 31013  # MAV_CMD_USER_4: after a reset, start accelerating as the reference
 MAV_FRAME_LOCAL_NED = 1
 MAV_FRAME_BODY_NED = 8
 
@@ -183,6 +184,10 @@ class Handlers:
         if any(abs(v) > 50.0 for v in vals[4:]):
             raise Rejected("reset velocity above 50 m/s", C.MAV_RESULT_DENIED)
         return self.p.reset(tuple(vals[:3]), vals[3], tuple(vals[4:7]))
+
+    def cmd_31013(self, prm, msg, link):  # reset's acceleration: N, E, D (m/s^2)
+        acc = tuple(self._need(v, f"param{i + 1} (acceleration)") for i, v in enumerate(prm[:3]))
+        return self.p.reset_acceleration(acc)
 
     def cmd_31011(self, prm, msg, link):  # lockstep
         enable = self._need(prm[0], "param1 (enable)")
