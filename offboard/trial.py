@@ -24,6 +24,7 @@ import math
 from enum import Enum
 from typing import Any, NamedTuple
 
+from offboard.controllers.frames import yaw_of
 from offboard.metrics import IterationMetrics, MetricsAccumulator
 from offboard.trajectories import ReferenceSample
 
@@ -54,11 +55,6 @@ class Step(NamedTuple):
 
 def hold_sample(pos_ned_m, yaw_rad: float, t_s: float = 0.0) -> ReferenceSample:
     return ReferenceSample(t_s, tuple(pos_ned_m), ZERO3, ZERO3, ZERO3, ZERO3, yaw_rad, 0.0, 0.0)
-
-
-def _yaw(q) -> float:
-    w, x, y, z = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def _line(p0, p1, yaw: float, t: float, T: float) -> ReferenceSample:
@@ -98,7 +94,7 @@ class TrialRunner:
         self.metrics = MetricsAccumulator(k, self.settle_tol_m, self.error_bound_m)
         self._t0 = t_s
         self._start_mode = start_mode
-        here = hold_sample(est.pos_ned_m, _yaw(est.q_wxyz))
+        here = hold_sample(est.pos_ned_m, yaw_of(est.q_wxyz))
         # "now" holds the start; fly-back and sim reset hold where the vehicle is until the
         # plant is in OFFBOARD (a reset comes after the switch, so the trial starts at once)
         self.hold = self.start if start_mode == START_NOW else here
@@ -117,7 +113,7 @@ class TrialRunner:
         ph = self.phase
         if ph is Phase.IDLE:
             if not plant_offboard or self.hold is None:
-                self.hold = hold_sample(est.pos_ned_m, _yaw(est.q_wxyz))
+                self.hold = hold_sample(est.pos_ned_m, yaw_of(est.q_wxyz))
             return Step(self.hold, ph, False, False, 0)
         if ph is Phase.RESET:
             return Step(self.hold, ph, False, False, 0)

@@ -24,7 +24,8 @@ from sitl_plant.firmware.handlers import Handlers
 from sitl_plant.firmware.links import Endpoint, Link, Router
 from sitl_plant.firmware.lockstep import Lockstep
 from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.navigator import Navigator, yaw_of
+from sitl_plant.firmware.control.quat import q_to_euler, yaw_of
+from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.onboard import Onboard
 from sitl_plant.firmware.param_protocol import ParamProtocol
 from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
@@ -38,25 +39,8 @@ from sitl_plant.physics.state import NO_EXTERNAL, VehicleState
 
 log = logging.getLogger("sitl_plant")
 
-
-def euler_zyx(q) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) in rad, ZYX (Tait-Bryan) as MAVLink ATTITUDE reports them."""
-    w, x, y, z = q
-    sinp = 2.0 * (w * y - z * x)
-    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
-            math.asin(max(-1.0, min(1.0, sinp))),
-            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
-
 STATE_LOG_RECORD = struct.Struct("<q17d")
 GRAVITY = 9.80665
-CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
-                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-                | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
-FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
 
 
 def _sensor_reason(bits: int) -> str:
@@ -160,7 +144,7 @@ class Plant:
     @property
     def euler_rad(self) -> tuple[float, float, float]:
         if self._euler_at != self.sim_us:
-            self._euler, self._euler_at = euler_zyx(self.est.q_wxyz), self.sim_us
+            self._euler, self._euler_at = q_to_euler(self.est.q_wxyz), self.sim_us
         return self._euler
 
     @property
@@ -300,21 +284,6 @@ class Plant:
         self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
         self.onboard.reset()
         return C.MAV_RESULT_ACCEPTED
-
-    # ---- messages built on demand -----------------------------------------------------------
-    def odometry_msg(self, mav):
-        """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD."""
-        s = self.est
-        v_frd = Q.rotate_ned_to_frd(s.q_wxyz, s.vel_ned_m_s)
-        nan21 = [math.nan] + [0.0] * 20
-        return mav.odometry_encode(self.sim_us, mavlink.MAV_FRAME_LOCAL_NED,
-                                   mavlink.MAV_FRAME_BODY_FRD, *s.pos_ned_m, s.q_wxyz, *v_frd,
-                                   *s.omega_frd_rad_s, nan21, nan21, 0, 0, 100)
-
-    def autopilot_version_msg(self, mav):
-        return mav.autopilot_version_encode(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0,
-                                            [0] * 8, [0] * 8, [0] * 8, 0x26ac, 0x11,
-                                            0x5349544c00000000 + self.sysid)
 
     # ---- the simulation step ----------------------------------------------------------------
     def _control(self, dt_s: float) -> None:

@@ -12,7 +12,8 @@ import logging
 import time
 from typing import TYPE_CHECKING
 
-from sitl_plant.firmware.commander import SEVERITY_WARNING, SEVERITY_INFO
+from sitl_plant.firmware.commander import SEVERITY_INFO, SEVERITY_WARNING
+from sitl_plant.firmware.telemetry import odometry
 
 if TYPE_CHECKING:
     from sitl_plant.firmware.links import Link
@@ -53,7 +54,7 @@ class Lockstep:
         p = self.plant
         if self.waiting_for_us is None:
             self.waiting_for_us, self.arrived = p.sim_us, False
-            self.link.send(p.odometry_msg(self.link.mav))
+            self.link.send(odometry(p, self.link.mav))
             self._deadline = time.monotonic() + self.timeout_s
         while not self.arrived and self.active and p.running:
             remaining = self._deadline - time.monotonic()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from sitl_plant.firmware.control.quat import yaw_of  # noqa: F401 (re-exported)
 from sitl_plant.firmware.modes import Mode
 from sitl_plant.firmware.params import ParamStore
 from sitl_plant.firmware.setpoints import NAN, TrajectorySetpoint
@@ -18,11 +19,6 @@ from sitl_plant.physics.state import VehicleState, Vec3
 TAKEOFF_ACCEPT_M = 0.1     # altitude error at which takeoff is complete
 ARRIVE_M = 0.3
 CARROT_LEAD_S = 0.4
-
-
-def yaw_of(q: tuple[float, float, float, float]) -> float:
-    w, x, y, z = q
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 class Navigator:

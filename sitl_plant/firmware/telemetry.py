@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
+from sitl_plant.physics.quaternion import rotate_ned_to_frd
 from sitl_plant.firmware.modes import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
     LANDED_TAKEOFF, Mode
 
@@ -49,6 +50,16 @@ DEFAULT_RATES_HZ: dict[int, tuple[float, float]] = {
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: (1, 1),  # the RX_REJECT counter
 }
 
+# AUTOPILOT_VERSION: only what is implemented (no mission, fence, rally, FTP).
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
+_NAN21 = [math.nan] + [0.0] * 20   # covariance "unknown" (first element NaN)
 SENSORS = 1 | 2 | 4 | 8 | 32  # gyro, accel, mag, baro, GPS (MAV_SYS_STATUS_SENSOR_*)
 PREARM_CHECK = 0x10000000
 INT16_MAX = 32767
@@ -196,8 +207,14 @@ def _battery_status(p: "Plant", mav):
                                      int(b.consumed_mah), -1, int(b.remaining * 100))
 
 
-def _odometry(p: "Plant", mav):
-    return p.odometry_msg(mav)
+def odometry(p: "Plant", mav):
+    """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD (also the
+    lockstep state message)."""
+    s = p.est
+    v_frd = rotate_ned_to_frd(s.q_wxyz, s.vel_ned_m_s)
+    return mav.odometry_encode(p.sim_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
+                               *s.pos_ned_m, s.q_wxyz, *v_frd, *s.omega_frd_rad_s, _NAN21,
+                               _NAN21, 0, 0, 100)
 
 
 def _highres_imu(p: "Plant", mav):
@@ -247,7 +264,9 @@ def _named_value_int(p: "Plant", mav):
 
 
 def _autopilot_version(p: "Plant", mav):
-    return p.autopilot_version_msg(mav)
+    return mav.autopilot_version_encode(CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8,
+                                        [0] * 8, [0] * 8, 0x26ac, 0x11,
+                                        0x5349544c00000000 + p.sysid)
 
 
 BUILDERS: dict[int, Callable] = {
@@ -262,7 +281,7 @@ BUILDERS: dict[int, Callable] = {
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: _home_position,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: _extended_sys_state,
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: _battery_status,
-    mavlink.MAVLINK_MSG_ID_ODOMETRY: _odometry,
+    mavlink.MAVLINK_MSG_ID_ODOMETRY: odometry,
     mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: _highres_imu,
     mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: _attitude_target,
     mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: _position_target,
