@@ -3,18 +3,9 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
-import signal
 import sys
 
-from sitl_plant.firmware.links import Endpoint
-
-
-def _endpoint(text: str) -> Endpoint:
-    try:
-        return Endpoint.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+from sitl_plant.process import endpoint_arg, pin_to_cpu, stop_on_signals
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,9 +18,9 @@ def build_parser() -> argparse.ArgumentParser:
                + ". Parameters (gains, trajectory): `offboard --list-params`.")
     ap.add_argument("--instance", type=int, default=0, metavar="N",
                     help="plant instance: binds 14540+N and talks to 127.0.0.1:14580+N")
-    ap.add_argument("--bind", type=_endpoint, metavar="[HOST:]PORT",
+    ap.add_argument("--bind", type=endpoint_arg, metavar="[HOST:]PORT",
                     help="local port the plant's API link sends to (default 14540+N)")
-    ap.add_argument("--plant", type=_endpoint, metavar="HOST:PORT",
+    ap.add_argument("--plant", type=endpoint_arg, metavar="HOST:PORT",
                     help="the plant's API link (default 127.0.0.1:14580+N)")
     ap.add_argument("--controller", choices=LAW_NAMES, help="control law (parameter OFB_CTRL)")
     ap.add_argument("--rate-hz", type=float, help="control rate (parameter OFB_RATE_HZ)")
@@ -94,12 +85,8 @@ def main(argv: list[str] | None = None) -> int:
                         filename=args.log_file,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     overrides = _overrides(args, ap)
-    if args.cpu is not None:
-        try:
-            os.sched_setaffinity(0, {args.cpu})
-        except (OSError, ValueError) as exc:
-            print(f"offboard: --cpu {args.cpu}: {exc}", file=sys.stderr)
-            return 2
+    if not pin_to_cpu("offboard", args.cpu):
+        return 2
     from offboard.node import NodeConfig, OffboardNode
     cfg = NodeConfig(instance=args.instance, bind=args.bind, plant=args.plant,
                      airframe=args.airframe, lockstep=args.lockstep, memory=args.memory,
@@ -111,10 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"offboard: {exc}", file=sys.stderr)
         return 2
 
-    def stop(_sig, _frame):
-        node.running = False
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop_on_signals(node)
     print(f"offboard ready law={node.law_name} bind={node.link.bind.port} "
           f"plant={node.link.remote[0]}:{node.link.remote[1]}", flush=True)
     try:

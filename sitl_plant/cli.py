@@ -3,19 +3,10 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
-import signal
 import sys
 
 from sitl_plant.firmware.geo import DEFAULT_HOME
-from sitl_plant.firmware.links import Endpoint
-
-
-def _endpoint(text: str) -> Endpoint:
-    try:
-        return Endpoint.parse(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+from sitl_plant.process import endpoint_arg, pin_to_cpu, stop_on_signals
 
 
 def _home(text: str) -> tuple[float, float, float]:
@@ -55,13 +46,13 @@ def build_parser() -> argparse.ArgumentParser:
                          "--lockstep-wait seconds")
     ap.add_argument("--lockstep-wait", type=float, default=30.0, metavar="S",
                     help="with --lockstep, how long to wait for the peer (default 30)")
-    ap.add_argument("--gcs-bind", type=_endpoint, metavar="[HOST:]PORT",
+    ap.add_argument("--gcs-bind", type=endpoint_arg, metavar="[HOST:]PORT",
                     help="GCS link local port (default 18570+N)")
-    ap.add_argument("--gcs-remote", type=_endpoint, metavar="[HOST:]PORT",
+    ap.add_argument("--gcs-remote", type=endpoint_arg, metavar="[HOST:]PORT",
                     help="GCS link default peer (default 127.0.0.1:14550)")
-    ap.add_argument("--api-bind", type=_endpoint, metavar="[HOST:]PORT",
+    ap.add_argument("--api-bind", type=endpoint_arg, metavar="[HOST:]PORT",
                     help="API/offboard link local port (default 14580+N)")
-    ap.add_argument("--api-remote", type=_endpoint, metavar="[HOST:]PORT",
+    ap.add_argument("--api-remote", type=endpoint_arg, metavar="[HOST:]PORT",
                     help="API/offboard link default peer (default 127.0.0.1:14540+N)")
     ap.add_argument("--home", type=_home, default=DEFAULT_HOME, metavar="LAT,LON,ALT_M",
                     help="home position (default PX4 SIH's 47.397742,8.545594,489.4)")
@@ -97,23 +88,15 @@ def main(argv: list[str] | None = None) -> int:
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration,
                       lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
-    if args.cpu is not None:
-        try:
-            os.sched_setaffinity(0, {args.cpu})
-        except (OSError, AttributeError, ValueError) as exc:
-            print(f"sitl-plant: --cpu {args.cpu}: {exc} (CPUs here: {os.cpu_count()})",
-                  file=sys.stderr)
-            return 2
+    if not pin_to_cpu("sitl-plant", args.cpu):
+        return 2
     try:
         plant = Plant(cfg)
     except (OSError, ValueError, KeyError) as exc:
         print(f"sitl-plant: {exc}", file=sys.stderr)
         return 2
 
-    def stop(_sig, _frame):
-        plant.running = False
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop_on_signals(plant)
     gcs, api = plant.links
     logging.getLogger("sitl_plant").info(
         "start: airframe %s, scenario %s (seed %s), physics %s Hz (%s backend), control %s Hz, "

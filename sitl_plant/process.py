@@ -1,0 +1,38 @@
+"""What the `sitl-plant` and `offboard` processes share at start-up: endpoint arguments, CPU
+pinning and a clean stop on SIGINT/SIGTERM."""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+
+from sitl_plant.firmware.links import Endpoint
+
+
+def endpoint_arg(text: str) -> Endpoint:
+    """argparse type for [HOST:]PORT."""
+    try:
+        return Endpoint.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def pin_to_cpu(prog: str, cpu: int | None) -> bool:
+    """Pin this process to cpu (None: leave it); False after printing why it could not."""
+    if cpu is None:
+        return True
+    try:
+        os.sched_setaffinity(0, {cpu})
+        return True
+    except (OSError, AttributeError, ValueError) as exc:
+        print(f"{prog}: --cpu {cpu}: {exc} (CPUs here: {os.cpu_count()})", file=sys.stderr)
+        return False
+
+
+def stop_on_signals(node) -> None:
+    """SIGINT and SIGTERM set node.running = False: the loop ends and the node closes cleanly."""
+    def stop(_sig, _frame):
+        node.running = False
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
