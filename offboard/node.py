@@ -15,9 +15,10 @@ import time
 from dataclasses import dataclass, field
 
 from offboard import params as P
-from offboard.controllers import CONTROLLERS, AttitudeCommand, VehicleEstimate, make_controller
+from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
 from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
+from offboard.output import AttitudeOut, normalise
 from offboard.trajectories import make_trajectory
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner  # noqa: F401
 from sitl_plant.firmware.links import Endpoint, Link
@@ -171,40 +172,22 @@ class OffboardNode:
         # base_mode bit 0 clear: MAVSDK takes flight modes from any heartbeat that sets it.
         self.link.send(self.link.mav.heartbeat_encode(18, 8, 0, 0, 4 if self.est else 3))
 
-    def send_command(self, cmd, stamp_us: int) -> None:
-        """Normalise with the node's own airframe model, clamp, count, send."""
-        m = self.model
-        clamped = False
-        thrust = cmd.thrust_n / m.max_total_thrust_n
-        if not math.isfinite(thrust):
-            thrust, clamped = m.hover_throttle, True
-        elif not 0.0 <= thrust <= 1.0:
-            thrust, clamped = min(1.0, max(0.0, thrust)), True
+    def send_command(self, cmd, stamp_us: int) -> bool:
+        """Normalise with the node's own airframe model (offboard/output.py), count clamps,
+        send; True if the command had to be clamped."""
+        out = normalise(cmd, self.model)
         mav = self.link.mav
-        if isinstance(cmd, AttitudeCommand):
-            q = cmd.q_sp_wxyz
-            norm = math.sqrt(sum(c * c for c in q)) if all(map(math.isfinite, q)) else 0.0
-            if norm < 0.5:
-                q, norm, clamped = (1.0, 0.0, 0.0, 0.0), 1.0, True
-            q = tuple(c / norm for c in q)
-            yaw_ff = cmd.yaw_rate_ff_rad_s if math.isfinite(cmd.yaw_rate_ff_rad_s) else 0.0
+        if isinstance(out, AttitudeOut):
             msg = mav.set_attitude_target_encode((stamp_us // 1000) & 0xFFFFFFFF, self.sysid, 1,
-                                                 ATT_MASK, q, 0.0, 0.0, yaw_ff, thrust)
+                                                 ATT_MASK, out.q_wxyz, 0.0, 0.0,
+                                                 out.yaw_rate_ff_rad_s, out.thrust_norm)
         else:
-            torque = []
-            for tau, tau_max in zip(cmd.torque_frd_nm, m.max_torque_frd_nm):
-                u = tau / tau_max
-                if not math.isfinite(u):
-                    u, clamped = 0.0, True
-                elif not -1.0 <= u <= 1.0:
-                    u, clamped = min(1.0, max(-1.0, u)), True
-                torque.append(u)
-            msg = mav.set_actuator_control_target_encode(stamp_us, 0, self.sysid, 1,
-                                                         torque + [thrust, 0, 0, 0, 0])
-        if clamped:
+            msg = mav.set_actuator_control_target_encode(
+                stamp_us, 0, self.sysid, 1, [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0])
+        if out.clamped:
             self.clamped += 1
         self.link.send(msg)
-        return clamped
+        return out.clamped
 
     # ---- the tick -----------------------------------------------------------------------------
     def on_odometry(self, msg: OdometryFrame) -> None:
