@@ -5,7 +5,7 @@ import argparse
 import logging
 import sys
 
-from sitl_plant.process import endpoint_arg, pin_to_cpu, stop_on_signals
+from sitl_plant.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"offboard ready law={node.law_name} bind={node.link.bind.port} "
           f"plant={node.link.remote[0]}:{node.link.remote[1]}", flush=True)
     try:
-        node.run()
+        run_loop("offboard", node.run)
     finally:
         node.close()
     return 0

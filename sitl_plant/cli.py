@@ -6,7 +6,7 @@ import logging
 import sys
 
 from sitl_plant.firmware.geo import DEFAULT_HOME
-from sitl_plant.process import endpoint_arg, pin_to_cpu, stop_on_signals
+from sitl_plant.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
 
 
 def _home(text: str) -> tuple[float, float, float]:
@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
           f"gcs_remote={gcs.remote[0]}:{gcs.remote[1]} api_bind={api.bind.port} "
           f"api_remote={api.remote[0]}:{api.remote[1]}", flush=True)
     try:
-        plant.run()
+        run_loop("sitl-plant", plant.run)
     finally:
         plant.close()
     return 0

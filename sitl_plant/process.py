@@ -36,3 +36,19 @@ def stop_on_signals(node) -> None:
         node.running = False
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
+
+
+def run_loop(prog: str, loop) -> None:
+    """Run the main loop; with $SITL_PROFILE_DIR set, under cProfile, written on exit to
+    $SITL_PROFILE_DIR/<prog>-<pid>.prof (docs/benchmarks.md "Profiling a campaign")."""
+    out_dir = os.environ.get("SITL_PROFILE_DIR")
+    if not out_dir:
+        loop()
+        return
+    import cProfile
+    prof = cProfile.Profile()
+    try:
+        prof.runcall(loop)
+    finally:
+        os.makedirs(out_dir, exist_ok=True)
+        prof.dump_stats(os.path.join(out_dir, f"{prog}-{os.getpid()}.prof"))
