@@ -1,19 +1,19 @@
-"""Optional C accelerator for the physics step; the pure-Python step is the reference.
+"""Optional C accelerators for the physics step and the onboard control tick; the pure-Python
+code is the reference.
 
-The extension is optional: if it cannot be compiled the package still installs and the
-pure-Python integrator is used (sitl_plant.physics.dynamics reports which one is active).
+The extensions are optional: if one cannot be compiled the package still installs and the
+pure-Python code is used (sitl_plant.physics.dynamics.BACKEND and
+sitl_plant.firmware.control.cascade.BACKEND report which one is active).
 """
 from setuptools import Extension, setup
 
+_EXTENSIONS = (("sitl_plant.physics._fastdyn", "sitl_plant/physics/_fastdyn.c"),
+               ("sitl_plant.firmware.control._fastctl", "sitl_plant/firmware/control/_fastctl.c"))
+
 setup(
     ext_modules=[
-        Extension(
-            "sitl_plant.physics._fastdyn",
-            sources=["sitl_plant/physics/_fastdyn.c"],
-            optional=True,
-            extra_compile_args=["-O2"],
-        )
-    ]
-    if __import__("os").path.exists("sitl_plant/physics/_fastdyn.c")
-    else [],
+        Extension(name, sources=[src], optional=True, extra_compile_args=["-O2"])
+        for name, src in _EXTENSIONS
+        if __import__("os").path.exists(src)
+    ],
 )

@@ -29,8 +29,8 @@ class Onboard:
 
     @property
     def attitude_target(self):
-        st = self.cascade.status
-        return st.q_sp_wxyz, st.thrust_norm
+        """(q_sp_wxyz, thrust_norm) of the last tick, without building the full status."""
+        return self.cascade.attitude_target
 
     def update(self, sp: Setpoint | None, state: VehicleState, dt_s: float,
                landed: bool = False) -> MotorCommand:

@@ -20,10 +20,13 @@ setpoints give the same output.
 from __future__ import annotations
 
 import math
+from array import array
 from typing import NamedTuple
 
 from .quat import (Quat, Vec3, dcm_z, q_canonical, q_conj, q_from_two_vectors, q_mul,
                    q_normalize, world_z_in_body)
+
+PACK_LEN = 7
 
 
 class AttitudeGains(NamedTuple):
@@ -38,9 +41,12 @@ class AttitudeGains(NamedTuple):
 class AttitudeController:
     """Pure attitude law: set_gains(), update(), reset(); no state besides the gains."""
 
-    __slots__ = ("_kp", "_yaw_w", "_rate_max", "_g")
+    __slots__ = ("_kp", "_yaw_w", "_rate_max", "_g", "_pack")
 
     def __init__(self, gains: AttitudeGains) -> None:
+        # kp[0:3], yaw weight, rate_max[4:7]: the derived gains as the C tick (_fastctl.c)
+        # reads them; rewritten in place by set_gains because the tick holds a view of it.
+        self._pack = array("d", [0.0] * PACK_LEN)
         self.set_gains(gains)
 
     @property
@@ -54,6 +60,7 @@ class AttitudeController:
         kyaw = gains.p[2] / w if w > 1e-4 else gains.p[2]
         self._kp = (gains.p[0], gains.p[1], kyaw)
         self._rate_max = gains.rate_max_frd_rad_s
+        self._pack[:] = array("d", (*self._kp, w, *self._rate_max))
 
     def reset(self) -> None:
         """Nothing to reset (kept for the common law interface)."""

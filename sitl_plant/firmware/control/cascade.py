@@ -10,10 +10,19 @@ Rates: the firmware calls one entry point per control tick (250 Hz by default). 
 law is re-evaluated once its accumulated dt reaches position_period_s (0.02 s = 50 Hz); between
 evaluations the last attitude setpoint and collective are held, as PX4's attitude loop holds the
 last vehicle_attitude_setpoint.
+
+Backends: the attitude -> rate -> mixer tick (update_attitude, update_rates and the inner loop of
+update_position) runs in C (_fastctl.c, the same arithmetic operation for operation) when that
+extension is importable and SITL_PURE_PYTHON is not "1"; BACKEND says which one a new Cascade
+uses by default and Cascade(backend="python") forces the pure-Python reference.  The C tick
+works on the state and gain buffers of the Python law objects, so both see one state.  Its
+status record is built only when read.
 """
 from __future__ import annotations
 
 import math
+import os
+from array import array
 from typing import Mapping, NamedTuple
 
 from sitl_plant.physics.state import MotorCommand, VehicleState
@@ -29,6 +38,20 @@ from .rate import RateController, RateGains
 RATE_DT_MIN_S, RATE_DT_MAX_S = 0.000125, 0.02
 POS_DT_MIN_S, POS_DT_MAX_S = 0.002, 0.04
 _NAN3 = (math.nan, math.nan, math.nan)
+_NAN4 = (math.nan, math.nan, math.nan, math.nan)
+
+try:
+    if os.environ.get("SITL_PURE_PYTHON") == "1":
+        raise ImportError("SITL_PURE_PYTHON=1")
+    from . import _fastctl                                          # type: ignore[attr-defined]
+except ImportError:
+    _fastctl = None
+
+BACKEND = "c" if _fastctl is not None else "python"
+BACKENDS: tuple[str, ...] = ("python", "c") if _fastctl is not None else ("python",)
+# Cascade._out, written by the C tick: thrust, rates_sp[1:4], torque[4:7], mixer cmd[7:11],
+# saturation positive[11:14] / negative[14:17], allocated torque[17:20], allocated thrust.
+_OUT_LEN = 21
 
 
 class ControlGains(NamedTuple):
@@ -97,7 +120,9 @@ def _finite_or(v: float, fallback: float) -> float:
 class Cascade:
     """Holds the four laws and runs them; pure (no I/O, no clock: time comes in as dt)."""
 
-    def __init__(self, mixer: Mixer, gains: ControlGains, position_period_s: float = 0.02) -> None:
+    def __init__(self, mixer: Mixer, gains: ControlGains, position_period_s: float = 0.02,
+                 backend: str | None = None) -> None:
+        """backend: "c" or "python" for the attitude/rate/mixer tick (None = BACKEND)."""
         self.mixer = mixer
         self.rate = RateController(gains.rate)
         self.attitude = AttitudeController(gains.attitude)
@@ -105,16 +130,27 @@ class Cascade:
         self.position_period_s = position_period_s
         self._gains = gains
         mixer.idle = gains.motor_idle
+        self.backend = BACKEND if backend is None else backend
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend {self.backend!r} not available (have {BACKENDS})")
+        self._out = array("d", [0.0] * _OUT_LEN)
+        # The tick holds views of the laws' buffers: rate, attitude and mixer are not to be
+        # replaced on a live Cascade (their set_gains / reset / idle setter are the interface).
+        self._tick = None if self.backend == "python" else _fastctl.Tick(
+            self.attitude._pack, self.rate._gpack, self.rate._state, mixer._pack, self._out)
+        self._tick_q_sp: Quat = _NAN4
+        self._tick_pos_out: PositionOutput | None = None
         self.reset()
 
     @classmethod
     def for_airframe(cls, airframe, values: Mapping[str, float] | None = None,
-                     position_period_s: float = 0.02) -> "Cascade":
+                     position_period_s: float = 0.02, backend: str | None = None) -> "Cascade":
         """Cascade for an Airframe: PX4 defaults < airframe [params] < values (e.g. PARAM_SET)."""
         merged = dict(airframe.params)
         merged.update(values or {})
         gains = gains_from_params(merged)
-        return cls(Mixer.from_airframe(airframe, gains.motor_idle), gains, position_period_s)
+        return cls(Mixer.from_airframe(airframe, gains.motor_idle), gains, position_period_s,
+                   backend)
 
     @property
     def gains(self) -> ControlGains:
@@ -140,8 +176,30 @@ class Cascade:
         self._held_thrust = 0.0
         self._held_yawspeed = 0.0
         self._pos_out: PositionOutput | None = None
-        self.status = CascadeStatus(None, (1.0, 0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0),
-                                    (0.0, 0.0, 0.0), None)
+        self._status: CascadeStatus | None = CascadeStatus(
+            None, (1.0, 0.0, 0.0, 0.0), 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), None)
+
+    @property
+    def status(self) -> CascadeStatus:
+        """Intermediate setpoints of the last update (built on first read after a C tick)."""
+        st = self._status
+        if st is None:
+            o = self._out
+            mix = MixerOutput((o[7], o[8], o[9], o[10]),
+                              (o[11] != 0.0, o[12] != 0.0, o[13] != 0.0),
+                              (o[14] != 0.0, o[15] != 0.0, o[16] != 0.0),
+                              (o[17], o[18], o[19]), o[20])
+            st = self._status = CascadeStatus(self._tick_pos_out, self._tick_q_sp, o[0],
+                                              (o[1], o[2], o[3]), (o[4], o[5], o[6]), mix)
+        return st
+
+    @property
+    def attitude_target(self) -> tuple[Quat, float]:
+        """(q_sp_wxyz, thrust_norm) of the last update: status' two fields, without building it."""
+        st = self._status
+        if st is None:
+            return self._tick_q_sp, self._out[0]
+        return st.q_sp_wxyz, st.thrust_norm
 
     # -- entry points ------------------------------------------------------------------------
 
@@ -172,15 +230,19 @@ class Cascade:
         """Body-rate setpoint (FRD, rad/s) + collective thrust in [0, 1] -> motors."""
         self._pos_accum_s = math.inf
         dt = _clamp_dt(dt_s, RATE_DT_MIN_S, RATE_DT_MAX_S)
-        return self._rates(rates_sp_frd_rad_s, thrust_norm, state, dt, landed, None,
-                           (math.nan, math.nan, math.nan, math.nan))
+        tick = self._tick
+        if tick is not None:
+            self._status = None
+            self._tick_q_sp, self._tick_pos_out = _NAN4, None
+            return tick.rates(rates_sp_frd_rad_s, thrust_norm, state.omega_frd_rad_s, dt, landed)
+        return self._rates(rates_sp_frd_rad_s, thrust_norm, state, dt, landed, None, _NAN4)
 
     def update_torque(self, torque_norm_frd: Vec3, thrust_norm: float) -> MotorCommand:
         """Torque mode (SET_ACTUATOR_CONTROL_TARGET): normalised torque + thrust -> motors."""
         self._pos_accum_s = math.inf
         out = self.mixer.mix(thrust_norm, torque_norm_frd)
-        self.status = CascadeStatus(None, (math.nan,) * 4, out.thrust_allocated_norm, _NAN3,
-                                    torque_norm_frd, out)  # type: ignore[arg-type]
+        self._status = CascadeStatus(None, _NAN4, out.thrust_allocated_norm, _NAN3,
+                                     torque_norm_frd, out)  # type: ignore[arg-type]
         return _safe(out.motor_cmd, self.mixer.idle)
 
     # -- internals -------------------------------------------------------------------------
@@ -219,6 +281,12 @@ class Cascade:
     def _attitude_and_rates(self, q_sp: Quat, thrust_norm: float, yaw_ff: float,
                             state: VehicleState, dt: float, landed: bool,
                             pos_out: PositionOutput | None) -> MotorCommand:
+        tick = self._tick
+        if tick is not None:
+            self._status = None
+            self._tick_q_sp, self._tick_pos_out = q_sp, pos_out
+            return tick.attitude(q_sp, thrust_norm, yaw_ff, state.q_wxyz, state.omega_frd_rad_s,
+                                 dt, landed)
         rates_sp = self.attitude.update(q_sp, state.q_wxyz, yaw_ff)
         return self._rates(rates_sp, thrust_norm, state, dt, landed, pos_out, q_sp)
 
@@ -230,7 +298,7 @@ class Cascade:
         thrust = min(1.0, max(0.0, _finite_or(thrust_norm, 0.0)))
         out = self.mixer.mix(thrust, torque)
         self.rate.set_saturation(out.saturation_positive, out.saturation_negative)
-        self.status = CascadeStatus(pos_out, q_sp, thrust, rates_sp, torque, out)
+        self._status = CascadeStatus(pos_out, q_sp, thrust, rates_sp, torque, out)
         return _safe(out.motor_cmd, self.mixer.idle)
 
 
@@ -251,5 +319,5 @@ def _safe(cmd: MotorCommand, idle: float) -> MotorCommand:
                  for c in cmd)  # type: ignore[return-value]
 
 
-__all__ = ["Cascade", "CascadeStatus", "ControlGains", "gains_from_params", "G_M_S2",
+__all__ = ["BACKEND", "BACKENDS", "Cascade", "CascadeStatus", "ControlGains", "gains_from_params", "G_M_S2",
            "RATE_DT_MIN_S", "RATE_DT_MAX_S", "POS_DT_MIN_S", "POS_DT_MAX_S"]

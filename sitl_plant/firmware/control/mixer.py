@@ -24,6 +24,7 @@ PWM_MAIN_MINn: rotors keep spinning so torque authority returns without spin-up 
 """
 from __future__ import annotations
 
+from array import array
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
 from sitl_plant.physics.allocation import invert4
@@ -39,6 +40,7 @@ _MINIMUM_YAW_MARGIN = 0.15
 _WEAK_EFFECTIVENESS = 0.2
 _SAT_EPS = 1e-6
 _INF = float("inf")
+PACK_LEN = 33
 
 
 class MixerOutput(NamedTuple):
@@ -60,7 +62,7 @@ class Mixer:
     controls produced by unit motor command on each rotor. idle: armed minimum command.
     """
 
-    __slots__ = ("_e", "_m", "idle", "_cols")
+    __slots__ = ("_e", "_m", "_idle", "_cols", "_pack")
 
     def __init__(self, effectiveness_norm: Sequence[Sequence[float]], idle: float = 0.05) -> None:
         self._e = tuple(tuple(float(v) for v in row) for row in effectiveness_norm)
@@ -68,7 +70,21 @@ class Mixer:
         self._m = tuple(tuple(row) for row in m)
         # Columns of M per control axis, as tuples over rotors: roll, pitch, yaw, thrust.
         self._cols = tuple(tuple(m[j][k] for j in range(4)) for k in range(4))
+        # What the C tick (_fastctl.c) reads: the columns, E row-major, idle (kept in step by
+        # the idle setter, as the tick holds a view of this buffer).
+        self._pack = array("d", [v for col in self._cols for v in col]
+                           + [v for row in self._e for v in row] + [0.0])
         self.idle = float(idle)
+
+    @property
+    def idle(self) -> float:
+        """Armed minimum motor command (MOT_IDLE), in [0, 1]."""
+        return self._idle
+
+    @idle.setter
+    def idle(self, value: float) -> None:
+        self._idle = value
+        self._pack[PACK_LEN - 1] = value
 
     @classmethod
     def from_physical(cls, b_rows: Sequence[Sequence[float]], t_max_n: float,
@@ -110,7 +126,7 @@ class Mixer:
         r, p, y = (v if v - v == 0.0 else 0.0 for v in torque_norm_frd)
         t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
         cr, cp, cy, ct = self._cols
-        lo, hi = self.idle, 1.0
+        lo, hi = self._idle, 1.0
         u = [ct[j] * t + cr[j] * r + cp[j] * p for j in range(4)]
         # Every desaturation gain is 0 while all rotors are inside [lo, hi]; checking that
         # first skips the passes in the common unsaturated case (same result, ~3x faster).

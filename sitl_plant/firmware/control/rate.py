@@ -23,13 +23,13 @@ Torque unit: 1 = the airframe's max_torque_frd_nm on that axis (see docs/onboard
 from __future__ import annotations
 
 import math
+from array import array
 from typing import NamedTuple
 
 Vec3 = tuple[float, float, float]
 Bool3 = tuple[bool, bool, bool]
 
 _I_FACTOR_RATE_RAD_S = math.radians(400.0)  # PX4's constant: I gain fades for large errors
-_NO_SAT: Bool3 = (False, False, False)
 
 
 class RateGains(NamedTuple):
@@ -47,18 +47,23 @@ class RateGains(NamedTuple):
     dgyro_cutoff_hz: float = 30.0
 
 
+# Layouts of the two array('d') a RateController owns; the C tick (_fastctl.c) works on the same
+# buffers in place, so whichever backend ran, the state below is the one state.
+#   gains pack: p[0:3], i[3:6], d[6:9], ff[9:12], int_lim[12:15], dgyro_cutoff_hz, i_factor
+#   state: integrator[0:3], accel[3:6], prev_rate[6:9], has_prev, sat_pos[10:13], sat_neg[13:16]
+GAINS_LEN, STATE_LEN = 17, 16
+_ZERO_STATE = array("d", [0.0] * STATE_LEN)
+
+
 class RateController:
     """Pure rate controller: setters, update(), reset(); no clock, no parameter lookup."""
 
-    __slots__ = ("_g", "_int", "_sat_pos", "_sat_neg", "_prev_rate", "_accel")
+    __slots__ = ("_g", "_gpack", "_state")
 
     def __init__(self, gains: RateGains) -> None:
-        self._g = gains
-        self._sat_pos: Bool3 = _NO_SAT
-        self._sat_neg: Bool3 = _NO_SAT
-        self._int = [0.0, 0.0, 0.0]
-        self._prev_rate: Vec3 | None = None
-        self._accel = [0.0, 0.0, 0.0]
+        self._gpack = array("d", [0.0] * GAINS_LEN)
+        self._state = array("d", _ZERO_STATE)
+        self.set_gains(gains)
 
     @property
     def gains(self) -> RateGains:
@@ -66,29 +71,39 @@ class RateController:
 
     def set_gains(self, gains: RateGains) -> None:
         self._g = gains
+        # In place: the C tick holds a view of this buffer.
+        self._gpack[:] = array("d", (*gains.p, *gains.i, *gains.d, *gains.ff, *gains.int_lim,
+                                     gains.dgyro_cutoff_hz, _I_FACTOR_RATE_RAD_S))
 
     def set_saturation(self, positive: Bool3, negative: Bool3) -> None:
         """Saturation reported by the mixer for the previous output (PX4 setSaturationStatus)."""
-        self._sat_pos = positive
-        self._sat_neg = negative
+        s = self._state
+        s[10], s[11], s[12] = positive
+        s[13], s[14], s[15] = negative
+
+    @property
+    def saturation(self) -> tuple[Bool3, Bool3]:
+        """(positive, negative) saturation flags last reported by the mixer."""
+        s = self._state
+        return ((s[10] != 0.0, s[11] != 0.0, s[12] != 0.0),
+                (s[13] != 0.0, s[14] != 0.0, s[15] != 0.0))
 
     @property
     def integrator(self) -> Vec3:
         """Integrator state (normalised torque), FRD."""
-        return (self._int[0], self._int[1], self._int[2])
+        s = self._state
+        return (s[0], s[1], s[2])
 
     @property
     def angular_accel_frd_rad_s2(self) -> Vec3:
         """Low-passed derivative of the measured rate used by the D term (rad/s^2)."""
-        return (self._accel[0], self._accel[1], self._accel[2])
+        s = self._state
+        return (s[3], s[4], s[5])
 
     def reset(self) -> None:
-        """Zero the integrator and the derivative filter (PX4 resetIntegral on disarm/reset)."""
-        self._int = [0.0, 0.0, 0.0]
-        self._prev_rate = None
-        self._accel = [0.0, 0.0, 0.0]
-        self._sat_pos = _NO_SAT
-        self._sat_neg = _NO_SAT
+        """Zero the integrator, the derivative filter and the saturation flags (PX4
+        resetIntegral on disarm/reset)."""
+        self._state[:] = _ZERO_STATE
 
     def update(self, rates_sp_frd_rad_s: Vec3, rates_frd_rad_s: Vec3, dt_s: float,
                landed: bool = False) -> Vec3:
@@ -98,38 +113,36 @@ class RateController:
         landed: freeze the integrator (PX4 does not integrate on the ground).
         """
         g = self._g
-        prev = self._prev_rate
-        acc = self._accel
-        if prev is None or dt_s <= 0.0:
-            self._prev_rate = rates_frd_rad_s
-            prev = rates_frd_rad_s
+        s = self._state
+        if s[9] == 0.0 or dt_s <= 0.0:
+            s[6], s[7], s[8] = rates_frd_rad_s
+            s[9] = 1.0
         fc = g.dgyro_cutoff_hz
         # First-order low-pass on the differentiated gyro, exact discretisation of 1/(tau s + 1).
         alpha = 1.0 if fc <= 0.0 or dt_s <= 0.0 else 1.0 - math.exp(-2.0 * math.pi * fc * dt_s)
         inv_dt = 1.0 / dt_s if dt_s > 0.0 else 0.0
         out = [0.0, 0.0, 0.0]
-        integ = self._int
         for i in range(3):
             sp = rates_sp_frd_rad_s[i]
             r = rates_frd_rad_s[i]
-            raw = (r - prev[i]) * inv_dt
+            raw = (r - s[6 + i]) * inv_dt
             if raw == raw:  # skip NaN so one bad sample cannot poison the filter state
-                acc[i] += alpha * (raw - acc[i])
+                s[3 + i] += alpha * (raw - s[3 + i])
             err = sp - r
-            u = g.p[i] * err + integ[i] - g.d[i] * acc[i] + g.ff[i] * sp
+            u = g.p[i] * err + s[i] - g.d[i] * s[3 + i] + g.ff[i] * sp
             # NaN passes through unclamped so the caller's non-finite guard can see it.
             out[i] = u if u != u else (1.0 if u > 1.0 else (-1.0 if u < -1.0 else u))
             if not landed:
-                if self._sat_pos[i] and err > 0.0:
+                if s[10 + i] and err > 0.0:
                     err = 0.0
-                if self._sat_neg[i] and err < 0.0:
+                if s[13 + i] and err < 0.0:
                     err = 0.0
                 f = err / _I_FACTOR_RATE_RAD_S
                 f = 1.0 - f * f
                 if f > 0.0:
-                    nxt = integ[i] + f * g.i[i] * err * dt_s
+                    nxt = s[i] + f * g.i[i] * err * dt_s
                     if math.isfinite(nxt):
                         lim = g.int_lim[i]
-                        integ[i] = lim if nxt > lim else (-lim if nxt < -lim else nxt)
-        self._prev_rate = rates_frd_rad_s
+                        s[i] = lim if nxt > lim else (-lim if nxt < -lim else nxt)
+        s[6], s[7], s[8] = rates_frd_rad_s
         return (out[0], out[1], out[2])
