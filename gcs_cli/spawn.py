@@ -15,7 +15,7 @@ from typing import Iterator, Sequence
 
 from gcs_cli.connection import GcsError
 from sitl_plant.testing.launch import (OffboardProcess, PlantStartError, SitlPlant,
-                                       start_offboard, start_plant, stop_plant, stop_process)
+                                       start_with_offboard, stop_plant, stop_process)
 
 
 @dataclass(frozen=True)
@@ -43,17 +43,12 @@ def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = N
     cpu = _cpu_args()
     plant_args = [*cpu] + (["--lockstep", "--lockstep-wait", "20"] if lockstep else [])
     try:
-        plant = start_plant(log_dir, airframe=airframe, scenario=scenario, seed=seed,
-                            extra_args=plant_args)
+        plant, off = start_with_offboard(
+            log_dir, [*cpu, "--airframe", airframe, *(["--lockstep"] if lockstep else []),
+                      *offboard_args],
+            airframe=airframe, scenario=scenario, seed=seed, extra_args=plant_args)
     except PlantStartError as exc:
-        raise GcsError(f"could not start sitl-plant: {str(exc).splitlines()[0]} "
-                       f"(logs in {log_dir})") from None
-    try:
-        off = start_offboard(log_dir, plant, [*cpu, "--airframe", airframe, *(
-            ["--lockstep"] if lockstep else []), *offboard_args])
-    except PlantStartError as exc:
-        stop_plant(plant)
-        raise GcsError(f"could not start offboard: {str(exc).splitlines()[0]} "
+        raise GcsError(f"could not start sitl-plant + offboard: {str(exc).splitlines()[0]} "
                        f"(logs in {log_dir})") from None
     try:
         yield Spawned(plant, off, log_dir)

@@ -424,7 +424,7 @@ class OffboardNode:
             self._next_hb = now + 1.0
             if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
                 self.plant_command(511, ODOMETRY_ID, 1e6 / self.rate_hz)
-        if self.cfg.lockstep and not self.lockstep_on and now - self._lockstep_sent > 0.5:
+        if self.cfg.lockstep and not self.lockstep_on and now - self._lockstep_sent > 0.1:
             period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
             self.plant_command(CMD_LOCKSTEP, 1, period)
             self._lockstep_sent = now

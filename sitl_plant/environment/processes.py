@@ -29,7 +29,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm, solve_continuous_lyapunov
 
 from sitl_plant.environment.noise import NoiseStream
 
@@ -53,6 +52,7 @@ class Filter:
 
     def stationary_cov(self) -> np.ndarray:
         bqb = self.q * np.outer(self.B, self.B)
+        from scipy.linalg import solve_continuous_lyapunov  # lazy: scipy costs ~0.15 s of start-up
         return solve_continuous_lyapunov(self.A, -bqb)
 
     def stationary_var(self) -> float:
@@ -66,6 +66,7 @@ class Filter:
         m[:n, :n] = -self.A
         m[:n, n:] = self.q * np.outer(self.B, self.B)
         m[n:, n:] = self.A.T
+        from scipy.linalg import expm   # lazy, as above: only scenarios with a process need it
         e = expm(m * dt_s)
         ad = e[n:, n:].T
         qd = ad @ e[:n, n:]

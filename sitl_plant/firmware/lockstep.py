@@ -34,6 +34,8 @@ class Lockstep:
         self.periods = 0
 
     def enable(self, link: "Link", period_us: int) -> None:
+        if self.active and self.link is link and self.period_us == period_us:
+            return   # a repeated request (the peer retries until acked) must not restart a period
         self.active, self.link, self.period_us = True, link, period_us
         self.waiting_for_us, self.arrived = None, False
         self.plant.notify(SEVERITY_INFO, f"Lockstep on: period {period_us} us")

@@ -17,7 +17,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 
 PR_SET_PDEATHSIG = 1
@@ -36,6 +36,7 @@ def _die_with_parent() -> None:
 READY_TIMEOUT_S = 30.0       # interpreter start-up on a loaded 2-core CI machine
 HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (px4-wire-contract §1)
 STOP_TIMEOUT_S = 10.0
+READY_POLL_S = 0.01          # start-up is ~0.3 s: polling the ready line must not add to it
 _READY_RE = re.compile(r"sitl-plant ready instance=(\d+) gcs_bind=(\d+) gcs_remote=\S+:(\d+) "
                        r"api_bind=(\d+) api_remote=\S+:(\d+)")
 
@@ -108,7 +109,7 @@ def _wait_ready(proc: subprocess.Popen, stdout_file: Path, deadline: float) -> r
             return match
         if proc.poll() is not None:
             raise PlantStartError(f"sitl-plant exited with code {proc.returncode} before ready")
-        time.sleep(0.05)
+        time.sleep(READY_POLL_S)
     raise PlantStartError(f"no ready line within {READY_TIMEOUT_S} s")
 
 
@@ -135,8 +136,13 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
 def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
                 scenario: str | None = None, seed: int | None = None,
                 speed_factor: float | None = None,
-                extra_args: Sequence[str] = ()) -> SitlPlant:
-    """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs."""
+                extra_args: Sequence[str] = (),
+                on_launched: "Callable[[SitlPlant], None] | None" = None) -> SitlPlant:
+    """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs.
+
+    on_launched(plant) runs right after the plant process is started, before the wait: a peer
+    on the API link (start_with_offboard) then starts in parallel and binds the API port
+    itself, so only the GCS link is checked for a HEARTBEAT here."""
     gcs_bind, gcs_remote, api_bind, api_remote = free_udp_ports(4)
     tag = f"plant{instance}-{api_bind}"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -153,7 +159,7 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
     args += list(extra_args)
     # Listen where the plant sends before it starts, so its first HEARTBEATs are not lost.
     listeners = []
-    for port in (gcs_remote, api_remote):
+    for port in (gcs_remote,) if on_launched else (gcs_remote, api_remote):
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         listeners.append(s)
         try:
@@ -170,6 +176,8 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
                       stdout_file, stderr_file)
     try:
         start = time.monotonic()
+        if on_launched is not None:
+            on_launched(plant)
         match = _wait_ready(proc, stdout_file, start + READY_TIMEOUT_S)
         announced = tuple(int(g) for g in match.groups())
         expected = (instance, gcs_bind, gcs_remote, api_bind, api_remote)
@@ -224,6 +232,11 @@ _OFFBOARD_READY_RE = re.compile(r"offboard ready law=\S+ bind=(\d+)")
 def start_offboard(log_dir: Path, plant: SitlPlant, extra_args: Sequence[str] = (),
                    timeout_s: float = READY_TIMEOUT_S) -> OffboardProcess:
     """Start `offboard` on the plant's API link (it binds the port the plant sends to)."""
+    return _wait_offboard(*_launch_offboard(log_dir, plant, extra_args),
+                          time.monotonic() + timeout_s)
+
+
+def _launch_offboard(log_dir: Path, plant: SitlPlant, extra_args: Sequence[str]):
     tag = f"offboard-{plant.api_bind_port}"
     log_dir.mkdir(parents=True, exist_ok=True)
     out, err, log = (log_dir / f"{tag}.{s}" for s in ("stdout", "stderr", "log"))
@@ -234,13 +247,17 @@ def start_offboard(log_dir: Path, plant: SitlPlant, extra_args: Sequence[str] = 
     with open(out, "wb") as fo, open(err, "wb") as fe:
         proc = subprocess.Popen(args, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL, env=env,
                                 preexec_fn=_die_with_parent)
-    deadline = time.monotonic() + timeout_s
+    return proc, args, log, out, err
+
+
+def _wait_offboard(proc: subprocess.Popen, args: list[str], log: Path, out: Path, err: Path,
+                   deadline: float) -> OffboardProcess:
     while time.monotonic() < deadline:
         if _OFFBOARD_READY_RE.search(tail(out)):
             return OffboardProcess(proc, log, out, err)
         if proc.poll() is not None:
             break
-        time.sleep(0.05)
+        time.sleep(READY_POLL_S)
     _kill(proc)
     raise PlantStartError(f"offboard did not start (exit {proc.returncode}): "
                           f"{shlex.join(args)}\n--- stderr tail ---\n{tail(err)}")
@@ -256,3 +273,30 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = STOP_TIMEOUT_S) -> i
             _kill(proc)
             return None
     return proc.returncode
+
+
+def start_with_offboard(log_dir: Path, offboard_args: Sequence[str] = (),
+                        **plant_kwargs) -> tuple[SitlPlant, OffboardProcess]:
+    """A plant and an `offboard` on its API link, the two started in parallel (their
+    interpreter start-ups overlap, about 0.3 s saved); both ready when this returns.
+    plant_kwargs are start_plant's. The offboard finds the plant by its lockstep requests and
+    heartbeats, so it may start first."""
+    started: list[subprocess.Popen] = []
+    out = {}
+
+    def launch_offboard(plant: SitlPlant) -> None:
+        out["pending"] = _launch_offboard(log_dir, plant, offboard_args)
+        started.append(out["pending"][0])
+
+    try:
+        plant = start_plant(log_dir, on_launched=launch_offboard, **plant_kwargs)
+    except PlantStartError:
+        for proc in started:
+            _kill(proc)
+        raise
+    try:
+        off = _wait_offboard(*out["pending"], time.monotonic() + READY_TIMEOUT_S)
+    except PlantStartError:
+        stop_plant(plant)
+        raise
+    return plant, off
