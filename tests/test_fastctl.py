@@ -24,8 +24,8 @@ from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.quaternion import quat_from_euler
 from sitl_plant.physics.state import VehicleState
 
-pytestmark = pytest.mark.skipif("c" not in cmod.BACKENDS,
-                                reason="C extension sitl_plant.firmware.control._fastctl not built")
+pytestmark = pytest.mark.skipif(
+    "c" not in cmod.BACKENDS, reason="C tick unavailable (_fastctl not built, or SITL_PURE_PYTHON=1)")
 NAN, INF = math.nan, math.inf
 TOL = 1e-12
 
