@@ -25,14 +25,34 @@ Reconstruction notes:
   approximation applied to the reference jerk and snap (feedback parts not differentiated).
 - Euler-angle errors and rates (ZYX); yaw error wrapped to [-pi, pi).
 
+Integral surface and constant-rate reaching term (ours, not in 000 sec. 3.1; both 0 gives
+000's law exactly, e.g. with ``PAPER_GAINS``):
+
+    s = e_dot + lambda e + lambda_I int e dt               (integral sliding surface)
+    s_dot = -(eps + eta |s|^alpha) sat(s / Phi)            (constant + power-rate reaching law)
+    y_dd_cmd = y_dd_d + lambda e_dot + lambda_I e + (eps + eta |s|^alpha) sat(s / Phi)
+
+On s = 0 the error obeys e_dd + lambda e_dot + lambda_I e = 0; a constant disturbance is taken
+up by the integral (s settles at the s* whose reaching term cancels it, with e = 0) instead of
+by a steady error: 000's law leaves e = s / lambda with (eta |s|^alpha / Phi) s = d, 0.4 m of
+altitude offset under 000's mean d_z = 1 N on seed000. eps (Gao and Hung 1993's constant-rate
+term, inside sat so it is bounded by eps) gives the boundary layer a stiffness eps / Phi where
+eta |s|^alpha vanishes. Anti-windup: conditional integration (only while |e_dot + lambda e| <=
+Phi and the thrust is not clamped) and |lambda_I int e| <= int_max_m_s. Per axis (NED x, y,
+z): the integral only on z by default, since 000's force disturbance is vertical and the x, y
+loops are limited by the attitude loop (an x, y integral adds step overshoot: 1.07 m on a 1 m
+step with lambda_I 1).
+
 Modes: ``smc`` (attitude mode): a_cmd -> thrust u_z + q_sp (the plant's cascade tracks the
 attitude). ``smc_torque`` (torque mode): the whole cascade as 000 writes it -> (u_z, u_phi,
 u_theta, u_psi). Gains: 000 sec. 5 lists lambda 2, eta 5, alpha 0.5, Phi 0.1 for all channels
 (``PAPER_GAINS``). Inside the boundary layer the reaching term acts as a gain
 eta |s|^alpha / Phi on s, ~16 1/s at |s| = Phi = 0.1: too fast for seed000's attitude loop
-(a 1 m step then oscillates and the saturated mixer sheds thrust, 1.3 m altitude loss). The
-defaults keep lambda 2 and alpha 0.5 and use eta 3, Phi 1 m/s (position) and lambda 5, eta 15,
-Phi 1 rad/s (attitude; 000 gives no separate attitude values).
+(a 1 m step then oscillates and the saturated mixer sheds thrust, 1.3 m altitude loss).
+Defaults, chosen on seed000_lemniscate_feasible (docs/controllers/smc.md): position lambda 3,
+eta 2, Phi 0.5 m/s, lambda_I (0, 0, 4) 1/s^2, eps (1, 1, 0) m/s^2; attitude lambda 5, eta 15,
+Phi 1 rad/s, no integral (000 gives no separate attitude values). ``SMC_V1_GAINS``: the
+previous defaults (lambda 2, eta 3, Phi 1, no integral).
 """
 from __future__ import annotations
 
@@ -40,7 +60,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample,
+from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample, Vec3,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
                    dt_or, sat)
 from .frames import euler_rates, q_from_euler, q_to_euler, thrust_vector_attitude
@@ -51,23 +71,36 @@ ATT_CHANNELS = ("phi", "theta", "psi")
 
 @dataclasses.dataclass(frozen=True)
 class SmcGains(Gains):
-    lambda_pos_1_s: float = 2.0        # 000 sec. 5
-    eta_pos: float = 3.0               # m/s^2 per (m/s)^alpha; chosen (000: 5)
-    phi_pos_m_s: float = 1.0           # boundary layer of s (m/s); chosen (000: 0.1)
+    lambda_pos_1_s: float = 3.0        # chosen (000 sec. 5: 2)
+    eta_pos: float = 2.0               # m/s^2 per (m/s)^alpha; chosen (000: 5)
+    phi_pos_m_s: float = 0.5           # boundary layer of s (m/s); chosen (000: 0.1)
     lambda_att_1_s: float = 5.0        # chosen (see module docstring)
     eta_att: float = 15.0              # rad/s^2 per (rad/s)^alpha; chosen
     phi_att_rad_s: float = 1.0         # rad/s; chosen (000: 0.1)
     alpha: float = 0.5                 # 000 sec. 5, 0 < alpha < 1
     tilt_max_rad: float = math.radians(45.0)
+    # Ours, not in 000 sec. 3.1 (0 = 000's law; see the module docstring, "Integral surface"):
+    lambda_i_pos_1_s2: Vec3 = (0.0, 0.0, 4.0)  # integral weight of the position surface,
+    eps_pos_m_s2: Vec3 = (1.0, 1.0, 0.0)       # constant-rate reaching term; NED x, y, z
+    lambda_i_att_1_s2: float = 0.0     # the same for the attitude surface (1/s^2) ...
+    eps_att_rad_s2: float = 0.0        # ... and reaching law (rad/s^2), torque mode
+    int_max_m_s: float = 1.0           # anti-windup: |lambda_i * integral| (m/s, rad/s) at most
 
 
 PAPER_GAINS = {"lambda_pos_1_s": 2.0, "eta_pos": 5.0, "phi_pos_m_s": 0.1, "lambda_att_1_s": 2.0,
-               "eta_att": 5.0, "phi_att_rad_s": 0.1, "alpha": 0.5}   # 000 sec. 5
+               "eta_att": 5.0, "phi_att_rad_s": 0.1, "alpha": 0.5,     # 000 sec. 5
+               "lambda_i_pos_1_s2": (0.0,) * 3, "eps_pos_m_s2": (0.0,) * 3,  # 000's surface and
+               "lambda_i_att_1_s2": 0.0, "eps_att_rad_s2": 0.0}         # reaching law exactly
+# The defaults before the integral surface (000's surface and reaching law, our lambda, eta, Phi).
+SMC_V1_GAINS = {"lambda_pos_1_s": 2.0, "eta_pos": 3.0, "phi_pos_m_s": 1.0,
+                "lambda_i_pos_1_s2": (0.0,) * 3, "eps_pos_m_s2": (0.0,) * 3}
 
 
-def reaching(s: float, eta: float, alpha: float, phi: float) -> float:
-    """eta |s|^alpha sat(s / Phi): the power-rate reaching term (000 sec. 3.1)."""
-    return eta * abs(s) ** alpha * sat(s / phi)
+def reaching(s: float, eta: float, alpha: float, phi: float, eps: float = 0.0) -> float:
+    """(eps + eta |s|^alpha) sat(s / Phi): 000 sec. 3.1's power-rate term (eps = 0) plus a
+    constant-rate term eps (ours; Gao and Hung 1993), a stiffness eps / Phi inside the boundary
+    layer where |s|^alpha vanishes, bounded by eps outside it."""
+    return (eps + eta * abs(s) ** alpha) * sat(s / phi)
 
 
 def wrap_pi(a: float) -> float:
@@ -86,6 +119,20 @@ class Smc:
 
     def reset(self) -> None:
         self.last_surface = (0.0,) * 6
+        self.integral = [0.0] * 6        # int e dt per channel (m s, rad s), anti-windup bounded
+        self._thrust_clamped = False     # the last thrust command was at a limit
+
+    def _integrate(self, c: int, e: float, s_pd: float, phi: float, lam_i: float,
+                   dt_s: float) -> float:
+        """lambda_i * int e dt of channel c after this step (m/s or rad/s). Anti-windup
+        (conditional integration): integrates only near the surface (|e_dot + lambda e| <= Phi)
+        and while the thrust is not clamped; bounded by int_max_m_s."""
+        if lam_i == 0.0:
+            return 0.0
+        if not self._thrust_clamped and abs(s_pd) <= phi:
+            lim = self.gains.int_max_m_s / lam_i
+            self.integral[c] = clamp(self.integral[c] + e * dt_s, -lim, lim)
+        return lam_i * self.integral[c]
 
     # hooks (sm_ailc adds the learned u_ILC here, per channel, in acceleration units)
     def feedforward(self, t_s: float) -> tuple[float, ...]:
@@ -94,25 +141,31 @@ class Smc:
     def observe(self, t_s: float, e: tuple[float, ...], e_dot: tuple[float, ...]) -> None:
         pass
 
-    def _accel(self, est: VehicleEstimate, ref: ReferenceSample, ff: tuple[float, ...]):
+    def _accel(self, est: VehicleEstimate, ref: ReferenceSample, ff: tuple[float, ...],
+               dt_s: float):
         g = self.gains
         e = tuple(ref.pos_ned_m[i] - est.pos_ned_m[i] for i in range(3))
         ed = tuple(ref.vel_ned_m_s[i] - est.vel_ned_m_s[i] for i in range(3))
-        s = tuple(ed[i] + g.lambda_pos_1_s * e[i] for i in range(3))
-        a = tuple(ref.acc_ned_m_s2[i] + g.lambda_pos_1_s * ed[i]
-                  + reaching(s[i], g.eta_pos, g.alpha, g.phi_pos_m_s) + ff[i] for i in range(3))
+        s_pd = tuple(ed[i] + g.lambda_pos_1_s * e[i] for i in range(3))
+        s = tuple(s_pd[i] + self._integrate(i, e[i], s_pd[i], g.phi_pos_m_s,
+                                            g.lambda_i_pos_1_s2[i], dt_s) for i in range(3))
+        a = tuple(ref.acc_ned_m_s2[i] + g.lambda_pos_1_s * ed[i] + g.lambda_i_pos_1_s2[i] * e[i]
+                  + reaching(s[i], g.eta_pos, g.alpha, g.phi_pos_m_s, g.eps_pos_m_s2[i]) + ff[i]
+                  for i in range(3))
         return e, ed, s, a
 
     def _thrust(self, a_down: float, phi: float, theta: float) -> float:
         """u_z = m (g - a_down) / (cos phi cos theta), cos kept above cos(tilt_max)."""
         c = max(math.cos(phi) * math.cos(theta), math.cos(self.gains.tilt_max_rad))
-        return clamp(self.model.mass_kg * (G_M_S2 - a_down) / c, 0.0,
-                     self.model.max_total_thrust_n)
+        raw = self.model.mass_kg * (G_M_S2 - a_down) / c
+        out = clamp(raw, 0.0, self.model.max_total_thrust_n)
+        self._thrust_clamped = out != raw
+        return out
 
     def update(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float) -> AttitudeCommand:
         est, ref = clean_estimate(est), clean_reference(ref)
         ff = self.feedforward(est.t_s)
-        e, ed, s, a = self._accel(est, ref, ff)
+        e, ed, s, a = self._accel(est, ref, ff, dt_or(dt_s))
         self.last_surface = s + (0.0, 0.0, 0.0)
         self.observe(est.t_s, e + (0.0, 0.0, 0.0), ed + (0.0, 0.0, 0.0))
         phi, theta, _ = q_to_euler(est.q_wxyz)
@@ -139,7 +192,7 @@ class SmcTorque(Smc):
         est, ref = clean_estimate(est), clean_reference(ref)
         g, m, J = self.gains, self.model, self.model.inertia_kg_m2
         ff = self.feedforward(est.t_s)
-        e, ed, s, a = self._accel(est, ref, ff)
+        e, ed, s, a = self._accel(est, ref, ff, dt_or(dt_s))
         phi_d, theta_d = desired_tilt(a, ref.yaw_rad, g.tilt_max_rad)
         # First-order (000 sec. 5) derivatives of the desired tilt from the reference's jerk and
         # snap, in the heading frame: phi_d ~ a_right / g, theta_d ~ -a_forward / g (NED).
@@ -155,12 +208,15 @@ class SmcTorque(Smc):
         rates = euler_rates(ang[0], ang[1], est.omega_frd_rad_s)
         ea = (ang_d[0] - ang[0], ang_d[1] - ang[1], wrap_pi(ang_d[2] - ang[2]))
         eda = tuple(rate_d[i] - rates[i] for i in range(3))
-        sa = tuple(eda[i] + g.lambda_att_1_s * ea[i] for i in range(3))
+        sa_pd = tuple(eda[i] + g.lambda_att_1_s * ea[i] for i in range(3))
+        sa = tuple(sa_pd[i] + self._integrate(3 + i, ea[i], sa_pd[i], g.phi_att_rad_s,
+                                              g.lambda_i_att_1_s2, dt_or(dt_s))
+                   for i in range(3))
         self.last_surface = s + sa
         self.observe(est.t_s, e + ea, ed + eda)
-        dd = tuple(acc_d[i] + g.lambda_att_1_s * eda[i]
-                   + reaching(sa[i], g.eta_att, g.alpha, g.phi_att_rad_s) + ff[3 + i]
-                   for i in range(3))
+        dd = tuple(acc_d[i] + g.lambda_att_1_s * eda[i] + g.lambda_i_att_1_s2 * ea[i]
+                   + reaching(sa[i], g.eta_att, g.alpha, g.phi_att_rad_s, g.eps_att_rad_s2)
+                   + ff[3 + i] for i in range(3))
         p, q, r = rates
         tau = (J[0] * dd[0] - (J[1] - J[2]) * q * r,
                J[1] * dd[1] - (J[2] - J[0]) * p * r,
