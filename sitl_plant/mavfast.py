@@ -1,14 +1,18 @@
-"""Fast decoding of the one message the lockstep hot path reads every period: ODOMETRY.
+"""Fast encoding and decoding of the messages the lockstep hot path carries every period:
+ODOMETRY (plant -> offboard) and SET_ATTITUDE_TARGET (offboard -> plant).
 
-pymavlink's generic MAVLink.decode builds a Python object field by field, which for ODOMETRY's
-42 covariance floats is most of its ~10 µs. Here framing, CRC (x25 with crc_extra) and the
-payload layout are still pymavlink's own (x25crc, the message class's unpacker and field order);
-only that generic construction is skipped (about 2 µs). Any frame this does not handle (signed,
-another message, a bad CRC) returns None and goes through pymavlink as usual.
+pymavlink's generic MAVLink.decode and message.pack build Python objects field by field, which
+for ODOMETRY's 42 covariance floats is most of their ~6-10 µs. Here framing, CRC (x25 with
+crc_extra: pymavlink's x25crc) and the payload layout (the message class's struct and field
+order) are still pymavlink's own; only the generic object construction is skipped. The frames
+are byte-identical to pymavlink's (tests/test_mavfast.py). Any frame this does not handle
+(signed, another message, a bad CRC) returns None and goes through pymavlink as usual.
 """
 from __future__ import annotations
 
+import math
 import operator
+import struct
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -56,6 +60,13 @@ _ZEROS = bytes(_SIZE)
 _new = tuple.__new__
 
 
+def _header_ok(frame: bytes, msg_id: int) -> bool:
+    """An unsigned MAVLink 2 frame of msg_id filling the whole datagram (header check only)."""
+    return (len(frame) >= 12 and frame[0] == 0xFD and not frame[2] & 0x01 and
+            frame[7] == (msg_id & 0xFF) and frame[8] == msg_id >> 8 and
+            frame[9] == 0 and len(frame) == 12 + frame[1])
+
+
 def is_odometry(frame: bytes) -> bool:
     """An unsigned MAVLink 2 ODOMETRY frame filling the whole datagram (header check only)."""
     return (len(frame) >= 12 and frame[0] == 0xFD and not frame[2] & 0x01 and
@@ -77,3 +88,102 @@ def decode_odometry(frame: bytes) -> OdometryFrame | None:
         return None
     payload = frame[10:10 + n] + _ZEROS if n < _SIZE else frame[10:10 + n]  # v2 trims zeros
     return _new(OdometryFrame, _GET(_UNPACK_FROM(payload)))
+
+
+# ---- ODOMETRY, encoding (the plant's lockstep state message) ------------------------------
+_ODOM_PACK = _ODOM.unpacker.pack
+_ODOM_SLOTS = [_wire_index(_ODOM, f, i) for f, i in _FIELDS]
+_HEADER = struct.Struct("<BBBBBBBHB")
+_CRC = struct.Struct("<H")
+
+
+def odometry_template(frame_id: int, child_frame_id: int, quality: int) -> list:
+    """Wire-order payload values with everything but the 14 state fields filled: both
+    covariances 'unknown' (first element NaN, the rest 0, as PX4), estimator type 0, reset
+    counter 0."""
+    values: list = [0] * len(_ODOM.unpacker.unpack(_ZEROS))
+    for name, value in (("frame_id", frame_id), ("child_frame_id", child_frame_id),
+                        ("quality", quality)):
+        values[_wire_index(_ODOM, name)] = value
+    for name in ("pose_covariance", "velocity_covariance"):
+        start = _wire_index(_ODOM, name)
+        values[start:start + 21] = [math.nan] + [0.0] * 20
+    return values
+
+
+def pack_odometry(mav, template: list, fields: tuple) -> bytes:
+    """One ODOMETRY frame from mav (its seq, sysid, compid; unsigned), byte-identical to
+    mav.odometry_encode(...).pack(mav); fields are OdometryFrame's 14 values in its order.
+    Does not advance mav.seq (the caller's Link.send_frame does)."""
+    values = template
+    for slot, value in zip(_ODOM_SLOTS, fields):
+        values[slot] = value
+    payload = _ODOM_PACK(*values)
+    n = len(payload)
+    while n > 1 and payload[n - 1] == 0:   # MAVLink 2 trims trailing zero bytes
+        n -= 1
+    body = _HEADER.pack(0xFD, n, 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
+                        ODOMETRY_ID & 0xFFFF, ODOMETRY_ID >> 16) + payload[:n]
+    return body + _CRC.pack(mavlink2.x25crc(body[1:] + _EXTRA).crc)
+
+
+# ---- SET_ATTITUDE_TARGET, decoding (the offboard's per-period setpoint) --------------------
+SET_ATTITUDE_TARGET_ID = mavlink2.MAVLINK_MSG_ID_SET_ATTITUDE_TARGET
+_SAT = mavlink2.MAVLink_set_attitude_target_message
+
+
+class AttitudeTargetFrame(NamedTuple):
+    """SET_ATTITUDE_TARGET's fields under pymavlink's names, plus the frame's source; answers
+    get_type / get_srcSystem / get_srcComponent as a pymavlink message does, so the plant's
+    handler takes either."""
+
+    time_boot_ms: int
+    target_system: int
+    target_component: int
+    type_mask: int
+    q: tuple
+    body_roll_rate: float
+    body_pitch_rate: float
+    body_yaw_rate: float
+    thrust: float
+    src_system: int
+    src_component: int
+
+    def get_type(self) -> str:
+        return "SET_ATTITUDE_TARGET"
+
+    def get_srcSystem(self) -> int:   # noqa: N802 (pymavlink's name)
+        return self.src_system
+
+    def get_srcComponent(self) -> int:   # noqa: N802
+        return self.src_component
+
+
+_SAT_EXTRA = bytes((_SAT.crc_extra,))
+_SAT_SIZE = _SAT.unpacker.size
+_SAT_ZEROS = bytes(_SAT_SIZE)
+_SAT_UNPACK_FROM = _SAT.unpacker.unpack_from
+_SAT_IDX = {name: _wire_index(_SAT, name) for name in (
+    "time_boot_ms", "target_system", "target_component", "type_mask", "body_roll_rate",
+    "body_pitch_rate", "body_yaw_rate", "thrust")}
+_SAT_Q = _wire_index(_SAT, "q")
+
+
+def decode_set_attitude_target(frame: bytes) -> AttitudeTargetFrame | None:
+    """SET_ATTITUDE_TARGET from one unsigned MAVLink 2 frame; None if not one or its CRC fails
+    (the caller then hands the datagram to pymavlink, which rejects or decodes it)."""
+    if not _header_ok(frame, SET_ATTITUDE_TARGET_ID):
+        return None
+    n = frame[1]
+    if mavlink2.x25crc(frame[1:10 + n] + _SAT_EXTRA).crc != frame[10 + n] | frame[11 + n] << 8:
+        return None
+    payload = frame[10:10 + n]
+    if n < _SAT_SIZE:
+        payload += _SAT_ZEROS[n:]
+    v = _SAT_UNPACK_FROM(payload[:_SAT_SIZE])
+    i = _SAT_IDX
+    return AttitudeTargetFrame(v[i["time_boot_ms"]], v[i["target_system"]],
+                               v[i["target_component"]], v[i["type_mask"]],
+                               v[_SAT_Q:_SAT_Q + 4], v[i["body_roll_rate"]],
+                               v[i["body_pitch_rate"]], v[i["body_yaw_rate"]], v[i["thrust"]],
+                               frame[5], frame[6])

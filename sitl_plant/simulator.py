@@ -32,6 +32,7 @@ from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
+from sitl_plant.mavfast import decode_set_attitude_target
 from sitl_plant.physics import quaternion as Q
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.dynamics import step_n
@@ -380,6 +381,12 @@ class Plant:
             return
         for link in ready:
             for data, _addr in link.receive():
+                sat = decode_set_attitude_target(data)   # the per-period setpoint: fast path
+                if sat is not None and sat.target_system == self.sysid and \
+                        sat.target_component == 1:   # for us: nothing to forward
+                    self.router.learn(sat, link)
+                    self.handlers.handle(sat, link)
+                    continue
                 for msg in link.parse(data):
                     if msg is None or msg.get_type() == "BAD_DATA":
                         self.reject(f"{link.name}: malformed frame ({len(data)} bytes)")

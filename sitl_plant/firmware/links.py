@@ -58,7 +58,16 @@ class Link:
         return self.sock.fileno()
 
     def send(self, msg) -> None:
-        self.send_bytes(msg.pack(self.mav))
+        """Pack with this link's encoder and send; the link's sequence number advances per
+        message, as PX4's per-channel seq (pymavlink's pack alone does not advance it)."""
+        mav = self.mav
+        self.send_bytes(msg.pack(mav))
+        mav.seq = (mav.seq + 1) & 0xFF
+
+    def send_own_frame(self, frame: bytes) -> None:
+        """Send a frame packed elsewhere with this link's encoder state (sitl_plant.mavfast)."""
+        self.send_bytes(frame)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
 
     def send_bytes(self, buf: bytes) -> None:
         try:

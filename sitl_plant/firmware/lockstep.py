@@ -13,7 +13,7 @@ import time
 from typing import TYPE_CHECKING
 
 from sitl_plant.firmware.commander import SEVERITY_INFO, SEVERITY_WARNING
-from sitl_plant.firmware.telemetry import odometry
+from sitl_plant.firmware.telemetry import odometry_frame
 
 if TYPE_CHECKING:
     from sitl_plant.firmware.links import Link
@@ -56,7 +56,7 @@ class Lockstep:
         p = self.plant
         if self.waiting_for_us is None:
             self.waiting_for_us, self.arrived = p.sim_us, False
-            self.link.send(odometry(p, self.link.mav))
+            self.link.send_own_frame(odometry_frame(p, self.link.mav))
             self._deadline = time.monotonic() + self.timeout_s
         while not self.arrived and self.active and p.running:
             remaining = self._deadline - time.monotonic()

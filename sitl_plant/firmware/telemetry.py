@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl_plant import mavfast
+
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.physics.quaternion import rotate_ned_to_frd
 from sitl_plant.firmware.modes import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
@@ -215,6 +217,20 @@ def odometry(p: "Plant", mav):
     return mav.odometry_encode(p.sim_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
                                *s.pos_ned_m, s.q_wxyz, *v_frd, *s.omega_frd_rad_s, _NAN21,
                                _NAN21, 0, 0, 100)
+
+
+_ODOM_TEMPLATE = mavfast.odometry_template(mavlink.MAV_FRAME_LOCAL_NED,
+                                           mavlink.MAV_FRAME_BODY_FRD, 100)
+
+
+def odometry_frame(p: "Plant", mav) -> bytes:
+    """odometry(p, mav) packed, byte for byte, without building the message object (the
+    lockstep sends one every period: sitl_plant/mavfast.py)."""
+    s = p.est
+    q = s.q_wxyz
+    v = rotate_ned_to_frd(q, s.vel_ned_m_s)
+    return mavfast.pack_odometry(mav, _ODOM_TEMPLATE, (p.sim_us, *s.pos_ned_m, *q, *v,
+                                                       *s.omega_frd_rad_s))
 
 
 def _highres_imu(p: "Plant", mav):

@@ -1,0 +1,92 @@
+"""The hot-path codecs of sitl_plant.mavfast against pymavlink: byte-identical frames, the
+same decoded fields, and None (-> pymavlink's path) for anything they do not handle."""
+from __future__ import annotations
+
+import math
+import random
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant import mavfast
+from sitl_plant.firmware.links import Endpoint, Link
+
+
+def _same(a: float, b: float) -> bool:
+    return a == b or (math.isnan(a) and math.isnan(b))
+
+
+def test_pack_odometry_is_byte_identical_to_pymavlink():
+    rng = random.Random(7)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    template = mavfast.odometry_template(mavlink.MAV_FRAME_LOCAL_NED,
+                                         mavlink.MAV_FRAME_BODY_FRD, 100)
+    nan21 = [math.nan] + [0.0] * 20
+    for i in range(300):
+        mav.seq = i % 256
+        vals = [rng.choice((0.0, rng.uniform(-50, 50))) for _ in range(13)]
+        t_us = rng.randrange(0, 1 << 40)
+        fields = (t_us, *vals)
+        x, y, z, q1, q2, q3, q4, vx, vy, vz, wx, wy, wz = vals
+        ref = mav.odometry_encode(t_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
+                                  x, y, z, (q1, q2, q3, q4), vx, vy, vz, wx, wy, wz, nan21,
+                                  nan21, 0, 0, 100).pack(mav)
+        assert mavfast.pack_odometry(mav, template, fields) == ref
+        back = mavfast.decode_odometry(ref)
+        assert back is not None and back.time_usec == t_us
+
+
+def _sat_frame(mav, **kw):
+    args = dict(time_boot_ms=1234, target_system=1, target_component=1, type_mask=7,
+                q=(0.9, 0.1, -0.2, 0.3), body_roll_rate=0.0, body_pitch_rate=0.0,
+                body_yaw_rate=0.5, thrust=0.6)
+    args.update(kw)
+    return mav.set_attitude_target_encode(**args).pack(mav), args
+
+
+def test_decode_set_attitude_target_matches_pymavlink():
+    rng = random.Random(3)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    parser = mavlink.MAVLink(None)
+    for _ in range(300):
+        kw = dict(time_boot_ms=rng.randrange(1 << 32), type_mask=rng.randrange(256),
+                  q=tuple(rng.choice((0.0, rng.uniform(-1, 1))) for _ in range(4)),
+                  body_roll_rate=rng.uniform(-3, 3), body_pitch_rate=0.0,
+                  body_yaw_rate=rng.choice((0.0, math.nan, 1.5)), thrust=rng.uniform(0, 1),
+                  target_system=rng.choice((0, 1, 2)), target_component=rng.choice((0, 1)))
+        frame, _ = _sat_frame(mav, **kw)
+        ref = parser.decode(bytearray(frame))
+        got = mavfast.decode_set_attitude_target(frame)
+        assert got is not None and got.get_type() == ref.get_type()
+        assert (got.get_srcSystem(), got.get_srcComponent()) == (1, 191)
+        for name in ("time_boot_ms", "target_system", "target_component", "type_mask",
+                     "body_roll_rate", "body_pitch_rate", "body_yaw_rate", "thrust"):
+            assert _same(getattr(got, name), getattr(ref, name)), name
+        assert all(_same(a, b) for a, b in zip(got.q, ref.q))
+
+
+def test_decoders_refuse_what_they_do_not_handle():
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    frame, _ = _sat_frame(mav)
+    bad_crc = frame[:-1] + bytes((frame[-1] ^ 0xFF,))
+    assert mavfast.decode_set_attitude_target(bad_crc) is None
+    assert mavfast.decode_set_attitude_target(frame[:-3]) is None          # truncated
+    assert mavfast.decode_set_attitude_target(frame + b"\x00") is None     # trailing byte
+    hb = mav.heartbeat_encode(18, 8, 0, 0, 4).pack(mav)
+    assert mavfast.decode_set_attitude_target(hb) is None
+    assert mavfast.decode_odometry(frame) is None
+
+
+def test_link_sequence_numbers_advance_per_message():
+    rx = Link("rx", Endpoint("127.0.0.1", 0), Endpoint("127.0.0.1", 9), 255, 190)
+    tx = Link("tx", Endpoint("127.0.0.1", 0), rx.bind, 1, 1)
+    try:
+        for _ in range(300):
+            tx.send(tx.mav.heartbeat_encode(2, 12, 0, 0, 4))
+        import select
+        seqs = []
+        while select.select([rx], [], [], 1.0)[0] and len(seqs) < 300:
+            seqs += [data[4] for data, _ in rx.receive()]
+        assert seqs == [i & 0xFF for i in range(300)]
+    finally:
+        rx.close()
+        tx.close()
