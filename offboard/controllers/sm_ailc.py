@@ -51,7 +51,7 @@ from typing import Any
 
 from .base import Gains, ModelParams
 from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
-from .smc import ATT_CHANNELS, POS_CHANNELS, Smc, SmcGains, SmcTorque
+from .smc import ATT_CHANNELS, POS_CHANNELS, SMC_V1_GAINS, Smc, SmcGains, SmcTorque
 
 
 @dataclasses.dataclass(frozen=True)
@@ -143,7 +143,8 @@ def sm_ailc(model_airframe: Any, **gains: Any) -> SmAilc:
 
 
 def sm_ailc_torque(model_airframe: Any, **gains: Any) -> SmAilcTorque:
-    return SmAilcTorque(ModelParams.of(model_airframe), *_split(gains))
+    """Feedback defaults: SMC_V1_GAINS, as smc_torque (docs/controllers/smc.md)."""
+    return SmAilcTorque(ModelParams.of(model_airframe), *_split({**SMC_V1_GAINS, **gains}))
 
 
 LAWS = {"sm_ailc": sm_ailc, "sm_ailc_torque": sm_ailc_torque}

@@ -229,7 +229,10 @@ def smc(model_airframe: Any, **gains: Any) -> Smc:
 
 
 def smc_torque(model_airframe: Any, **gains: Any) -> SmcTorque:
-    return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**gains))
+    """Torque mode keeps the previous position gains (SMC_V1_GAINS) as its defaults: with the
+    attitude-mode set its sm_ailc_torque campaign from the harness start is better at k = 0 but
+    worse from k = 5 (docs/controllers/smc.md)."""
+    return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**{**SMC_V1_GAINS, **gains}))
 
 
 LAWS = {"smc": smc, "smc_torque": smc_torque}
