@@ -26,7 +26,7 @@ from typing import Any
 from offboard.controllers import CONTROLLERS, make_controller
 from offboard.reporting import write_generated
 from offboard.controllers.sm_ailc import PAPER_AILC, SEED000_AILC
-from offboard.controllers.smc import PAPER_GAINS
+from offboard.controllers.smc import PAPER_GAINS, SMC_V1_GAINS
 from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
 from offboard.trajectories import make_trajectory
 from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
@@ -42,6 +42,8 @@ FEASIBLE = SCENARIOS[0][0]
 # (label, law, gains) of the learning campaigns; the feedback-only laws fly k = 0 only.
 LEARNING = [
     ("sm_ailc (SEED000_AILC)", "sm_ailc", SEED000_AILC),
+    ("sm_ailc (SEED000_AILC, previous SMC: no integral)", "sm_ailc",
+     {**SEED000_AILC, **SMC_V1_GAINS}),
     ("sm_ailc_torque (SEED000_AILC)", "sm_ailc_torque", SEED000_AILC),
     ("pd_ilc (defaults: Q 0.4 Hz, u_1, u_x, u_y stored)", "pd_ilc", {}),
     ("spd_ilc (defaults: Q 0.4 Hz, s(k) = min(k, 1.25))", "spd_ilc", {}),
@@ -54,7 +56,7 @@ LEARNING = [
     ("spd_ilc (as printed: no Q filter, all stored, s(k) = k)", "spd_ilc",
      {"q_cutoff_hz": 0.0, "learn_attitude": True, "s_max": 1e9}),
 ]
-FLAT_START = LEARNING[:5]
+FLAT_START = LEARNING[:6]
 
 
 def _feedback_only(af) -> list[str]:
