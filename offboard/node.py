@@ -24,7 +24,8 @@ from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, Tr
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
-from sitl_plant.mavfast import OdometryFrame, decode_odometry, is_odometry, source
+from sitl_plant.mavfast import (OdometryFrame, decode_odometry, is_odometry,
+                                pack_set_attitude_target, source)
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.quaternion import rotate_frd_to_ned
 
@@ -177,16 +178,15 @@ class OffboardNode:
         send; True if the command had to be clamped."""
         out = normalise(cmd, self.model)
         mav = self.link.mav
-        if isinstance(out, AttitudeOut):
-            msg = mav.set_attitude_target_encode((stamp_us // 1000) & 0xFFFFFFFF, self.sysid, 1,
-                                                 ATT_MASK, out.q_wxyz, 0.0, 0.0,
-                                                 out.yaw_rate_ff_rad_s, out.thrust_norm)
-        else:
-            msg = mav.set_actuator_control_target_encode(
-                stamp_us, 0, self.sysid, 1, [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0])
         if out.clamped:
             self.clamped += 1
-        self.link.send(msg)
+        if isinstance(out, AttitudeOut):   # every tick: packed by mavfast, byte-identical
+            self.link.send_own_frame(pack_set_attitude_target(
+                mav, (stamp_us // 1000) & 0xFFFFFFFF, self.sysid, 1, ATT_MASK, out.q_wxyz, 0.0,
+                0.0, out.yaw_rate_ff_rad_s, out.thrust_norm))
+        else:
+            self.link.send(mav.set_actuator_control_target_encode(
+                stamp_us, 0, self.sysid, 1, [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0]))
         return out.clamped
 
     # ---- the tick -----------------------------------------------------------------------------

@@ -118,13 +118,17 @@ def pack_odometry(mav, template: list, fields: tuple) -> bytes:
     values = template
     for slot, value in zip(_ODOM_SLOTS, fields):
         values[slot] = value
-    payload = _ODOM_PACK(*values)
+    return _frame(mav, ODOMETRY_ID, _EXTRA, _ODOM_PACK(*values))
+
+
+def _frame(mav, msg_id: int, crc_extra: bytes, payload: bytes) -> bytes:
+    """An unsigned MAVLink 2 frame around payload, as pymavlink's MAVLink_message._pack."""
     n = len(payload)
     while n > 1 and payload[n - 1] == 0:   # MAVLink 2 trims trailing zero bytes
         n -= 1
     body = _HEADER.pack(0xFD, n, 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                        ODOMETRY_ID & 0xFFFF, ODOMETRY_ID >> 16) + payload[:n]
-    return body + _CRC.pack(mavlink2.x25crc(body[1:] + _EXTRA).crc)
+                        msg_id & 0xFFFF, msg_id >> 16) + payload[:n]
+    return body + _CRC.pack(mavlink2.x25crc(body[1:] + crc_extra).crc)
 
 
 # ---- SET_ATTITUDE_TARGET, decoding (the offboard's per-period setpoint) --------------------
@@ -187,3 +191,17 @@ def decode_set_attitude_target(frame: bytes) -> AttitudeTargetFrame | None:
                                v[_SAT_Q:_SAT_Q + 4], v[i["body_roll_rate"]],
                                v[i["body_pitch_rate"]], v[i["body_yaw_rate"]], v[i["thrust"]],
                                frame[5], frame[6])
+
+
+_SAT_PACK = _SAT.unpacker.pack
+
+
+def pack_set_attitude_target(mav, time_boot_ms: int, target_system: int,
+                             target_component: int, type_mask: int, q_wxyz, body_roll_rate: float,
+                             body_pitch_rate: float, body_yaw_rate: float,
+                             thrust: float) -> bytes:
+    """mav.set_attitude_target_encode(...).pack(mav), byte for byte (unsigned; the thrust_body
+    extension left out, as pymavlink packs it). Does not advance mav.seq."""
+    return _frame(mav, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_PACK(
+        time_boot_ms, q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3], body_roll_rate,
+        body_pitch_rate, body_yaw_rate, thrust, target_system, target_component, type_mask))

@@ -64,6 +64,18 @@ def test_decode_set_attitude_target_matches_pymavlink():
         assert all(_same(a, b) for a, b in zip(got.q, ref.q))
 
 
+def test_pack_set_attitude_target_is_byte_identical_to_pymavlink():
+    rng = random.Random(5)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
+    for i in range(300):
+        mav.seq = (7 * i) % 256
+        q = tuple(rng.choice((0.0, rng.uniform(-1, 1))) for _ in range(4))
+        args = (rng.randrange(1 << 32), 1, 1, rng.choice((0, 7, 64, 128, 255)), q,
+                rng.choice((0.0, 1.0)), 0.0, rng.uniform(-2, 2), rng.choice((0.0, 0.5, 1.0)))
+        ref = mav.set_attitude_target_encode(*args).pack(mav)
+        assert mavfast.pack_set_attitude_target(mav, *args) == ref
+
+
 def test_decoders_refuse_what_they_do_not_handle():
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
     frame, _ = _sat_frame(mav)

@@ -78,7 +78,9 @@ class StreamSet:
         self.defaults = dict(self.interval_us)
         self.next_sim_us: dict[int, int] = {mid: 0 for mid in self.interval_us}
         self.next_wall_s: dict[int, float] = {mid: 0.0 for mid in self.interval_us}
-        self._next_min_us = 0
+        self._next_min_us = 0            # due() returns [] at once before this sim time ...
+        self._next_wall_gate_s = 0.0     # ... and this wall time (streams held by the cap)
+        self._gate_cap = False
         self.requested: set[int] = set()  # rates asked for by SET_MESSAGE_INTERVAL: no wall cap
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
@@ -99,22 +101,33 @@ class StreamSet:
             self.requested.add(msg_id)
         self.next_sim_us.setdefault(msg_id, 0)
         self.next_wall_s.setdefault(msg_id, 0.0)
-        self._next_min_us = 0
+        self._next_min_us, self._next_wall_gate_s = 0, 0.0
         return True
 
     def due(self, sim_us: int, wall_s: float, cap_wall: bool) -> list[int]:
-        if sim_us < self._next_min_us:  # the common case in lockstep: nothing due yet
+        """Message ids to send now. A default stream is due once sim time reaches its next
+        slot and, when cap_wall, also wall time (nominal rate in wall time); requested streams
+        only wait for sim time."""
+        if sim_us < self._next_min_us and wall_s < self._next_wall_gate_s and \
+                cap_wall == self._gate_cap:   # the common case in lockstep: nothing due yet
             return []
         out = []
+        requested, next_sim, next_wall = self.requested, self.next_sim_us, self.next_wall_s
+        min_sim, min_wall = 1 << 62, math.inf
         for mid, interval in self.interval_us.items():
-            if sim_us >= self.next_sim_us[mid] and (not cap_wall or mid in self.requested
-                                                    or wall_s >= self.next_wall_s[mid]):
-                nxt = self.next_sim_us[mid] + interval  # keep the average rate exact
-                self.next_sim_us[mid] = nxt if nxt > sim_us else sim_us + interval
-                self.next_wall_s[mid] = wall_s + interval * 0.9e-6
-                out.append(mid)
-        self._next_min_us = min(self.next_sim_us[m] for m in self.interval_us) \
-            if self.interval_us else 1 << 62
+            ns = next_sim[mid]
+            if sim_us >= ns:
+                if not cap_wall or mid in requested or wall_s >= next_wall[mid]:
+                    nxt = ns + interval  # keep the average rate exact
+                    ns = next_sim[mid] = nxt if nxt > sim_us else sim_us + interval
+                    next_wall[mid] = wall_s + interval * 0.9e-6
+                    out.append(mid)
+                else:   # due in sim time, held back by the wall-time cap: gate on wall time
+                    min_wall = min(min_wall, next_wall[mid])
+                    continue
+            if ns < min_sim:
+                min_sim = ns
+        self._next_min_us, self._next_wall_gate_s, self._gate_cap = min_sim, min_wall, cap_wall
         return out
 
 

@@ -1,0 +1,47 @@
+"""StreamSet scheduling: PX4's rates in sim time; with the wall-time cap (lockstep, speed
+factor) default streams also keep their nominal rate in wall time, requested ones do not."""
+from __future__ import annotations
+
+from collections import Counter
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant.firmware.telemetry import DEFAULT_RATES_HZ, StreamSet
+
+ATT = mavlink.MAVLINK_MSG_ID_ATTITUDE
+LPOS = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
+
+
+def _run(streams: StreamSet, sim_s: float, wall_per_sim: float, cap: bool) -> Counter:
+    sent: Counter = Counter()
+    for k in range(int(sim_s * 1000) // 10 + 1):    # a 10 ms lockstep period
+        sim_us = k * 10_000
+        sent.update(streams.due(sim_us, sim_us * 1e-6 * wall_per_sim, cap))
+    return sent
+
+
+def test_real_time_rates_are_px4_defaults_in_sim_time():
+    sent = _run(StreamSet(api_link=True), 10.0, 1.0, cap=False)
+    for mid, (api_hz, _) in DEFAULT_RATES_HZ.items():
+        if api_hz >= 1 and api_hz <= 100:
+            assert abs(sent[mid] - api_hz * 10) <= 1, (mid, sent[mid])
+
+
+def test_wall_cap_holds_default_streams_to_their_wall_rate_but_not_requested_ones():
+    s = StreamSet(api_link=False)
+    assert s.set_interval(LPOS, 20_000)              # 50 Hz asked for: sim time
+    sent = _run(s, 20.0, 1 / 40, cap=True)           # 20 s sim in 0.5 s wall (40x)
+    assert abs(sent[LPOS] - 1000) <= 1
+    assert 6 <= sent[ATT] <= 9                       # GCS ATTITUDE 15 Hz over 0.5 s wall
+    # without the cap the same run sends ATTITUDE at 15 Hz of sim time
+    uncapped = _run(StreamSet(api_link=False), 20.0, 1 / 40, cap=False)
+    assert abs(uncapped[ATT] - 300) <= 1
+
+
+def test_interval_change_takes_effect_at_once():
+    s = StreamSet(api_link=False)
+    _run(s, 1.0, 1 / 40, cap=True)
+    assert s.set_interval(ATT, 10_000)
+    assert ATT in s.due(1_010_000, 0.03, True)
+    assert s.set_interval(ATT, -1)
+    assert ATT not in _run(s, 1.0, 1.0, cap=False)
