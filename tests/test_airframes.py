@@ -9,7 +9,7 @@ import pytest
 from sitl_plant.physics.airframe import (AIRFRAME_DIR, Airframe, AirframeError,
                                          airframe_from_mapping, list_airframes, load_airframe)
 
-EXPECTED = ("seed000", "seed001", "seed002", "seed003", "seed004", "x500")
+EXPECTED = ("seed000", "seed000_ideal", "seed001", "seed002", "seed003", "seed004", "x500")
 PHYSICAL_KEYS = ("geometry", "mass_kg", "inertia_kg_m2", "arm_length_m", "k_thrust_n_s2",
                  "k_torque_nm_s2", "rotor_inertia_kg_m2", "motor_tau_s", "rotor_min_rad_s",
                  "rotor_max_rad_s", "drag_lin_n_s_m", "drag_rot_nm_s_rad")
