@@ -25,10 +25,12 @@ from typing import Any
 
 from offboard.controllers import CONTROLLERS, make_controller
 from offboard.reporting import write_generated
-from offboard.controllers.sm_ailc import PAPER_AILC, SEED000_AILC
+from offboard.controllers.sm_ailc import IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC
 from offboard.controllers.smc import PAPER_GAINS, SMC_V1_GAINS
+from offboard.feasibility import required_rotor_speed_rad_s, rotor_demand
 from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
 from offboard.trajectories import make_trajectory
+from sitl_plant.environment import load_scenario
 from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
 
 SCENARIOS = (("seed000_lemniscate_feasible",
@@ -57,6 +59,12 @@ LEARNING = [
      {"q_cutoff_hz": 0.0, "learn_attitude": True, "s_max": 1e9}),
 ]
 FLAT_START = LEARNING[:6]
+# 000's unlimited-actuator stand-in (sitl_plant/airframes/seed000_ideal.toml): 000's x~(0) = 0
+# start, run to IDEAL_ITERATIONS to see that the error stays down.
+IDEAL, IDEAL_ITERATIONS = "seed000_ideal", 14
+IDEAL_SCENARIOS = ("seed000_lemniscate", "seed000_lemniscate_feasible", "calm")
+IDEAL_ROWS = [LEARNING[0], ("sm_ailc (IDEAL_ACTUATOR_AILC: schedule off, mu 1e6)", "sm_ailc",
+                             IDEAL_ACTUATOR_AILC), LEARNING[6], LEARNING[7]]
 
 
 def _feedback_only(af) -> list[str]:
@@ -75,13 +83,14 @@ def flat_output_state(trajectory: Any, af):
                                                    rotor_rad_s=(w, w, w, w))
 
 
-def campaign_from(state0, factory, trajectory, scenario: str) -> list:
+def campaign_from(state0, factory, trajectory, scenario: str, airframe: str = "seed000",
+                  iterations: int = ITERATIONS) -> list:
     """run_campaign's loop with a given initial state (run_campaign has no state0 argument)."""
     ctrl, runs = factory(), []
-    for k in range(ITERATIONS):
+    for k in range(iterations):
         ctrl.reset()
         ctrl.begin_iteration(k)
-        runs.append(simulate(ctrl, trajectory, "seed000", scenario, 0, DURATION_S, 100.0, None,
+        runs.append(simulate(ctrl, trajectory, airframe, scenario, 0, DURATION_S, 100.0, None,
                              True, state0))
         ctrl.end_iteration()
     return runs
@@ -92,17 +101,17 @@ def _gains(g: dict) -> str:
         or "defaults"
 
 
-def _row(label: str, runs: list, gains: str) -> str:
+def _row(label: str, runs: list, gains: str, iterations: int = ITERATIONS) -> str:
     cells = ["diverged" if r.diverged else f"{r.rmse_pos_m:.3f}" for r in runs]
-    cells += [""] * (ITERATIONS - len(cells))
+    cells += [""] * (iterations - len(cells))
     return f"| {label} | " + " | ".join(cells) + f" | {gains} |"
 
 
-def _head() -> list[str]:
-    return ["| law | " + " | ".join(f"k={k}" for k in range(ITERATIONS)) + " | gains |",
-            "|" + "---|" * (ITERATIONS + 2),
+def _head(iterations: int = ITERATIONS) -> list[str]:
+    return ["| law | " + " | ".join(f"k={k}" for k in range(iterations)) + " | gains |",
+            "|" + "---|" * (iterations + 2),
             "| **000 Table 4** | " + " | ".join(
-                f"~{PAPER_TABLE4[k]}" if k in PAPER_TABLE4 else "" for k in range(ITERATIONS))
+                f"~{PAPER_TABLE4[k]}" if k in PAPER_TABLE4 else "" for k in range(iterations))
             + " | 000 sec. 5 |"]
 
 
@@ -129,6 +138,33 @@ def table(scenario: str, af, flat: bool = False) -> tuple[list[str], float, int]
     return lines, time.perf_counter() - t0, trials
 
 
+def feasibility_table(traj) -> list[str]:
+    """Rotor thrusts the exact lemniscate needs (offboard.feasibility), per airframe, scenario."""
+    lines = ["| airframe | scenario | T_max (N) | time > T_max (s) | time < 0 (s) | infeasible (s) "
+             "| peak T_i / T_max | lowest T_i (N) | rotor speed needed (rad/s) |",
+             "|" + "---|" * 9]
+    for name in ("seed000", IDEAL):
+        af = load_airframe(name)
+        for scenario in ("calm", FEASIBLE, SCENARIOS[1][0]):
+            d = rotor_demand(af, traj.sample, load_scenario(scenario, 0), 0.0, DURATION_S)
+            lines.append(f"| {name} | {scenario} | {d.t_max_n:.2f} | {d.time_above_max_s:.2f} | "
+                         f"{d.time_below_min_s:.2f} | {d.time_infeasible_s:.2f} | "
+                         f"{d.peak_ratio:.2f} | {d.min_thrust_n:.2f} | "
+                         f"{required_rotor_speed_rad_s(d, af.k_thrust_n_s2):.0f} "
+                         f"(has {af.rotor_max_rad_s:.0f}) |")
+    return lines
+
+
+def ideal_table(scenario: str, traj) -> tuple[list[str], float, int]:
+    af = load_airframe(IDEAL)
+    state0, lines, t0 = flat_output_state(traj, af), _head(IDEAL_ITERATIONS), time.perf_counter()
+    for label, law, gains in IDEAL_ROWS:
+        runs = campaign_from(state0, lambda: make_controller(law, af, **gains), traj, scenario,
+                             IDEAL, IDEAL_ITERATIONS)
+        lines.append(_row(label, runs, _gains(gains), IDEAL_ITERATIONS))
+    return lines, time.perf_counter() - t0, len(IDEAL_ROWS) * IDEAL_ITERATIONS
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="write docs/controllers/results-seed000.md")
@@ -144,6 +180,17 @@ def main(argv: list[str] | None = None) -> int:
         out += [f"### `{scenario}` ({label})", "", "Position RMSE (m) per iteration k:", "",
                 *lines, "", f"({trials} trials of {DURATION_S:.0f} s simulated in {cost:.1f} s "
                 "wall)", ""]
+    traj = make_trajectory("lemniscate", base_altitude_m=2.0)
+    out += ["### Rotor thrusts needed to fly the lemniscate exactly (`offboard.feasibility`)", "",
+            f"Flat outputs along the reference, 1 ms grid, 0.002-{DURATION_S - 0.002:g} s; "
+            "infeasible: some rotor above T_max or below 0 (rotors do not reverse).", "",
+            *feasibility_table(traj), ""]
+    for scenario in IDEAL_SCENARIOS:
+        lines, cost, trials = ideal_table(scenario, traj)
+        out += [f"### `{scenario}` on `{IDEAL}` (000's unlimited-actuator stand-in, NOT a real "
+                "vehicle: rotor_max x2.19, T/W 9.9; 000's x~(0) = 0)", "",
+                "Position RMSE (m) per iteration k:", "", *lines, "",
+                f"({trials} trials of {DURATION_S:.0f} s simulated in {cost:.1f} s wall)", ""]
     text = "\n".join(out)
     print(text)
     if args.write:

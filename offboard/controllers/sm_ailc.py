@@ -77,6 +77,12 @@ class AilcGains(Gains):
 # while the error changes by more than ~2 cm per trial, 000's gentle end game below; Q at 1 Hz.
 SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "k_z_scale": 2.0, "mu": 50.0,
                 "lead_samples": 30, "q_cutoff_hz": 1.0}
+# For actuators that do not saturate (seed000_ideal, 000's unlimited-actuator assumption):
+# SEED000_AILC with the tanh schedule off (mu 1e6 1/m: |tanh| = 1 for any change > 1 um). The
+# schedule makes every e_k = e_{k-1} a fixed point, so learning stalls at ~5 cm; without rotor
+# saturation the plain PD update keeps converging (docs/controllers/results-seed000.md), on
+# seed000 it drifts up after k = 5 (saturation), which is why the defaults keep mu = 50.
+IDEAL_ACTUATOR_AILC = {**SEED000_AILC, "mu": 1e6}
 # 000 sec. 5's learning gains, with none of the additions (lead, Q filter, z scaling).
 PAPER_AILC = {"k_p_1_s2": 0.1, "k_d_1_s": 10.0, "mu": 1.0, "lead_samples": 0,
               "q_cutoff_hz": 0.0, "k_z_scale": 1.0}
