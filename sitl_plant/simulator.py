@@ -41,6 +41,10 @@ from sitl_plant.physics.state import NO_EXTERNAL, VehicleState
 log = logging.getLogger("sitl_plant")
 
 STATE_LOG_RECORD = struct.Struct("<q17d")
+# Faster than real time, stream messages on the GCS link are sent in batches at least this
+# often (wall s): a ground station sees telemetry at 50 Hz wall, at a fraction of the wake-ups
+# (links.Link.defer). The API link keeps one message per datagram (lockstep peers, MAVSDK).
+TELEMETRY_FLUSH_S = 0.02
 GRAVITY = 9.80665
 
 
@@ -107,6 +111,7 @@ class Plant:
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
         self.running = True
         self._hb_state = None
+        self._next_flush_s = 0.0
         self.rx_rejected = 0
         self.load_permille = 0.0
         self._init_vehicle()
@@ -379,6 +384,9 @@ class Plant:
             ready, _, _ = select.select(self.links, [], [], max(0.0, timeout_s))
         except InterruptedError:
             return
+        if not ready and timeout_s > 0:   # idle (e.g. a stalled peer): nothing stays queued
+            for link in self.links:
+                link.flush()
         for link in ready:
             for data, _addr in link.receive():
                 sat = decode_set_attitude_target(data)   # the per-period setpoint: fast path
@@ -406,7 +414,14 @@ class Plant:
                 link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
-                link.send(BUILDERS[mid](self, link.mav))
+                if cap and link.name == "gcs":   # batched, flushed every TELEMETRY_FLUSH_S
+                    link.defer(BUILDERS[mid](self, link.mav))
+                else:
+                    link.send(BUILDERS[mid](self, link.mav))
+            if not cap or wall >= self._next_flush_s:
+                link.flush()
+        if cap and wall >= self._next_flush_s:
+            self._next_flush_s = wall + TELEMETRY_FLUSH_S
         self.param_protocol.pump()
 
     def wait_for_lockstep_peer(self) -> None:

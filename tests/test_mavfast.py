@@ -102,3 +102,33 @@ def test_link_sequence_numbers_advance_per_message():
     finally:
         rx.close()
         tx.close()
+
+
+def test_deferred_messages_arrive_batched_in_order_and_before_an_immediate_send():
+    import select
+    rx = Link("rx", Endpoint("127.0.0.1", 0), Endpoint("127.0.0.1", 9), 255, 190)
+    tx = Link("gcs", Endpoint("127.0.0.1", 0), rx.bind, 1, 1)
+    try:
+        for i in range(5):
+            tx.defer(tx.mav.named_value_int_encode(i, b"N", i))
+        assert not select.select([rx], [], [], 0.05)[0], "deferred frames were sent at once"
+        tx.send(tx.mav.heartbeat_encode(2, 12, 0, 0, 4))     # flushes the batch first
+        datagrams = []
+        while select.select([rx], [], [], 0.5)[0] and len(datagrams) < 2:
+            datagrams += [d for d, _ in rx.receive()]
+        assert len(datagrams) == 2
+        batch = rx.parser.parse_buffer(datagrams[0])
+        assert [m.value for m in batch] == [0, 1, 2, 3, 4]
+        assert [m.get_seq() for m in batch] == [0, 1, 2, 3, 4]
+        alone = rx.parse(datagrams[1])
+        assert alone[0].get_type() == "HEARTBEAT" and alone[0].get_seq() == 5
+        for i in range(200):                 # a long batch is split under the MTU
+            tx.defer(tx.mav.named_value_int_encode(i, b"N", i))
+        tx.flush()
+        sizes = []
+        while select.select([rx], [], [], 0.5)[0]:
+            sizes += [len(d) for d, _ in rx.receive()]
+        assert sum(sizes) > 1500 and max(sizes) <= 1200
+    finally:
+        rx.close()
+        tx.close()

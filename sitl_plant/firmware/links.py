@@ -37,6 +37,11 @@ class Endpoint(NamedTuple):
         return cls(host or default_host, value)
 
 
+# A deferred batch never exceeds this size: under a 1500-byte Ethernet MTU with the IP and UDP
+# headers, so a batch is never fragmented on a real network.
+DATAGRAM_MAX_BYTES = 1200
+
+
 class Link:
     """One UDP link: a bound socket, a remote, an encoder (own sequence) and a parser."""
 
@@ -53,6 +58,7 @@ class Link:
         self.parser = mavlink.MAVLink(None)
         self.parser.robust_parsing = True
         self.tx_errors = 0
+        self._pending = bytearray()   # deferred frames (defer / flush)
 
     def fileno(self) -> int:
         return self.sock.fileno()
@@ -69,7 +75,32 @@ class Link:
         self.send_bytes(frame)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
 
+    def defer(self, msg) -> None:
+        """Pack msg and queue it for the next datagram (PX4 also fills one UDP datagram with
+        several messages per loop). Used for stream messages while the simulation runs faster
+        than real time: one datagram per flush instead of one per message spares the receiver
+        a wake-up per message (at 40x real time the GCS's 50 Hz streams are ~2000 messages a
+        second). Any immediate send flushes the queue first, so order and seq stay intact."""
+        mav = self.mav
+        frame = msg.pack(mav)
+        mav.seq = (mav.seq + 1) & 0xFF
+        if len(self._pending) + len(frame) > DATAGRAM_MAX_BYTES:
+            self.flush()
+        self._pending += frame
+
+    def flush(self) -> None:
+        """Send the queued messages (if any) as one datagram."""
+        if self._pending:
+            buf, self._pending = bytes(self._pending), bytearray()
+            self._sendto(buf)
+
     def send_bytes(self, buf: bytes) -> None:
+        """Send one datagram now (after any queued batch, so the order on the wire holds)."""
+        if self._pending:
+            self.flush()
+        self._sendto(buf)
+
+    def _sendto(self, buf: bytes) -> None:
         try:
             self.sock.sendto(buf, self.remote)
         except OSError as exc:  # nobody listening (ICMP refused) is normal for UDP
@@ -115,6 +146,7 @@ class Link:
             return [None]
 
     def close(self) -> None:
+        self.flush()
         self.sock.close()
 
 
