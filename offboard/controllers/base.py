@@ -158,6 +158,11 @@ def clean_estimate(est: VehicleEstimate) -> VehicleEstimate:
 
 def clean_reference(ref: ReferenceSample) -> ReferenceSample:
     """Non-finite reference fields replaced by 0 (a NaN reference must not make NaN commands)."""
+    total = 0.0   # fast path: a finite sum means every field is finite (NaN and inf propagate)
+    for v in ref:
+        total += v[0] + v[1] + v[2] if isinstance(v, tuple) else v
+    if total - total == 0.0 and all(isinstance(v, (tuple, float)) for v in ref):
+        return ref
     vals = []
     for v in ref:
         vals.append(safe_vec(v) if isinstance(v, tuple) else finite(float(v)))

@@ -13,7 +13,9 @@ def save_state(path: str, state: dict) -> None:
     """Write state atomically (temporary file + rename), so a snapshot is never half written."""
     tmp = f"{path}.tmp"
     with open(tmp, "w", encoding="utf-8") as fh:
-        json.dump({"format": "offboard-learner-v1", **state}, fh)
+        # dumps, not dump: only the one-shot encoder is the C one (json.dump streams through
+        # the pure-Python encoder, ~10x slower for thousands of floats); same bytes either way.
+        fh.write(json.dumps({"format": "offboard-learner-v1", **state}))
     os.replace(tmp, path)
 
 

@@ -184,14 +184,17 @@ class IterativeLearner:
                applied: Sequence[float] | None = None) -> None:
         """Tracking error e, its rate e_dot and (online ILC) the applied input, at t_s."""
         i = self.index(t_s)
-        for c in range(len(self.channels)):
-            for store, vals in ((self._e, e), (self._ed, e_dot), (self._applied, applied)):
-                if vals is None:
-                    continue
-                col = store[c]
-                v = vals[c] if vals[c] - vals[c] == 0.0 else 0.0
+        nc = len(self.channels)
+        for store, vals in ((self._e, e), (self._ed, e_dot), (self._applied, applied)):
+            if vals is None:
+                continue
+            for c in range(nc):
+                col, x = store[c], vals[c]
+                v = x if x - x == 0.0 else 0.0
                 if i < len(col):
                     col[i] = v
+                elif i == len(col):   # the common case: the next sample
+                    col.append(v)
                 else:
                     col.extend([col[-1] if col else 0.0] * (i - len(col)))  # hold over gaps
                     col.append(v)
