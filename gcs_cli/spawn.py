@@ -15,7 +15,7 @@ from typing import Iterator, Sequence
 
 from gcs_cli.connection import GcsError
 from sitl_plant.testing.launch import (OffboardProcess, PlantStartError, SitlPlant,
-                                       start_with_offboard, stop_plant, stop_process)
+                                       start_with_offboard, stop_all)
 
 
 @dataclass(frozen=True)
@@ -53,5 +53,4 @@ def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = N
     try:
         yield Spawned(plant, off, log_dir)
     finally:
-        stop_process(off.process)
-        stop_plant(plant)
+        stop_all([off.process, plant.process])

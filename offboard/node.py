@@ -442,7 +442,8 @@ class OffboardNode:
         end = time.monotonic() + self.cfg.duration_s if self.cfg.duration_s else math.inf
         while self.running and time.monotonic() < end:
             try:
-                ready, _, _ = select.select([self.link], [], [], 0.05)
+                # 20 ms slices: housekeeping cadence when idle, and how long a stop can take
+                ready, _, _ = select.select([self.link], [], [], 0.02)
             except InterruptedError:
                 continue
             if ready:

@@ -21,6 +21,10 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("sitl_plant.lockstep")
 
+# Waits are cut into slices this long: a signal handler only sets `running = False` and select()
+# resumes after it (PEP 475), so the slice is how long a stop can take.
+STOP_SLICE_S = 0.02
+
 
 class Lockstep:
     def __init__(self, plant: "Plant", timeout_s: float):
@@ -63,7 +67,7 @@ class Lockstep:
             if remaining <= 0:
                 self.disable(f"no setpoint for {self.timeout_s:g} s")
                 return
-            p.poll(min(remaining, 0.1))  # slices: SIGINT must not wait for the timeout
+            p.poll(min(remaining, STOP_SLICE_S))  # SIGINT must not wait for the timeout
         if not self.active or not self.arrived:
             return
         p.advance_to(self.waiting_for_us + self.period_us)

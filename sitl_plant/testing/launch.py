@@ -263,6 +263,20 @@ def _wait_offboard(proc: subprocess.Popen, args: list[str], log: Path, out: Path
                           f"{shlex.join(args)}\n--- stderr tail ---\n{tail(err)}")
 
 
+def stop_all(procs: Sequence[subprocess.Popen], timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """SIGINT to every process at once, then wait for each (SIGKILL after timeout_s): a plant
+    and its lockstep peer stop together instead of one waiting out the other's poll slice."""
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout_s
+    for proc in procs:
+        try:
+            proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            _kill(proc)
+
+
 def stop_process(proc: subprocess.Popen, timeout_s: float = STOP_TIMEOUT_S) -> int | None:
     """SIGINT, then SIGKILL after timeout_s; the exit code (None if it had to be killed)."""
     if proc.poll() is None:
