@@ -144,15 +144,21 @@ class Smc:
     def _accel(self, est: VehicleEstimate, ref: ReferenceSample, ff: tuple[float, ...],
                dt_s: float):
         g = self.gains
-        e = tuple(ref.pos_ned_m[i] - est.pos_ned_m[i] for i in range(3))
-        ed = tuple(ref.vel_ned_m_s[i] - est.vel_ned_m_s[i] for i in range(3))
-        s_pd = tuple(ed[i] + g.lambda_pos_1_s * e[i] for i in range(3))
-        s = tuple(s_pd[i] + self._integrate(i, e[i], s_pd[i], g.phi_pos_m_s,
-                                            g.lambda_i_pos_1_s2[i], dt_s) for i in range(3))
-        a = tuple(ref.acc_ned_m_s2[i] + g.lambda_pos_1_s * ed[i] + g.lambda_i_pos_1_s2[i] * e[i]
-                  + reaching(s[i], g.eta_pos, g.alpha, g.phi_pos_m_s, g.eps_pos_m_s2[i]) + ff[i]
-                  for i in range(3))
-        return e, ed, s, a
+        lam, phi, eta, alpha = g.lambda_pos_1_s, g.phi_pos_m_s, g.eta_pos, g.alpha
+        lam_i, eps = g.lambda_i_pos_1_s2, g.eps_pos_m_s2
+        rp, rv, ra = ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2
+        p, v = est.pos_ned_m, est.vel_ned_m_s
+        e, ed, s, a = [], [], [], []   # one pass per axis (this runs every tick: no genexprs)
+        for i in range(3):
+            ei, edi = rp[i] - p[i], rv[i] - v[i]
+            s_pd = edi + lam * ei
+            si = s_pd + self._integrate(i, ei, s_pd, phi, lam_i[i], dt_s)
+            e.append(ei)
+            ed.append(edi)
+            s.append(si)
+            a.append(ra[i] + lam * edi + lam_i[i] * ei + reaching(si, eta, alpha, phi, eps[i])
+                     + ff[i])
+        return tuple(e), tuple(ed), tuple(s), tuple(a)
 
     def _thrust(self, a_down: float, phi: float, theta: float) -> float:
         """u_z = m (g - a_down) / (cos phi cos theta), cos kept above cos(tilt_max)."""
