@@ -205,3 +205,32 @@ def pack_set_attitude_target(mav, time_boot_ms: int, target_system: int,
     return _frame(mav, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_PACK(
         time_boot_ms, q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3], body_roll_rate,
         body_pitch_rate, body_yaw_rate, thrust, target_system, target_component, type_mask))
+
+
+# ---- any fixed-size message without arrays, encoding (the streams a GCS asks for at 50 Hz) ----
+class FastMessage(NamedTuple):
+    """Stands in for a pymavlink message where only .pack(mav) is needed (Link.send / defer):
+    msgtype's fields in its declared order, packed as msgtype(...).pack(mav) would."""
+
+    msgtype: type
+    values: tuple
+
+    def pack(self, mav) -> bytes:
+        t = self.msgtype
+        order = _WIRE_ORDER.get(t)
+        if order is None:
+            order = _WIRE_ORDER[t] = _wire_order(t)
+        v = self.values
+        return _frame(mav, t.id, bytes((t.crc_extra,)), t.unpacker.pack(*[v[i] for i in order]))
+
+
+_WIRE_ORDER: dict = {}
+
+
+def _wire_order(msgtype) -> list[int]:
+    if any(n != 1 for n in msgtype.lengths):
+        raise TypeError(f"{msgtype.msgname}: FastMessage handles no array fields")
+    names = list(msgtype.fieldnames)
+    if len(msgtype.ordered_fieldnames) != len(names):   # extension fields: not handled
+        raise TypeError(f"{msgtype.msgname}: FastMessage handles no extension fields")
+    return [names.index(n) for n in msgtype.ordered_fieldnames]

@@ -132,3 +132,25 @@ def test_deferred_messages_arrive_batched_in_order_and_before_an_immediate_send(
     finally:
         rx.close()
         tx.close()
+
+
+def test_fast_message_is_byte_identical_to_pymavlink():
+    rng = random.Random(11)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    for i in range(200):
+        mav.seq = i % 256
+        t = rng.randrange(1 << 32)
+        vals = [rng.choice((0.0, rng.uniform(-100, 100), math.nan)) for _ in range(6)]
+        ref = mav.attitude_encode(t, *vals).pack(mav)
+        assert mavfast.FastMessage(mavlink.MAVLink_attitude_message, (t, *vals)).pack(mav) == ref
+        ref = mav.local_position_ned_encode(t, *vals).pack(mav)
+        assert mavfast.FastMessage(mavlink.MAVLink_local_position_ned_message,
+                                   (t, *vals)).pack(mav) == ref
+    # reordered wire layout (uint8 fields after the floats) and a refused array message
+    ref = mav.rc_channels_override_encode(1, 1, *range(1000, 1018)).pack(mav)
+    got = mavfast.FastMessage(mavlink.MAVLink_rc_channels_override_message,
+                              (1, 1, *range(1000, 1018))).pack(mav)
+    assert got == ref
+    import pytest
+    with pytest.raises(TypeError):
+        mavfast.FastMessage(mavlink.MAVLink_odometry_message, ()).pack(mav)

@@ -169,10 +169,15 @@ def _gps_raw_int(p: "Plant", mav):
                                   cog, 0 if p.gps_failed else 14)
 
 
+_ATTITUDE = mavlink.MAVLink_attitude_message
+_LOCAL_POSITION_NED = mavlink.MAVLink_local_position_ned_message
+
+
 def _attitude(p: "Plant", mav):
     r, pi, y = p.euler_rad
     w = p.est.omega_frd_rad_s
-    return mav.attitude_encode(p.time_boot_ms, r, pi, y, w[0], w[1], w[2])
+    # FastMessage: packed as attitude_encode(...) would be (a GCS records this at 50 Hz)
+    return mavfast.FastMessage(_ATTITUDE, (p.time_boot_ms, r, pi, y, w[0], w[1], w[2]))
 
 
 def _attitude_quaternion(p: "Plant", mav):
@@ -183,7 +188,8 @@ def _attitude_quaternion(p: "Plant", mav):
 
 def _local_position_ned(p: "Plant", mav):
     x, v = p.est.pos_ned_m, p.est.vel_ned_m_s
-    return mav.local_position_ned_encode(p.time_boot_ms, x[0], x[1], x[2], v[0], v[1], v[2])
+    return mavfast.FastMessage(_LOCAL_POSITION_NED,
+                               (p.time_boot_ms, x[0], x[1], x[2], v[0], v[1], v[2]))
 
 
 def _global_position_int(p: "Plant", mav):
