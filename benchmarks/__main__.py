@@ -4,7 +4,8 @@ Each measurement runs in a fresh interpreter (benchmarks.common.run_module), one
 so that they do not compete for the CPU.  Columns:
 
 - value: the absolute number (RTF = simulated seconds per wall second, or as the unit says);
-- target: the project's target for that number, and value / target;
+- target: the project's target for that number, and value / target (for the campaign, a
+  wall time, /target <= 1 meets it; for the x-real-time rows >= 1 does);
 - vs RotorPy: value / RotorPy's RTF on the circle job, measured in this same run;
 - per baseline: value / (baseline M steps/s), a machine-independent figure: on a machine twice
   as fast both scale together and this column stays put.
@@ -64,7 +65,7 @@ JOBS = (
     Job("particle_filter", "benchmarks.particle_filter", (), ("--updates", "200"), {},
         "us_per_update_100", "us per update (100 particles)", None),
     Job("campaign_8x20s", "benchmarks.campaign", (), ("--iterations", "2", "--duration-s", "10"),
-        {}, "wall_s", "s wall (8 x 20 s lemniscate, start-up incl.)", None),
+        {}, "wall_s", "s wall (8 x 20 s lemniscate, start-up incl.)", 5.0),
     Job("rotorpy_circle", "benchmarks.rotorpy_circle", (), ("--duration-s", "5"), {},
         "rtf", "x real time", None),
     Job("ours_circle", "benchmarks.circle", (), ("--duration-s", "5"), {},
@@ -76,6 +77,9 @@ DETAILS = (
     ("particle_filter", "us_per_update_1000", "particle filter, 1000 particles",
      "us per update"),
     ("campaign_8x20s", "sim_per_wall", "campaign, sim time per wall time", "x"),
+    ("campaign_8x20s", "cpu_plant_s", "campaign CPU, sitl-plant", "s"),
+    ("campaign_8x20s", "cpu_offboard_s", "campaign CPU, offboard", "s"),
+    ("campaign_8x20s", "cpu_gcs_s", "campaign CPU, gcs", "s"),
     ("controllers", "worst_fraction_of_period", "slowest law, share of the 10 ms period", ""),
     ("physics_c", "physics_us_per_step", "physics step, C backend", "us per 1 kHz step"),
     ("physics_python", "physics_us_per_step", "physics step, Python backend",

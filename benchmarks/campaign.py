@@ -2,12 +2,15 @@
 
 `gcs trial run --spawn` as a user runs it: plant + offboard spawned in lockstep, 8 iterations of
 the 20 s seed 000 lemniscate with SM-AILC (--set duration_s=20), sim reset between iterations,
-no plots. Target: <= 5 s wall for the whole command (the issue's figure).
+no plots. Target: <= 5 s wall for the whole command (the issue's figure). The CPU time of
+each process (plant, offboard, gcs) is reported too: plant and offboard share one CPU, so their
+sum is what the wall time follows.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -23,10 +26,13 @@ def run(iterations: int = 8, duration_s: float = 20.0) -> dict:
            str(iterations), "--airframe", "seed000", "--scenario",
            "seed000_lemniscate_feasible", "--spawn", "--no-plots", "--store", store]
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        return {"error": proc.stderr.strip().splitlines()[-1:] or ["failed"]}
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, text=True)
+        cpu = _follow_cpu(proc, t0 + 300)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            err.seek(0)
+            return {"error": err.read().strip().splitlines()[-1:] or ["failed"]}
     export = subprocess.run([sys.executable, "-m", "gcs_cli.cli", "trial", "export", "1",
                              "--format", "json", "--store", store], capture_output=True,
                             text=True, timeout=60)
@@ -38,7 +44,49 @@ def run(iterations: int = 8, duration_s: float = 20.0) -> dict:
         pass
     sim_s = iterations * duration_s
     return {"wall_s": wall, "sim_s": sim_s, "sim_per_wall": sim_s / wall,
-            "target_wall_s": 5.0, "rmse_pos_m": rmse}
+            "target_wall_s": 5.0, "rmse_pos_m": rmse, **cpu}
+
+
+def _follow_cpu(proc: subprocess.Popen, deadline: float) -> dict:
+    """Wait for proc; meanwhile sample the CPU time (user + system, /proc/<pid>/stat) of it and
+    its children every 20 ms, keeping each one's last reading (Linux; {} elsewhere)."""
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    last: dict[int, tuple[str, float]] = {}
+    while proc.poll() is None:
+        if time.perf_counter() > deadline:
+            proc.kill()
+            proc.wait()
+            break
+        for pid in _tree(proc.pid):
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    cmdline = f.read().decode(errors="replace")
+            except OSError:
+                continue
+            name = "plant" if "sitl_plant" in cmdline else (
+                "offboard" if "offboard.cli" in cmdline else (
+                    "gcs" if pid == proc.pid else last.get(pid, ("", 0))[0]))
+            last[pid] = (name, (int(fields[11]) + int(fields[12])) / tick)
+        time.sleep(0.02)
+    out: dict[str, float] = {}
+    for name, cpu_s in last.values():
+        if name:
+            out[f"cpu_{name}_s"] = out.get(f"cpu_{name}_s", 0.0) + cpu_s
+    return out
+
+
+def _tree(pid: int) -> list[int]:
+    out = [pid]
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/children") as f:
+                for child in f.read().split():
+                    out += _tree(int(child))
+    except OSError:
+        pass
+    return out
 
 
 if __name__ == "__main__":
