@@ -14,6 +14,8 @@ import select
 import time
 from dataclasses import dataclass, field
 
+from pymavlink.dialects.v20 import common as mavlink2
+
 from offboard import params as P
 from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
 from offboard.controllers.frames import q_to_euler
@@ -25,10 +27,15 @@ from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
 from sitl_plant.mavfast import (OdometryFrame, decode_odometry, is_odometry,
-                                pack_set_attitude_target, source)
+                                pack_set_attitude_target, skippable, source)
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.quaternion import rotate_frd_to_ned
 
+# Message ids handle() reads; any other single-frame datagram (the plant's default API-link
+# streams: ATTITUDE, SYS_STATUS, ...) is dropped unparsed (mavfast.skippable).
+HANDLED_IDS = frozenset(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in (
+    "HEARTBEAT", "PARAM_REQUEST_READ", "PARAM_REQUEST_LIST", "PARAM_SET", "COMMAND_INT",
+    "COMMAND_LONG", "COMMAND_ACK", "ODOMETRY"))
 log = logging.getLogger("offboard")
 
 COMPID = 191                   # MAV_COMP_ID_ONBOARD_COMPUTER
@@ -453,6 +460,8 @@ class OffboardNode:
                         if odom is not None:
                             self.on_odometry(odom)
                             continue
+                    if skippable(data, HANDLED_IDS):   # a stream we do not read: no decode
+                        continue
                     for msg in self.link.parse(data):
                         if msg is not None and msg.get_type() != "BAD_DATA":
                             try:

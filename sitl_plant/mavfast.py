@@ -67,6 +67,16 @@ def _header_ok(frame: bytes, msg_id: int) -> bool:
             frame[9] == 0 and len(frame) == 12 + frame[1])
 
 
+def skippable(datagram: bytes, wanted_ids) -> bool:
+    """True if datagram is exactly one MAVLink 2 frame (signed or not) whose message id is not
+    in wanted_ids: a reader that only handles wanted_ids may drop it without decoding. Anything
+    else (MAVLink 1, several frames, a malformed header) is not skippable: parse it."""
+    n = len(datagram)
+    return (n >= 12 and datagram[0] == 0xFD and
+            n == 12 + datagram[1] + (13 if datagram[2] & 0x01 else 0) and
+            (datagram[7] | datagram[8] << 8 | datagram[9] << 16) not in wanted_ids)
+
+
 def is_odometry(frame: bytes) -> bool:
     """An unsigned MAVLink 2 ODOMETRY frame filling the whole datagram (header check only)."""
     return (len(frame) >= 12 and frame[0] == 0xFD and not frame[2] & 0x01 and

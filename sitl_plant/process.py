@@ -3,6 +3,7 @@ pinning and a clean stop on SIGINT/SIGTERM."""
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -41,6 +42,13 @@ def stop_on_signals(node) -> None:
 def run_loop(prog: str, loop) -> None:
     """Run the main loop; with $SITL_PROFILE_DIR set, under cProfile, written on exit to
     $SITL_PROFILE_DIR/<prog>-<pid>.prof (docs/benchmarks.md "Profiling a campaign")."""
+    # Everything allocated so far (modules, airframe, parameters) lives until exit: freeze it out
+    # of the cyclic collector, and collect the young generation less often. A tick allocates
+    # hundreds of short-lived tuples and almost no cycles, and each collection's pass over the
+    # heap costs cache a lockstep pair on one CPU cannot spare (campaign_8x20s: 4.5-5.0 s ->
+    # 4.4 s, steadier; docs/benchmarks.md).
+    gc.freeze()
+    gc.set_threshold(50_000, 20, 100)
     out_dir = os.environ.get("SITL_PROFILE_DIR")
     if not out_dir:
         loop()

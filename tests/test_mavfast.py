@@ -154,3 +154,15 @@ def test_fast_message_is_byte_identical_to_pymavlink():
     import pytest
     with pytest.raises(TypeError):
         mavfast.FastMessage(mavlink.MAVLink_odometry_message, ()).pack(mav)
+
+
+def test_skippable_only_drops_single_unwanted_mavlink2_frames():
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    hb = mav.heartbeat_encode(2, 12, 0, 0, 4).pack(mav)
+    att = mav.attitude_encode(1, 0.1, 0.2, 0.3, 0, 0, 0).pack(mav)
+    wanted = {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
+    assert mavfast.skippable(att, wanted)
+    assert not mavfast.skippable(hb, wanted)
+    assert not mavfast.skippable(att + hb, wanted)        # a batch: parse it
+    assert not mavfast.skippable(att[:-1], wanted)        # malformed: parse it (and reject)
+    assert not mavfast.skippable(b"\xfe" + att[1:], wanted)  # not MAVLink 2: parse it
