@@ -109,7 +109,8 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     def plant_hb(m):
         return m.get_srcComponent() == 1
 
-    hb = vehicle.recv("HEARTBEAT", 0.2, plant_hb) or vehicle.last_heartbeat
+    # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz)
+    hb = vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
     if hb is not None and hb.base_mode & 128 and (hb.custom_mode >> 16) & 0xFF == 4:
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
