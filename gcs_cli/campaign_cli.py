@@ -97,7 +97,14 @@ def cmd_demo(args) -> int:
           "paper's\n  disturbance torques exceed this airframe's actuators 9-18x, so they are "
           "scaled to half\n  the available torque (docs/controllers/results-seed000.md).")
     args.spawn, args.connect = True, None
-    return run_and_report(spec, args, paper=PAPER_000)
+    code = run_and_report(spec, args, paper=PAPER_000)
+    if code == 0:
+        print("The paper's later iterations (0.02 m at k = 7) assume unlimited actuators:"
+              " flying this\n  reference exactly needs more rotor thrust than the seed000 motors"
+              " have (3.5 s of each\n  trial) and reversed thrust (0.7 s). docs/controllers/"
+              "results-seed000.md has the\n  feasibility table and the ideal-actuator runs"
+              " (airframe seed000_ideal).")
+    return code
 
 
 def add_campaign_commands(sub, trial_sub, common) -> None:
