@@ -22,7 +22,7 @@ from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
 from offboard.trajectories import make_trajectory
-from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase, TrialRunner  # noqa: F401
+from offboard.trial import Phase, TrialRunner
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
@@ -38,11 +38,9 @@ HANDLED_IDS = frozenset(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in 
     "COMMAND_LONG", "COMMAND_ACK", "ODOMETRY"))
 log = logging.getLogger("offboard")
 
-COMPID = 191                   # MAV_COMP_ID_ONBOARD_COMPUTER
-CMD_TRIAL = 31012              # MAV_CMD_USER_3 on compid 191: the trial protocol
-ACT_LOAD, ACT_START, ACT_ABORT, ACT_RESET_LEARNER, ACT_STATUS = 1, 2, 3, 4, 5
-CMD_RESET, CMD_LOCKSTEP, CMD_RESET_ACC = 31010, 31011, 31013   # the plant's (architecture.md)
-ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
+from offboard.trial_protocol import (ACCEPTED, CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC,
+                                     CMD_TRIAL, COMPID, FAILED, IN_PROGRESS, TrialProtocol)
+
 OFFBOARD_MAIN_MODE = 6
 ODOMETRY_ID = 331
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
@@ -67,7 +65,7 @@ def attitude_laws(model) -> list[str]:
     return [n for n in P.LAW_NAMES if hasattr(CONTROLLERS[n](model), "update_attitude")]
 
 
-class OffboardNode:
+class OffboardNode(TrialProtocol):
     def __init__(self, cfg: NodeConfig):
         self.cfg = cfg
         n = cfg.instance
@@ -311,89 +309,6 @@ class OffboardNode:
         if self.start_request is not None:
             self.ack(self.start_request, CMD_TRIAL, FAILED)
         self.start_request = None
-
-    # ---- the trial protocol ---------------------------------------------------------------------
-    def on_command(self, msg) -> None:
-        sender = (msg.get_srcSystem(), msg.get_srcComponent())
-        if msg.command != CMD_TRIAL:
-            self.ack(sender, msg.command, UNSUPPORTED)
-            return
-        action = msg.param1
-        if action == ACT_LOAD:
-            try:
-                text = self.build()
-            except (ValueError, TypeError, KeyError) as exc:
-                self.notify_long(f"load failed: {exc}", 3)
-                log.warning("load failed: %s", exc)
-                self.ack(sender, CMD_TRIAL, DENIED)
-                return
-            self.notify(f"loaded {text}"[:50])
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
-        elif action == ACT_START:
-            self._start(msg, sender)
-        elif action == ACT_ABORT:
-            if self.start_request is not None:
-                self.ack(self.start_request, CMD_TRIAL, CANCELLED)
-                self.start_request = None
-            self.runner.abort()
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
-        elif action == ACT_RESET_LEARNER:
-            self.controller = None
-            self.build()
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
-            self.notify("learner reset")
-        elif action == ACT_STATUS:
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
-            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}")
-        else:
-            self.ack(sender, CMD_TRIAL, DENIED)
-
-    def _start(self, msg, sender) -> None:
-        k, mode = msg.param2, msg.param3
-        if not (math.isfinite(k) and k >= 0 and k == int(k)) or mode not in (
-                START_NOW, START_FLY_BACK, START_SIM_RESET):
-            self.notify("start: param2 = iteration >= 0, param3 = 0 now, 1 fly-back, 2 reset", 3)
-            self.ack(sender, CMD_TRIAL, DENIED)
-            return
-        if self.start_request is not None or self.runner.phase in (Phase.RUN, Phase.APPROACH,
-                                                                    Phase.SWITCH, Phase.RESET):
-            self.notify("start refused: an iteration is running (abort it first)", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
-            return
-        if self.est is None or self.telemetry_lost:
-            self.notify("start refused: no telemetry from the plant", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
-            return
-        if not self.plant_armed:
-            self.notify("start refused: vehicle not armed (arm and take off first)", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
-            return
-        if self.params.version != self._built_version:
-            try:
-                self.build()
-            except (ValueError, TypeError, KeyError) as exc:
-                self.notify(f"start refused: {exc}"[:50], 3)
-                self.ack(sender, CMD_TRIAL, DENIED)
-                return
-        self.runner.begin(int(k), int(mode), self.est.t_s, self.est)
-        self._run_started = None
-        self.start_request = sender
-        self.ack(sender, CMD_TRIAL, IN_PROGRESS, 0)
-        self._next_progress = time.monotonic() + 0.5
-
-    def on_plant_ack(self, msg) -> None:
-        if msg.command == CMD_RESET:
-            if msg.result == ACCEPTED:
-                self.runner.reset_done(self.est.t_s if self.est else 0.0)
-            else:
-                self.runner.abort()
-                self._fail(f"the plant refused the reset (result {msg.result})")
-        elif msg.command == CMD_LOCKSTEP:
-            self.lockstep_on = msg.result == ACCEPTED
-            if not self.lockstep_on:
-                log.error("plant refused lockstep (result %d)", msg.result)
-        elif msg.command == 176 and msg.result != ACCEPTED:
-            log.info("plant refused OFFBOARD (result %d); retrying", msg.result)
 
     # ---- I/O loop -----------------------------------------------------------------------------
     def handle(self, msg) -> None:

@@ -18,7 +18,6 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
-from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 from sitl_plant.firmware.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
 from sitl_plant.firmware.handlers import Handlers
 from sitl_plant.firmware.links import Endpoint, Link, Router
@@ -32,6 +31,7 @@ from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
+from sitl_plant.vehicle_commands import VehicleCommands
 from sitl_plant.mavfast import decode_set_attitude_target
 from sitl_plant.physics import quaternion as Q
 from sitl_plant.physics.airframe import load_airframe
@@ -84,7 +84,7 @@ class PlantConfig:
         }
 
 
-class Plant:
+class Plant(VehicleCommands):
     def __init__(self, cfg: PlantConfig):
         self.cfg = cfg
         self.sysid = cfg.instance + 1
@@ -191,105 +191,6 @@ class Plant:
     def reject(self, reason: str) -> None:
         self.rx_rejected += 1
         log.warning("rejected input #%d: %s", self.rx_rejected, reason)
-
-    def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
-        before = self.commander.mode
-        result = self.commander.request_mode(mode, self.view())
-        if result == C.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
-                                                mode is Mode.AUTO_TAKEOFF):
-            self.navigator.enter(self.commander.mode, self.est, takeoff_down_m)
-            self.commander.mode_changed = False
-        return result
-
-    def offboard_setpoint(self, sp, stamp_us: int) -> None:
-        self.offboard_sp = sp
-        self.offboard_us = self.sim_us
-        self.offboard_stamp_us = stamp_us
-        if hasattr(sp, "thrust_norm"):
-            self.last_thrust_norm = sp.thrust_norm
-        self.lockstep.setpoint_arrived(stamp_us)
-
-    def reposition(self, lat: float, lon: float, alt: float, yaw_rad: float,
-                   speed_m_s: float = -1.0) -> int:
-        """MAV_CMD_DO_REPOSITION as PX4's navigator: NaN keeps a coordinate, yaw in rad (NaN
-        keeps the heading), ground speed param1 (-1 or NaN: MPC_XY_CRUISE); then Hold there."""
-        if not self.commander.armed or self.landed:
-            return C.MAV_RESULT_TEMPORARILY_REJECTED
-        here = self.est.pos_ned_m
-        target = self.geo.to_local(lat if math.isfinite(lat) else 0.0,
-                                   lon if math.isfinite(lon) else 0.0,
-                                   alt if math.isfinite(alt) else 0.0)
-        target = (target[0] if math.isfinite(lat) else here[0],
-                  target[1] if math.isfinite(lon) else here[1],
-                  target[2] if math.isfinite(alt) else here[2])
-        result = self.request_mode(Mode.AUTO_LOITER)
-        if result == C.MAV_RESULT_ACCEPTED:
-            yaw = yaw_rad if math.isfinite(yaw_rad) else yaw_of(self.est.q_wxyz)
-            speed = speed_m_s if math.isfinite(speed_m_s) and speed_m_s > 0 else \
-                self.params["MPC_XY_CRUISE"]
-            self.navigator.reposition(here, target, yaw, speed)
-        return result
-
-    @property
-    def failed_sensor_bits(self) -> int:
-        return self.faults.health_bits_failed()
-
-    @property
-    def gps_failed(self) -> bool:
-        return self.faults.gps_off
-
-    def inject_failure(self, unit: float, kind: float, instance: float) -> int:
-        """MAV_CMD_INJECT_FAILURE (PX4 semantics, firmware/sensors.py)."""
-        ok, text = self.faults.inject(int(unit), int(kind), int(instance), self.sim_us * 1e-6,
-                                      self.state, self.motor_cmd)
-        if not ok:
-            log.info("failure injection not supported: %s", text)
-            return C.MAV_RESULT_UNSUPPORTED
-        self.notify(C.SEVERITY_WARNING, f"Failure injected: {text}")
-        self._update_estimate()
-        return C.MAV_RESULT_ACCEPTED
-
-    def reset(self, pos_ned_m, yaw_rad: float, vel_ned_m_s=(0.0, 0.0, 0.0)) -> int:
-        """Place the vehicle level at pos_ned_m with heading yaw_rad and velocity vel_ned_m_s
-        (rotors at hover speed above ground; on the ground at rest)."""
-        airborne = pos_ned_m[2] < -0.05
-        rotor = self.model.hover_rotor_rad_s if airborne else 0.0
-        self.state = VehicleState.at_rest(pos_ned_m, yaw_rad, (rotor,) * 4)
-        if airborne:
-            self.state = self.state._replace(vel_ned_m_s=tuple(vel_ned_m_s))
-        self.est = self.state
-        self.faults.channels.clear()   # a trial starts healthy; the scenario's faults re-arm
-        self.faults.schedule(self.scenario.faults, self.sim_us * 1e-6)
-        self.prev_vel = self.state.vel_ned_m_s
-        self.reset_us = self.sim_us
-        # The controller's grid restarts at the reset, so every trial sees the same phase of
-        # control ticks (and so the same integration chunks) relative to its start.
-        self.next_control_us = self.sim_us
-        self.scenario.reset(self.cfg.seed)
-        self.onboard.reset()
-        self.navigator.hold_at(pos_ned_m, yaw_rad)
-        self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
-                    f" D{pos_ned_m[2]:.2f}")
-        return C.MAV_RESULT_ACCEPTED
-
-    def reset_acceleration(self, acc_ned_m_s2) -> int:
-        """After a reset in the air: tilt the vehicle and set its rotors so that it is already
-        accelerating at acc_ned_m_s2 (the reference's flat-output attitude and thrust), as if
-        it had been flying the reference (MAV_CMD_USER_4, docs/architecture.md "Reset")."""
-        s = self.state
-        if s.pos_ned_m[2] >= -0.05:
-            return C.MAV_RESULT_DENIED   # on the ground there is nothing to tilt into
-        m = self.model
-        gx, gy, gz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], GRAVITY - acc_ned_m_s2[2]
-        thrust_n = m.mass_kg * math.sqrt(gx * gx + gy * gy + gz * gz)
-        if gz <= 0.0 or thrust_n > m.max_total_thrust_n:
-            return C.MAV_RESULT_DENIED   # needs more than the motors give, or upside down
-        q = bodyz_to_attitude((gx, gy, gz), yaw_of(s.q_wxyz))
-        w = min(m.rotor_max_rad_s, math.sqrt(thrust_n / 4.0 / m.k_thrust_n_s2))
-        self.state = s._replace(q_wxyz=q, rotor_rad_s=(w, w, w, w))
-        self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
-        self.onboard.reset()
-        return C.MAV_RESULT_ACCEPTED
 
     # ---- the simulation step ----------------------------------------------------------------
     def _control(self, dt_s: float) -> None:
