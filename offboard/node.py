@@ -86,6 +86,7 @@ class OffboardNode(TrialProtocol):
         self.plant_armed = False
         self.clamped = 0
         self.lockstep_on = False
+        self.lockstep_refused = False
         self.start_request = None          # (sender sysid, compid) of the running START
         self._next_hb = self._next_progress = 0.0
         self._lockstep_sent = self._mode_asked = 0.0
@@ -346,7 +347,8 @@ class OffboardNode(TrialProtocol):
             self._next_hb = now + 1.0
             if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
                 self.plant_command(511, ODOMETRY_ID, 1e6 / self.rate_hz)
-        if self.cfg.lockstep and not self.lockstep_on and now - self._lockstep_sent > 0.1:
+        if self.cfg.lockstep and not self.lockstep_on and not self.lockstep_refused and \
+                now - self._lockstep_sent > 0.1:
             period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
             self.plant_command(CMD_LOCKSTEP, 1, period)
             self._lockstep_sent = now

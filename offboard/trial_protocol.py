@@ -100,7 +100,10 @@ class TrialProtocol:
                 self._fail(f"the plant refused the reset (result {msg.result})")
         elif msg.command == CMD_LOCKSTEP:
             self.lockstep_on = msg.result == ACCEPTED
-            if not self.lockstep_on:
-                log.error("plant refused lockstep (result %d)", msg.result)
+            if not self.lockstep_on and not self.lockstep_refused:
+                self.lockstep_refused = True   # a refusal is final: no more requests
+                log.error("plant refused lockstep (result %d); running on its clock",
+                          msg.result)
+                self.notify(f"offboard: lockstep refused ({msg.result}); real time", 4)
         elif msg.command == 176 and msg.result != ACCEPTED:
             log.info("plant refused OFFBOARD (result %d); retrying", msg.result)

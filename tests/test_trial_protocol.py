@@ -1,0 +1,33 @@
+"""offboard.trial_protocol.TrialProtocol on its own (a stub node): the plant's lockstep
+refusal is final and said once; a lockstep accept turns lockstep on."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from offboard.trial_protocol import ACCEPTED, CMD_LOCKSTEP, DENIED, TrialProtocol
+
+
+class _Node(TrialProtocol):
+    def __init__(self):
+        self.lockstep_on, self.lockstep_refused, self.said = False, False, []
+
+    def notify(self, text, severity=6):
+        self.said.append(text)
+
+
+def _ack(result):
+    return SimpleNamespace(command=CMD_LOCKSTEP, result=result)
+
+
+def test_lockstep_refusal_is_final_and_said_once():
+    node = _Node()
+    node.on_plant_ack(_ack(DENIED))
+    node.on_plant_ack(_ack(DENIED))
+    assert not node.lockstep_on and node.lockstep_refused
+    assert len(node.said) == 1 and "lockstep refused" in node.said[0]
+
+
+def test_lockstep_accept_turns_it_on():
+    node = _Node()
+    node.on_plant_ack(_ack(ACCEPTED))
+    assert node.lockstep_on and not node.lockstep_refused and not node.said
