@@ -223,28 +223,33 @@ class Plant(VehicleCommands):
 
     def advance_to(self, target_us: int) -> None:
         """Step physics (and the controller when due) until sim time reaches target_us."""
+        step_us = self.physics_dt_us
+        dt = step_us * 1e-6
+        scenario, faults, values = self.scenario, self.faults, self.params.values
         while self.sim_us < target_us:
             if self.sim_us >= self.next_control_us:
                 self._control(self.control_dt_us * 1e-6)
                 self.next_control_us += self.control_dt_us
             end = min(self.next_control_us, target_us)
-            n = max(1, (end - self.sim_us) // self.physics_dt_us)
-            dt = self.physics_dt_us * 1e-6
+            n = max(1, (end - self.sim_us) // step_us)
             # The environment is sampled once per chunk (at most one control period) and held
             # over it: chunk boundaries fall at fixed sim times, so runs stay deterministic.
-            ext = NO_EXTERNAL if self.scenario.is_empty else self.scenario.sample(
+            ext = NO_EXTERNAL if scenario.is_empty else scenario.sample(
                 (self.sim_us - self.reset_us) * 1e-6, n * dt, self.state)
             if self.state_log is None:   # one accelerated call integrates the whole chunk
                 self.state = step_n(self.state, self._actuated(), dt, n, self.model, ext)
-                self.sim_us += n * self.physics_dt_us
+                self.sim_us += n * step_us
             else:
                 self._steps(n, dt, ext)
             self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
-                                        int(self.params["BAT1_N_CELLS"]),
-                                        self.params["BAT1_CAPACITY"],
-                                        self.faults.battery_empty)
+                                        int(values["BAT1_N_CELLS"]), values["BAT1_CAPACITY"],
+                                        faults.battery_empty)
             self._update_imu(n * dt)
-            self._update_estimate()
+            # the firmware's estimate (_update_estimate, inlined: this runs three times a period)
+            if faults.scheduled or faults.active:
+                self._update_estimate()
+            else:
+                self.est = self.state
 
     def _steps(self, n: int, dt: float, ext) -> None:
         """n single physics steps with one state-log record each; the same floats as one
