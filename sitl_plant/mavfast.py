@@ -227,6 +227,8 @@ class FastMessage(NamedTuple):
 
     def pack(self, mav) -> bytes:
         t = self.msgtype
+        if mav.signing.sign_outgoing:   # signed links: pymavlink's own pack (it signs)
+            return t(*self.values).pack(mav)
         order = _WIRE_ORDER.get(t)
         if order is None:
             order = _WIRE_ORDER[t] = _wire_order(t)

@@ -166,3 +166,12 @@ def test_skippable_only_drops_single_unwanted_mavlink2_frames():
     assert not mavfast.skippable(att + hb, wanted)        # a batch: parse it
     assert not mavfast.skippable(att[:-1], wanted)        # malformed: parse it (and reject)
     assert not mavfast.skippable(b"\xfe" + att[1:], wanted)  # not MAVLink 2: parse it
+
+
+def test_fast_message_on_a_signing_link_is_pymavlinks_signed_frame():
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    mav.signing.secret_key = bytes(range(32))
+    mav.signing.sign_outgoing = True
+    frame = mavfast.FastMessage(mavlink.MAVLink_attitude_message, (5, 0.1, 0.2, 0.3, 0, 0, 0)
+                                ).pack(mav)
+    assert frame[2] & 0x01 and len(frame) == 12 + frame[1] + 13    # signed: 13-byte signature
