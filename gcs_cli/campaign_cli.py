@@ -48,8 +48,13 @@ def result_table(store, cid: int, paper: dict[int, float] | None = None) -> str:
 
 def _spec_from_args(args):
     from gcs_cli.campaign import CampaignSpec
-    gains = {k.upper(): float(v) for k, v in parse_pairs(args.gain, "--gain", example="SMC_LAM_POS=3").items()} \
-        if args.gain else {}
+    gains = {}
+    for k, v in parse_pairs(args.gain, "--gain", example="SMC_LAM_POS=3").items():
+        try:
+            gains[k.upper()] = float(v)
+        except ValueError:
+            raise GcsError(f"--gain {k}={v}: {v!r} is not a number, e.g. --gain "
+                           f"{k.upper()}=3") from None
     return CampaignSpec(traj=args.traj, traj_set=parse_pairs(args.set, "--set"),
                         controller=args.controller, gains=gains, iterations=args.iterations,
                         scenario=args.scenario, seed=args.seed, airframe=args.airframe,

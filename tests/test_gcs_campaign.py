@@ -236,6 +236,7 @@ def test_readable_failures(tmp_path):
     port = free_udp_ports(1)[0]
     cases = [
         ((*CAMPAIGN, "--set", "nope=1", "--store", store), ("nope", "valid keys")),
+        ((*CAMPAIGN, "--gain", "AILC_MU=abc", "--store", store), ("AILC_MU", "not a number")),
         (("plan", "lemniscate", "--set", "nope=1"), ("nope",)),
         (("plan", "lemniscate", "--set", "rate_rad_s=5", "--airframe", "seed000"),
          ("infeasible", "seed000")),
