@@ -22,7 +22,7 @@ from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
 from offboard.trajectories import make_trajectory
-from offboard.trial import Phase, TrialRunner
+from offboard.trial import Phase, TrialRunner, elapsed_s
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
@@ -203,13 +203,14 @@ class OffboardNode(TrialProtocol):
         vel_ned = rotate_frd_to_ned(q, (msg.vx, msg.vy, msg.vz))   # PX4: velocity in BODY_FRD
         est = VehicleEstimate(msg.time_usec * 1e-6, (msg.x, msg.y, msg.z), vel_ned, q,
                               (msg.rollspeed, msg.pitchspeed, msg.yawspeed))
-        prev = self.est
+        prev, prev_us = self.est, self.last_stamp_us
         self.est, self.last_stamp_us = est, msg.time_usec
         self.last_odom_wall = time.monotonic()
         if self.telemetry_lost:
             self.telemetry_lost = False
             self.notify("offboard: plant telemetry back")
-        dt = est.t_s - prev.t_s if prev is not None else 1.0 / self.rate_hz
+        # from the integer stamps: exact, whatever the absolute time (lockstep determinism)
+        dt = (msg.time_usec - prev_us) * 1e-6 if prev is not None else 1.0 / self.rate_hz
         self.tick(est, dt if dt > 0 else 1.0 / self.rate_hz, msg.time_usec)
 
     def tick(self, est: VehicleEstimate, dt_s: float, stamp_us: int) -> None:
@@ -232,7 +233,7 @@ class OffboardNode(TrialProtocol):
                 if hasattr(ctrl, "begin_iteration"):
                     ctrl.begin_iteration(runner.iteration)
                 self._att = AttitudeAccumulator.for_trajectory(self.trajectory)
-            cmd = self._run_command(ctrl, est._replace(t_s=est.t_s - self._run_started),
+            cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
         elif step.want_reset:
             # This setpoint is flown for the first period after the plant's reset: compute it
@@ -243,8 +244,9 @@ class OffboardNode(TrialProtocol):
                                        (math.cos(s.yaw_rad / 2), 0.0, 0.0,
                                         math.sin(s.yaw_rad / 2)), (0.0, 0.0, 0.0))
             self.hold_law.reset()
-            cmd = self.hold_law.update(at_start, step.ref._replace(
-                pos_ned_m=s.pos_ned_m, vel_ned_m_s=s.vel_ned_m_s), dt_s)
+            # against the reference's own start sample (heading and acceleration included):
+            # nothing of the hover before the reset may leak into the trial (determinism)
+            cmd = self.hold_law.update(at_start, s, dt_s)
         else:
             if not offboard:
                 self.hold_law.reset()   # commands are ignored outside OFFBOARD: no wind-up

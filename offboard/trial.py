@@ -53,6 +53,13 @@ class Step(NamedTuple):
     failed: str = ""
 
 
+def elapsed_s(t_s: float, t0_s: float) -> float:
+    """t_s - t0_s for times taken from µs timestamps (ODOMETRY time_usec * 1e-6), rounded back
+    onto the µs grid: the float difference of two large times carries a rounding error that
+    depends on when the trial started, and trials must not (lockstep runs are deterministic)."""
+    return round((t_s - t0_s) * 1e6) * 1e-6
+
+
 def hold_sample(pos_ned_m, yaw_rad: float, t_s: float = 0.0) -> ReferenceSample:
     return ReferenceSample(t_s, tuple(pos_ned_m), ZERO3, ZERO3, ZERO3, ZERO3, yaw_rad, 0.0, 0.0)
 
@@ -149,7 +156,7 @@ class TrialRunner:
             self.phase, self._t0 = Phase.RUN, t_s
 
     def _approach(self, est, t_s: float) -> Step:
-        t = t_s - self._t0
+        t = elapsed_s(t_s, self._t0)
         ref = _line(self._from, self.start.pos_ned_m, self.start.yaw_rad, t, self._approach_T)
         if t >= self._approach_T:
             e = math.dist(est.pos_ned_m, self.start.pos_ned_m)
@@ -173,7 +180,7 @@ class TrialRunner:
     def _run(self, est, t_s: float, saturated: bool) -> Step:
         if self._t0 == math.inf:
             self._t0 = t_s
-        t = t_s - self._t0
+        t = elapsed_s(t_s, self._t0)
         traj = self.trajectory
         ref = traj.sample(t)
         if t > traj.duration_s + 1e-9:

@@ -259,3 +259,20 @@ def test_unknown_controller_is_a_usage_error(tmp_path):
     assert len(errors) == 1 and "--controller" in errors[0] and "'nope'" in errors[0], \
         out.stderr
     assert not (tmp_path / "trials.db").exists()
+
+
+def test_lockstep_campaigns_are_deterministic(tmp_path):
+    """Lockstep trials are deterministic (the issue's promise): two campaigns differ in when,
+    in sim time, the GCS's commands arrive (wall-clock dependent), yet every iteration's
+    metrics agree exactly, learning included. Reset trials must carry nothing of the hover
+    before them, and trial time must not depend on the absolute sim time."""
+    runs = []
+    for name in ("a", "b"):
+        store = tmp_path / name
+        out = gcs(*CAMPAIGN, "--iterations", 2, "--set", "duration_s=4", "--reset", "sim",
+                  "--store", store, timeout_s=120.0)
+        assert out.returncode == 0, out.stdout + out.stderr
+        doc = export(store, 1)
+        runs.append([(it["k"], it["metrics"]) for it in doc["iterations"]])
+    assert len(runs[0]) == 2 and runs[0] == runs[1]
+    assert runs[0][1][1]["RMSE_POS"] < runs[0][0][1]["RMSE_POS"]   # and it learned
