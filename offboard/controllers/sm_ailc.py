@@ -51,7 +51,7 @@ from typing import Any
 
 from .base import Gains, ModelParams
 from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
-from .smc import ATT_CHANNELS, POS_CHANNELS, SMC_V1_GAINS, Smc, SmcGains, SmcTorque
+from .smc import ATT_CHANNELS, POS_CHANNELS, TORQUE_GAINS, Smc, SmcGains, SmcTorque
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,6 +69,7 @@ class AilcGains(Gains):
     q_cutoff_hz: float = 1.0    # zero-phase Butterworth Q filter (Hz, 0 = off); not in 000
     k_z_scale: float = 2.0      # z channel's K_P, K_D multiplied by this; not in 000
     sample_dt_s: float = 0.01   # the learner's grid: the offboard control period
+    lead_s: float = 0.0         # the lead in seconds (> 0: replaces lead_samples on any grid)
 
 
 # Chosen on seed000 (docs/controllers/sm_ailc.md): PD learning filter with a 0.3 s lead, phased
@@ -84,8 +85,13 @@ SEED000_AILC = {"k_p_1_s2": 2.0, "k_d_1_s": 1.0, "k_z_scale": 2.0, "mu": 50.0,
 # seed000 it drifts up after k = 5 (saturation), which is why the defaults keep mu = 50.
 IDEAL_ACTUATOR_AILC = {**SEED000_AILC, "mu": 1e6}
 # 000 sec. 5's learning gains, with none of the additions (lead, Q filter, z scaling).
-PAPER_AILC = {"k_p_1_s2": 0.1, "k_d_1_s": 10.0, "mu": 1.0, "lead_samples": 0,
+PAPER_AILC = {"k_p_1_s2": 0.1, "k_d_1_s": 10.0, "mu": 1.0, "lead_samples": 0, "lead_s": 0.0,
               "q_cutoff_hz": 0.0, "k_z_scale": 1.0}
+# sm_ailc_torque's defaults (docs/controllers/sm_ailc.md, "Torque mode"): SEED000_AILC with
+# the lead in seconds (0.3 s on any grid: 75 samples at 250 Hz, the rate torque mode is meant
+# for) and mu 20 1/m (mu 50 drifts up from k = 4 in torque mode, 0.11 -> 0.16 m at k = 13).
+TORQUE_AILC = {**SEED000_AILC, "lead_s": 0.3, "mu": 20.0}
+TORQUE_RATE_HZ = 250.0   # the offboard rate the torque-mode defaults were chosen at
 
 
 def _split(gains: dict[str, Any]) -> tuple[SmcGains, AilcGains]:
@@ -103,9 +109,12 @@ class _Learning:
     def _make_learner(self, channels: tuple[str, ...], a: AilcGains) -> None:
         scale = tuple(a.k_z_scale if ch == "z" else 1.0 for ch in channels)
         self.ailc = a
+        # lead_s: the same lead in time whatever the grid (the node sets the grid to its
+        # control period, 1 / OFB_RATE_HZ, so a lead in samples would change with the rate).
+        lead = int(round(a.lead_s / a.sample_dt_s)) if a.lead_s > 0.0 else a.lead_samples
         self.learner = IterativeLearner(channels, a.sample_dt_s, AdaptivePdUpdate(
             tuple(a.k_p_1_s2 * f for f in scale), tuple(a.k_d_1_s * f for f in scale), a.mu,
-            a.signed_schedule, a.lead_samples, a.q_window, a.q_cutoff_hz))
+            a.signed_schedule, lead, a.q_window, a.q_cutoff_hz))
 
     def begin_iteration(self, k: int) -> None:
         self.learner.begin_iteration(k)
@@ -149,8 +158,10 @@ def sm_ailc(model_airframe: Any, **gains: Any) -> SmAilc:
 
 
 def sm_ailc_torque(model_airframe: Any, **gains: Any) -> SmAilcTorque:
-    """Feedback defaults: SMC_V1_GAINS, as smc_torque (docs/controllers/smc.md)."""
-    return SmAilcTorque(ModelParams.of(model_airframe), *_split({**SMC_V1_GAINS, **gains}))
+    """Defaults: feedback TORQUE_GAINS (as smc_torque), learning TORQUE_AILC; meant for the
+    offboard at TORQUE_RATE_HZ (docs/controllers/sm_ailc.md, "Torque mode")."""
+    return SmAilcTorque(ModelParams.of(model_airframe),
+                        *_split({**TORQUE_GAINS, **TORQUE_AILC, **gains}))
 
 
 LAWS = {"sm_ailc": sm_ailc, "sm_ailc_torque": sm_ailc_torque}

@@ -85,15 +85,31 @@ class SmcGains(Gains):
     lambda_i_att_1_s2: float = 0.0     # the same for the attitude surface (1/s^2) ...
     eps_att_rad_s2: float = 0.0        # ... and reaching law (rad/s^2), torque mode
     int_max_m_s: float = 1.0           # anti-windup: |lambda_i * integral| (m/s, rad/s) at most
+    # Torque mode only (1 = 000's form; smc_torque's defaults differ, see TORQUE_GAINS):
+    ff_rate_att: float = 1.0           # weight of phi_d_dot, theta_d_dot from the jerk in e_dot
+    k_yaw_att: float = 1.0             # weight of the yaw channel's feedback (lambda e_dot + ...)
 
 
 PAPER_GAINS = {"lambda_pos_1_s": 2.0, "eta_pos": 5.0, "phi_pos_m_s": 0.1, "lambda_att_1_s": 2.0,
                "eta_att": 5.0, "phi_att_rad_s": 0.1, "alpha": 0.5,     # 000 sec. 5
                "lambda_i_pos_1_s2": (0.0,) * 3, "eps_pos_m_s2": (0.0,) * 3,  # 000's surface and
-               "lambda_i_att_1_s2": 0.0, "eps_att_rad_s2": 0.0}         # reaching law exactly
+               "lambda_i_att_1_s2": 0.0, "eps_att_rad_s2": 0.0,         # reaching law exactly
+               "ff_rate_att": 1.0, "k_yaw_att": 1.0}                   # 000's attitude loop
 # The defaults before the integral surface (000's surface and reaching law, our lambda, eta, Phi).
 SMC_V1_GAINS = {"lambda_pos_1_s": 2.0, "eta_pos": 3.0, "phi_pos_m_s": 1.0,
                 "lambda_i_pos_1_s2": (0.0,) * 3, "eps_pos_m_s2": (0.0,) * 3}
+# Torque-mode defaults (smc_torque, sm_ailc_torque; docs/controllers/smc.md, "Torque mode"):
+# the attitude-mode position set (integral surface) and a stiffer attitude SMC with half of
+# 000's tilt-rate feed-forward and the yaw feedback weighted by ~the yaw/roll authority ratio
+# (2.0 / 11.6 rad/s^2 on seed000: at full weight yaw saturates 30 % of the time and the mixer
+# sheds collective thrust for it). Chosen on seed000_lemniscate_feasible (000's x~(0) = 0,
+# offboard at 250 Hz) under the constraint that calm air and the 1 m step still fly well.
+TORQUE_GAINS = {"lambda_att_1_s": 8.0, "eta_att": 20.0, "phi_att_rad_s": 1.0,
+                "ff_rate_att": 0.5, "k_yaw_att": 0.2}
+# Lower k = 0 error in the disturbed feasible scenario (no tilt-rate feed-forward, stiffer),
+# but it lags in calm air from a level start (0.56 m at 250 Hz against 0.13 m): not a default.
+DISTURBED_TORQUE_GAINS = {**TORQUE_GAINS, "lambda_att_1_s": 10.0, "eta_att": 40.0,
+                          "ff_rate_att": 0.0}
 
 
 def reaching(s: float, eta: float, alpha: float, phi: float, eps: float = 0.0) -> float:
@@ -208,7 +224,8 @@ class SmcTorque(Smc):
         sr = -sy * ref.snap_ned_m_s4[0] + cy * ref.snap_ned_m_s4[1]
         sf = cy * ref.snap_ned_m_s4[0] + sy * ref.snap_ned_m_s4[1]
         ang_d = (phi_d, theta_d, ref.yaw_rad)
-        rate_d = (jr / G_M_S2, -jf / G_M_S2, ref.yaw_rate_rad_s)
+        k_ff = g.ff_rate_att   # 0: damp towards zero tilt rate (see TORQUE_GAINS)
+        rate_d = (k_ff * jr / G_M_S2, -k_ff * jf / G_M_S2, ref.yaw_rate_rad_s)
         acc_d = (sr / G_M_S2, -sf / G_M_S2, ref.yaw_acc_rad_s2)
         ang = q_to_euler(est.q_wxyz)
         rates = euler_rates(ang[0], ang[1], est.omega_frd_rad_s)
@@ -220,8 +237,9 @@ class SmcTorque(Smc):
                    for i in range(3))
         self.last_surface = s + sa
         self.observe(est.t_s, e + ea, ed + eda)
-        dd = tuple(acc_d[i] + g.lambda_att_1_s * eda[i] + g.lambda_i_att_1_s2 * ea[i]
-                   + reaching(sa[i], g.eta_att, g.alpha, g.phi_att_rad_s, g.eps_att_rad_s2)
+        w = (1.0, 1.0, g.k_yaw_att)
+        dd = tuple(acc_d[i] + w[i] * (g.lambda_att_1_s * eda[i] + g.lambda_i_att_1_s2 * ea[i]
+                   + reaching(sa[i], g.eta_att, g.alpha, g.phi_att_rad_s, g.eps_att_rad_s2))
                    + ff[3 + i] for i in range(3))
         p, q, r = rates
         tau = (J[0] * dd[0] - (J[1] - J[2]) * q * r,
@@ -235,12 +253,11 @@ def smc(model_airframe: Any, **gains: Any) -> Smc:
 
 
 def smc_torque(model_airframe: Any, **gains: Any) -> SmcTorque:
-    """Torque mode keeps the previous position gains (SMC_V1_GAINS) as its defaults: with the
-    attitude-mode set its sm_ailc_torque campaign from the harness start is better at k = 0 but
-    worse from k = 5 (docs/controllers/smc.md)."""
-    return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**{**SMC_V1_GAINS, **gains}))
+    """Torque-mode defaults: TORQUE_GAINS over SmcGains (docs/controllers/smc.md); 000's own
+    form with PAPER_GAINS."""
+    return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**{**TORQUE_GAINS, **gains}))
 
 
 LAWS = {"smc": smc, "smc_torque": smc_torque}
-__all__ = ["Smc", "SmcTorque", "SmcGains", "reaching", "desired_tilt", "wrap_pi",
+__all__ = ["Smc", "SmcTorque", "SmcGains", "TORQUE_GAINS", "DISTURBED_TORQUE_GAINS", "PAPER_GAINS", "reaching", "desired_tilt", "wrap_pi",
            "POS_CHANNELS", "ATT_CHANNELS", "q_from_euler"]
