@@ -3,7 +3,8 @@
     python -m offboard.report_seed000            # print the markdown tables
     python -m offboard.report_seed000 --write    # also write docs/controllers/results-seed000.md
 
-Setting: seed000 airframe (model = plant, no mismatch), offboard at 100 Hz, firmware at 250 Hz,
+Setting: seed000 airframe (model = plant, no mismatch), offboard at 100 Hz (torque-mode laws
+smc_torque / sm_ailc_torque at TORQUE_RATE_HZ, 250 Hz, unless a row says otherwise), firmware at 250 Hz,
 physics at 1 kHz (offboard.sim); 000's lemniscate (offboard.trajectories 'lemniscate') about
 2 m altitude, one 10 s period per trial (000 gives no trial length), 8 trials k = 0..7, the
 scenario clock restarting each trial so the disturbance repeats exactly.
@@ -25,8 +26,9 @@ from typing import Any
 
 from offboard.controllers import CONTROLLERS, make_controller
 from offboard.reporting import write_generated
-from offboard.controllers.sm_ailc import IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC
-from offboard.controllers.smc import PAPER_GAINS, SMC_V1_GAINS
+from offboard.controllers.sm_ailc import (IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC,
+                                          TORQUE_RATE_HZ)
+from offboard.controllers.smc import DISTURBED_TORQUE_GAINS, PAPER_GAINS, SMC_V1_GAINS
 from offboard.feasibility import required_rotor_speed_rad_s, rotor_demand
 from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
 from offboard.trajectories import make_trajectory
@@ -41,12 +43,15 @@ PAPER_TABLE4 = {0: 0.25, 3: 0.08, 7: 0.02}
 ITERATIONS, DURATION_S = 8, 10.0
 FEASIBLE = SCENARIOS[0][0]
 
-# (label, law, gains) of the learning campaigns; the feedback-only laws fly k = 0 only.
+# (label, law, gains[, offboard rate Hz: default _rate(law)]) of the learning campaigns; the
+# feedback-only laws fly k = 0 only.
 LEARNING = [
     ("sm_ailc (SEED000_AILC)", "sm_ailc", SEED000_AILC),
     ("sm_ailc (SEED000_AILC, previous SMC: no integral)", "sm_ailc",
      {**SEED000_AILC, **SMC_V1_GAINS}),
-    ("sm_ailc_torque (SEED000_AILC)", "sm_ailc_torque", SEED000_AILC),
+    ("sm_ailc_torque (defaults: TORQUE_GAINS, TORQUE_AILC; 250 Hz)", "sm_ailc_torque", {}),
+    ("sm_ailc_torque (DISTURBED_TORQUE_GAINS; 250 Hz)", "sm_ailc_torque", DISTURBED_TORQUE_GAINS),
+    ("sm_ailc_torque (defaults at 100 Hz)", "sm_ailc_torque", {}, 100.0),
     ("pd_ilc (defaults: Q 0.4 Hz, u_1, u_x, u_y stored)", "pd_ilc", {}),
     ("spd_ilc (defaults: Q 0.4 Hz, s(k) = min(k, 1.25))", "spd_ilc", {}),
     ("pd_ilc (Q 0.4 Hz, angle inputs stored too)", "pd_ilc", {"learn_attitude": True}),
@@ -58,13 +63,25 @@ LEARNING = [
     ("spd_ilc (as printed: no Q filter, all stored, s(k) = k)", "spd_ilc",
      {"q_cutoff_hz": 0.0, "learn_attitude": True, "s_max": 1e9}),
 ]
-FLAT_START = LEARNING[:6]
+FLAT_START = LEARNING[:8]
 # 000's unlimited-actuator stand-in (sitl_plant/airframes/seed000_ideal.toml): 000's x~(0) = 0
 # start, run to IDEAL_ITERATIONS to see that the error stays down.
 IDEAL, IDEAL_ITERATIONS = "seed000_ideal", 14
 IDEAL_SCENARIOS = ("seed000_lemniscate", "seed000_lemniscate_feasible", "calm")
 IDEAL_ROWS = [LEARNING[0], ("sm_ailc (IDEAL_ACTUATOR_AILC: schedule off, mu 1e6)", "sm_ailc",
-                             IDEAL_ACTUATOR_AILC), LEARNING[6], LEARNING[7]]
+                             IDEAL_ACTUATOR_AILC), LEARNING[8], LEARNING[9]]
+
+
+def _rate(law: str, rate_hz: float | None = None) -> float:
+    """Offboard rate of a row: its own, else TORQUE_RATE_HZ for the torque-mode SMC laws
+    (their defaults were chosen there, sm_ailc.md), else 100 Hz."""
+    return rate_hz or (TORQUE_RATE_HZ if law in ("smc_torque", "sm_ailc_torque") else 100.0)
+
+
+def _factory(law: str, af, gains: dict, rate_hz: float):
+    """The law as the offboard node builds it: a learner's grid is the control period."""
+    grid = {"sample_dt_s": 1.0 / rate_hz} if law.startswith("sm_ailc") else {}
+    return lambda: make_controller(law, af, **{**grid, **gains})
 
 
 def _feedback_only(af) -> list[str]:
@@ -84,13 +101,13 @@ def flat_output_state(trajectory: Any, af):
 
 
 def campaign_from(state0, factory, trajectory, scenario: str, airframe: str = "seed000",
-                  iterations: int = ITERATIONS) -> list:
+                  iterations: int = ITERATIONS, rate_hz: float = 100.0) -> list:
     """run_campaign's loop with a given initial state (run_campaign has no state0 argument)."""
     ctrl, runs = factory(), []
     for k in range(iterations):
         ctrl.reset()
         ctrl.begin_iteration(k)
-        runs.append(simulate(ctrl, trajectory, airframe, scenario, 0, DURATION_S, 100.0, None,
+        runs.append(simulate(ctrl, trajectory, airframe, scenario, 0, DURATION_S, rate_hz, None,
                              True, state0))
         ctrl.end_iteration()
     return runs
@@ -120,19 +137,21 @@ def table(scenario: str, af, flat: bool = False) -> tuple[list[str], float, int]
     lines, trials, t0 = _head(), 0, time.perf_counter()
     if flat:
         state0 = flat_output_state(traj, af)
-        for label, law, gains in FLAT_START:
-            runs = campaign_from(state0, lambda: make_controller(law, af, **gains), traj, scenario)
+        for label, law, gains, *rate in FLAT_START:
+            hz = _rate(law, *rate)
+            runs = campaign_from(state0, _factory(law, af, gains, hz), traj, scenario, rate_hz=hz)
             lines.append(_row(label, runs, _gains(gains)))
             trials += len(runs)
         return lines, time.perf_counter() - t0, trials
     for law in _feedback_only(af):
         res = run_campaign(lambda: make_controller(law, af), traj, "seed000", scenario, 0,
-                           DURATION_S, 1)
+                           DURATION_S, 1, _rate(law))
         lines.append(_row(f"{law} (feedback only)", list(res.runs), "defaults"))
         trials += 1
-    for label, law, gains in LEARNING:
-        res = run_campaign(lambda: make_controller(law, af, **gains), traj, "seed000", scenario,
-                           0, DURATION_S, ITERATIONS)
+    for label, law, gains, *rate in LEARNING:
+        hz = _rate(law, *rate)
+        res = run_campaign(_factory(law, af, gains, hz), traj, "seed000", scenario, 0,
+                           DURATION_S, ITERATIONS, hz)
         lines.append(_row(label, list(res.runs), _gains(gains)))
         trials += ITERATIONS
     return lines, time.perf_counter() - t0, trials
@@ -159,8 +178,8 @@ def ideal_table(scenario: str, traj) -> tuple[list[str], float, int]:
     af = load_airframe(IDEAL)
     state0, lines, t0 = flat_output_state(traj, af), _head(IDEAL_ITERATIONS), time.perf_counter()
     for label, law, gains in IDEAL_ROWS:
-        runs = campaign_from(state0, lambda: make_controller(law, af, **gains), traj, scenario,
-                             IDEAL, IDEAL_ITERATIONS)
+        runs = campaign_from(state0, _factory(law, af, gains, 100.0), traj, scenario, IDEAL,
+                             IDEAL_ITERATIONS)
         lines.append(_row(label, runs, _gains(gains), IDEAL_ITERATIONS))
     return lines, time.perf_counter() - t0, len(IDEAL_ROWS) * IDEAL_ITERATIONS
 
