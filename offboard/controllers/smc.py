@@ -53,6 +53,13 @@ Defaults, chosen on seed000_lemniscate_feasible (docs/controllers/smc.md): posit
 eta 2, Phi 0.5 m/s, lambda_I (0, 0, 4) 1/s^2, eps (1, 1, 0) m/s^2; attitude lambda 5, eta 15,
 Phi 1 rad/s, no integral (000 gives no separate attitude values). ``SMC_V1_GAINS``: the
 previous defaults (lambda 2, eta 3, Phi 1, no integral).
+
+Torque mode (ours; both 1 is 000's form, as in ``PAPER_GAINS``): ``ff_rate_att`` weights the
+desired tilt rates phi_d_dot, theta_d_dot in e_dot (and so in s), ``k_yaw_att`` the yaw
+channel's feedback (lambda e_dot + lambda_I e + reaching; the feed-forwards stay whole).
+``TORQUE_GAINS`` (smc_torque's defaults, chosen at 250 Hz): lambda_att 8, eta_att 20, half the
+rate feed-forward, yaw weight 0.2 ~ seed000's yaw / roll angular authority (2.0 / 11.6
+rad/s^2: at weight 1 the yaw demand saturates the mixer, which then sheds collective thrust).
 """
 from __future__ import annotations
 
