@@ -87,6 +87,8 @@ class OffboardNode(TrialProtocol):
         self.clamped = 0
         self.lockstep_on = False
         self.lockstep_refused = False
+        self.lockstep_period_us = 0        # the period the plant acked (µs)
+        self._lockstep_asked_us = 0
         self.start_request = None          # (sender sysid, compid) of the running START
         self._next_hb = self._next_progress = 0.0
         self._lockstep_sent = self._mode_asked = 0.0
@@ -349,11 +351,13 @@ class OffboardNode(TrialProtocol):
             self._next_hb = now + 1.0
             if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
                 self.plant_command(511, ODOMETRY_ID, 1e6 / self.rate_hz)
-        if self.cfg.lockstep and not self.lockstep_on and not self.lockstep_refused and \
-                now - self._lockstep_sent > 0.1:
-            period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
+        # Ask for lockstep until acked, and again whenever OFB_RATE_HZ changes the period (a
+        # GCS sets the rate after start-up: the plant must step at the rate the law runs at).
+        period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
+        if self.cfg.lockstep and not self.lockstep_refused and now - self._lockstep_sent > 0.1 \
+                and (not self.lockstep_on or period != self.lockstep_period_us):
             self.plant_command(CMD_LOCKSTEP, 1, period)
-            self._lockstep_sent = now
+            self._lockstep_sent, self._lockstep_asked_us = now, period
         if idle and self.last_odom_wall is not None and not self.telemetry_lost and \
                 now - self.last_odom_wall > self.cfg.telemetry_timeout_s:
             self.telemetry_lost = True

@@ -100,7 +100,9 @@ class TrialProtocol:
                 self._fail(f"the plant refused the reset (result {msg.result})")
         elif msg.command == CMD_LOCKSTEP:
             self.lockstep_on = msg.result == ACCEPTED
-            if not self.lockstep_on and not self.lockstep_refused:
+            if self.lockstep_on:
+                self.lockstep_period_us = self._lockstep_asked_us
+            elif not self.lockstep_refused:
                 self.lockstep_refused = True   # a refusal is final: no more requests
                 log.error("plant refused lockstep (result %d); running on its clock",
                           msg.result)

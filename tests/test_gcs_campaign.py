@@ -276,3 +276,14 @@ def test_lockstep_campaigns_are_deterministic(tmp_path):
         runs.append([(it["k"], it["metrics"]) for it in doc["iterations"]])
     assert len(runs[0]) == 2 and runs[0] == runs[1]
     assert runs[0][1][1]["RMSE_POS"] < runs[0][0][1]["RMSE_POS"]   # and it learned
+
+
+def test_rate_set_by_the_gcs_becomes_the_lockstep_period(tmp_path):
+    """`--rate-hz 250` reaches the offboard as OFB_RATE_HZ after start-up; the plant must then
+    step 4 ms per setpoint, not keep the 10 ms of the offboard's default rate."""
+    store = tmp_path / "store"
+    out = gcs(*CAMPAIGN, "--iterations", 1, "--set", "duration_s=2", "--rate-hz", 250,
+              "--store", store, timeout_s=120.0)
+    assert out.returncode == 0, out.stdout + out.stderr
+    logs = "".join(p.read_text() for p in store.glob("logs/*/plant*.log"))
+    assert "Lockstep period now 4000 us" in logs, logs[-2000:]

@@ -10,6 +10,7 @@ from offboard.trial_protocol import ACCEPTED, CMD_LOCKSTEP, DENIED, TrialProtoco
 class _Node(TrialProtocol):
     def __init__(self):
         self.lockstep_on, self.lockstep_refused, self.said = False, False, []
+        self.lockstep_period_us, self._lockstep_asked_us = 0, 4000
 
     def notify(self, text, severity=6):
         self.said.append(text)
@@ -31,3 +32,4 @@ def test_lockstep_accept_turns_it_on():
     node = _Node()
     node.on_plant_ack(_ack(ACCEPTED))
     assert node.lockstep_on and not node.lockstep_refused and not node.said
+    assert node.lockstep_period_us == 4000   # the period asked for is now the plant's

@@ -38,8 +38,13 @@ class Lockstep:
         self.periods = 0
 
     def enable(self, link: "Link", period_us: int) -> None:
-        if self.active and self.link is link and self.period_us == period_us:
-            return   # a repeated request (the peer retries until acked) must not restart a period
+        if self.active and self.link is link:
+            # A repeated request (the peer retries until acked) must not restart the period we
+            # wait in; a new period (the peer's rate changed) applies from the next advance.
+            if self.period_us != period_us:
+                self.period_us = period_us
+                self.plant.notify(SEVERITY_INFO, f"Lockstep period now {period_us} us")
+            return
         self.active, self.link, self.period_us = True, link, period_us
         self.waiting_for_us, self.arrived = None, False
         self.plant.notify(SEVERITY_INFO, f"Lockstep on: period {period_us} us")
