@@ -12,7 +12,8 @@ _EXTENSIONS = (("sitl_plant.physics._fastdyn", "sitl_plant/physics/_fastdyn.c"),
 
 setup(
     ext_modules=[
-        Extension(name, sources=[src], optional=True, extra_compile_args=["-O2"])
+        Extension(name, sources=[src], depends=["sitl_plant/_accel.h"], optional=True,
+                  extra_compile_args=["-O2"])
         for name, src in _EXTENSIONS
         if __import__("os").path.exists(src)
     ],

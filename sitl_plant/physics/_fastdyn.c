@@ -12,17 +12,7 @@
  * Only the CPython C API and libm are used.  Floating-point contraction (FMA) is disabled so
  * the arithmetic matches Python's, which never fuses.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#include <math.h>
-#include <string.h>
-
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#endif
+#include "../_accel.h"   /* CPython, libm, FMA off, read_doubles */
 
 #define NX 17
 #define NC 31
@@ -136,28 +126,6 @@ static double omega_cmd(double u, double w_min, double w_max)
 }
 
 /* Read exactly n floats from a sequence into out; 0 on success, -1 with an exception set. */
-static int read_doubles(PyObject *seq, Py_ssize_t n, double *out, const char *what)
-{
-    PyObject *fast = PySequence_Fast(seq, what);
-    Py_ssize_t i;
-    if (fast == NULL) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd", what, n,
-                     PySequence_Fast_GET_SIZE(fast));
-        Py_DECREF(fast);
-        return -1;
-    }
-    for (i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
-        if (out[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
-}
-
 /* Read a sequence of sequences with the given lengths, concatenated into out. */
 static int read_nested(PyObject *seq, Py_ssize_t nparts, const Py_ssize_t *lens, double *out,
                        const char *what)

@@ -35,8 +35,9 @@ rounding (tests/test_physics_backends.py).
 from __future__ import annotations
 
 import math
-import os
 from typing import Callable, Sequence
+
+from sitl_plant.accel import load_accelerator
 
 from .airframe import GRAVITY_M_S2, Airframe
 from .state import NO_EXTERNAL, ExternalInput, MotorCommand, VehicleState
@@ -217,12 +218,7 @@ def py_step_n(state: VehicleState, motor_cmd: MotorCommand, dt_s: float, n: int,
     return unflatten_state(x)
 
 
-try:
-    if os.environ.get("SITL_PURE_PYTHON") == "1":
-        raise ImportError("SITL_PURE_PYTHON=1")
-    from . import _fastdyn                                          # type: ignore[attr-defined]
-except ImportError:
-    _fastdyn = None
+_fastdyn = load_accelerator("sitl_plant.physics._fastdyn")   # None: the pure-Python reference
 
 BACKEND = "c" if _fastdyn is not None else "python"
 

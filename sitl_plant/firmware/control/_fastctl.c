@@ -16,17 +16,7 @@
  *
  * Floating-point contraction (FMA) is disabled so the arithmetic matches Python's.
  */
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#include <math.h>
-#include <string.h>
-
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-#if defined(__clang__)
-#pragma STDC FP_CONTRACT OFF
-#endif
+#include "../../_accel.h"   /* CPython, libm, FMA off, read_doubles */
 
 /* attitude pack: kp[3], yaw_weight, rate_max[3] */
 #define ATT_LEN 7
@@ -306,33 +296,6 @@ static PyObject *rates_tail(TickObject *self, const double *rates_sp_in, double 
 
 /* ---- argument reading ----------------------------------------------------------------- */
 
-static int read_vec(PyObject *seq, Py_ssize_t n, double *out, const char *what)
-{
-    PyObject *fast;
-    Py_ssize_t i;
-    if (PyTuple_CheckExact(seq) && PyTuple_GET_SIZE(seq) == n) {
-        for (i = 0; i < n; i++) {
-            PyObject *it = PyTuple_GET_ITEM(seq, i);
-            out[i] = PyFloat_CheckExact(it) ? PyFloat_AS_DOUBLE(it) : PyFloat_AsDouble(it);
-            if (out[i] == -1.0 && PyErr_Occurred()) return -1;
-        }
-        return 0;
-    }
-    fast = PySequence_Fast(seq, what);
-    if (fast == NULL) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd values", what, n);
-        Py_DECREF(fast);
-        return -1;
-    }
-    for (i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(fast, i));
-        if (out[i] == -1.0 && PyErr_Occurred()) { Py_DECREF(fast); return -1; }
-    }
-    Py_DECREF(fast);
-    return 0;
-}
-
 static int read_num(PyObject *v, double *out)
 {
     *out = PyFloat_CheckExact(v) ? PyFloat_AS_DOUBLE(v) : PyFloat_AsDouble(v);
@@ -348,9 +311,9 @@ static PyObject *tick_attitude(TickObject *self, PyObject *const *args, Py_ssize
                         "attitude(q_sp, thrust, yaw_ff, q, omega, dt, landed) takes 7 arguments");
         return NULL;
     }
-    if (read_vec(args[0], 4, q_sp, "q_sp") < 0 || read_num(args[1], &thrust) < 0 ||
-        read_num(args[2], &ff) < 0 || read_vec(args[3], 4, q, "q") < 0 ||
-        read_vec(args[4], 3, omega, "omega") < 0 || read_num(args[5], &dt) < 0)
+    if (read_doubles(args[0], 4, q_sp, "q_sp") < 0 || read_num(args[1], &thrust) < 0 ||
+        read_num(args[2], &ff) < 0 || read_doubles(args[3], 4, q, "q") < 0 ||
+        read_doubles(args[4], 3, omega, "omega") < 0 || read_num(args[5], &dt) < 0)
         return NULL;
     if ((landed = PyObject_IsTrue(args[6])) < 0) return NULL;
     attitude(self->att, q_sp, q, ff, rsp);
@@ -366,8 +329,8 @@ static PyObject *tick_rates(TickObject *self, PyObject *const *args, Py_ssize_t 
                         "rates(rates_sp, thrust, omega, dt, landed) takes 5 arguments");
         return NULL;
     }
-    if (read_vec(args[0], 3, rsp, "rates_sp") < 0 || read_num(args[1], &thrust) < 0 ||
-        read_vec(args[2], 3, omega, "omega") < 0 || read_num(args[3], &dt) < 0)
+    if (read_doubles(args[0], 3, rsp, "rates_sp") < 0 || read_num(args[1], &thrust) < 0 ||
+        read_doubles(args[2], 3, omega, "omega") < 0 || read_num(args[3], &dt) < 0)
         return NULL;
     if ((landed = PyObject_IsTrue(args[4])) < 0) return NULL;
     return rates_tail(self, rsp, thrust, omega, dt, landed);

@@ -21,10 +21,10 @@ status record is built only when read.
 from __future__ import annotations
 
 import math
-import os
 from array import array
 from typing import Mapping, NamedTuple
 
+from sitl_plant.accel import load_accelerator
 from sitl_plant.physics.state import MotorCommand, VehicleState
 
 from .attitude import AttitudeController, AttitudeGains
@@ -40,12 +40,7 @@ POS_DT_MIN_S, POS_DT_MAX_S = 0.002, 0.04
 _NAN3 = (math.nan, math.nan, math.nan)
 _NAN4 = (math.nan, math.nan, math.nan, math.nan)
 
-try:
-    if os.environ.get("SITL_PURE_PYTHON") == "1":
-        raise ImportError("SITL_PURE_PYTHON=1")
-    from . import _fastctl                                          # type: ignore[attr-defined]
-except ImportError:
-    _fastctl = None
+_fastctl = load_accelerator("sitl_plant.firmware.control._fastctl")   # None: the pure-Python reference
 
 BACKEND = "c" if _fastctl is not None else "python"
 BACKENDS: tuple[str, ...] = ("python", "c") if _fastctl is not None else ("python",)
