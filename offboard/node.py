@@ -26,7 +26,7 @@ from offboard.trial import Phase, TrialRunner, elapsed_s
 from sitl_plant.firmware.links import Endpoint, Link
 from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
 from sitl_plant.firmware.params import ParamStore
-from sitl_plant.mavfast import (OdometryFrame, decode_odometry, is_odometry,
+from sitl_plant.mavfast import (OdometryFrame, decode_odometry,
                                 pack_set_attitude_target, skippable, source)
 from sitl_plant.physics.airframe import load_airframe
 from sitl_plant.physics.quaternion import rotate_frd_to_ned
@@ -378,11 +378,10 @@ class OffboardNode(TrialProtocol):
                 continue
             if ready:
                 for data, _addr in self.link.receive():
-                    if is_odometry(data) and source(data) == self._plant_id:
-                        odom = decode_odometry(data)   # the per-tick message: fast path
-                        if odom is not None:
-                            self.on_odometry(odom)
-                            continue
+                    odom = decode_odometry(data)   # the per-tick message: fast path
+                    if odom is not None and source(data) == self._plant_id:
+                        self.on_odometry(odom)
+                        continue
                     if skippable(data, HANDLED_IDS):   # a stream we do not read: no decode
                         continue
                     for msg in self.link.parse(data):

@@ -56,7 +56,6 @@ _GET = operator.itemgetter(*(_wire_index(_ODOM, f, i) for f, i in _FIELDS))
 _EXTRA = bytes((_ODOM.crc_extra,))
 _SIZE = _ODOM.unpacker.size
 _UNPACK_FROM = _ODOM.unpacker.unpack_from
-_ZEROS = bytes(_SIZE)
 _new = tuple.__new__
 
 
@@ -79,9 +78,20 @@ def skippable(datagram: bytes, wanted_ids) -> bool:
 
 def is_odometry(frame: bytes) -> bool:
     """An unsigned MAVLink 2 ODOMETRY frame filling the whole datagram (header check only)."""
-    return (len(frame) >= 12 and frame[0] == 0xFD and not frame[2] & 0x01 and
-            frame[7] == (ODOMETRY_ID & 0xFF) and frame[8] == ODOMETRY_ID >> 8 and
-            frame[9] == 0 and len(frame) == 12 + frame[1])
+    return _header_ok(frame, ODOMETRY_ID)
+
+
+def _payload(frame: bytes, msg_id: int, crc_extra: bytes, size: int) -> bytes | None:
+    """The payload of one unsigned MAVLink 2 frame of msg_id, zero-filled back to size bytes
+    (MAVLink 2 trims trailing zeros) and cut to it (extension fields dropped); None if the
+    datagram is not exactly one such frame or its CRC (x25 with crc_extra) fails."""
+    if not _header_ok(frame, msg_id):
+        return None
+    n = frame[1]
+    if mavlink2.x25crc(frame[1:10 + n] + crc_extra).crc != frame[10 + n] | frame[11 + n] << 8:
+        return None
+    payload = frame[10:10 + n]
+    return payload + bytes(size - n) if n < size else payload[:size]
 
 
 def source(frame: bytes) -> tuple[int, int]:
@@ -91,13 +101,8 @@ def source(frame: bytes) -> tuple[int, int]:
 
 def decode_odometry(frame: bytes) -> OdometryFrame | None:
     """The ODOMETRY fields of one unsigned MAVLink 2 frame; None if not one or its CRC fails."""
-    n = len(frame) - 12
-    if n < 0 or frame[0] != 0xFD or frame[1] != n or frame[2] & 0x01:
-        return None
-    if mavlink2.x25crc(frame[1:10 + n] + _EXTRA).crc != frame[10 + n] | frame[11 + n] << 8:
-        return None
-    payload = frame[10:10 + n] + _ZEROS if n < _SIZE else frame[10:10 + n]  # v2 trims zeros
-    return _new(OdometryFrame, _GET(_UNPACK_FROM(payload)))
+    payload = _payload(frame, ODOMETRY_ID, _EXTRA, _SIZE)
+    return None if payload is None else _new(OdometryFrame, _GET(_UNPACK_FROM(payload)))
 
 
 # ---- ODOMETRY, encoding (the plant's lockstep state message) ------------------------------
@@ -111,7 +116,7 @@ def odometry_template(frame_id: int, child_frame_id: int, quality: int) -> list:
     """Wire-order payload values with everything but the 14 state fields filled: both
     covariances 'unknown' (first element NaN, the rest 0, as PX4), estimator type 0, reset
     counter 0."""
-    values: list = [0] * len(_ODOM.unpacker.unpack(_ZEROS))
+    values: list = [0] * len(_ODOM.unpacker.unpack(bytes(_SIZE)))
     for name, value in (("frame_id", frame_id), ("child_frame_id", child_frame_id),
                         ("quality", quality)):
         values[_wire_index(_ODOM, name)] = value
@@ -119,6 +124,17 @@ def odometry_template(frame_id: int, child_frame_id: int, quality: int) -> list:
         start = _wire_index(_ODOM, name)
         values[start:start + 21] = [math.nan] + [0.0] * 20
     return values
+
+
+class OdometryMessage(NamedTuple):
+    """Stands in for pymavlink's ODOMETRY message where only .pack(mav) is needed (Link.send,
+    defer): pack_odometry of these 14 fields (OdometryFrame's order) on template."""
+
+    template: list
+    fields: tuple
+
+    def pack(self, mav) -> bytes:
+        return pack_odometry(mav, self.template, self.fields)
 
 
 def pack_odometry(mav, template: list, fields: tuple) -> bytes:
@@ -175,7 +191,6 @@ class AttitudeTargetFrame(NamedTuple):
 
 _SAT_EXTRA = bytes((_SAT.crc_extra,))
 _SAT_SIZE = _SAT.unpacker.size
-_SAT_ZEROS = bytes(_SAT_SIZE)
 _SAT_UNPACK_FROM = _SAT.unpacker.unpack_from
 _SAT_IDX = {name: _wire_index(_SAT, name) for name in (
     "time_boot_ms", "target_system", "target_component", "type_mask", "body_roll_rate",
@@ -186,15 +201,10 @@ _SAT_Q = _wire_index(_SAT, "q")
 def decode_set_attitude_target(frame: bytes) -> AttitudeTargetFrame | None:
     """SET_ATTITUDE_TARGET from one unsigned MAVLink 2 frame; None if not one or its CRC fails
     (the caller then hands the datagram to pymavlink, which rejects or decodes it)."""
-    if not _header_ok(frame, SET_ATTITUDE_TARGET_ID):
+    payload = _payload(frame, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_SIZE)
+    if payload is None:
         return None
-    n = frame[1]
-    if mavlink2.x25crc(frame[1:10 + n] + _SAT_EXTRA).crc != frame[10 + n] | frame[11 + n] << 8:
-        return None
-    payload = frame[10:10 + n]
-    if n < _SAT_SIZE:
-        payload += _SAT_ZEROS[n:]
-    v = _SAT_UNPACK_FROM(payload[:_SAT_SIZE])
+    v = _SAT_UNPACK_FROM(payload)
     i = _SAT_IDX
     return AttitudeTargetFrame(v[i["time_boot_ms"]], v[i["target_system"]],
                                v[i["target_component"]], v[i["type_mask"]],

@@ -175,3 +175,23 @@ def test_fast_message_on_a_signing_link_is_pymavlinks_signed_frame():
     frame = mavfast.FastMessage(mavlink.MAVLink_attitude_message, (5, 0.1, 0.2, 0.3, 0, 0, 0)
                                 ).pack(mav)
     assert frame[2] & 0x01 and len(frame) == 12 + frame[1] + 13    # signed: 13-byte signature
+
+
+def test_plant_odometry_builder_packs_as_pymavlink():
+    """The plant's ODOMETRY (stream and lockstep) is pymavlink's odometry_encode, byte for
+    byte, for a real plant state."""
+    from types import SimpleNamespace
+
+    from sitl_plant.firmware.telemetry import odometry, odometry_frame
+    from sitl_plant.physics.quaternion import rotate_ned_to_frd
+    from sitl_plant.physics.state import VehicleState
+    est = VehicleState.at_rest((1.5, -2.0, -3.0), 0.7)._replace(vel_ned_m_s=(0.3, -0.2, 0.1),
+                                                                 omega_frd_rad_s=(0.01, 0.02, 0.3))
+    p = SimpleNamespace(est=est, sim_us=123_456_789)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    nan21 = [math.nan] + [0.0] * 20
+    ref = mav.odometry_encode(p.sim_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
+                              *est.pos_ned_m, est.q_wxyz,
+                              *rotate_ned_to_frd(est.q_wxyz, est.vel_ned_m_s),
+                              *est.omega_frd_rad_s, nan21, nan21, 0, 0, 100).pack(mav)
+    assert odometry(p, mav).pack(mav) == ref == odometry_frame(p, mav)

@@ -61,7 +61,6 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
-_NAN21 = [math.nan] + [0.0] * 20   # covariance "unknown" (first element NaN)
 SENSORS = 1 | 2 | 4 | 8 | 32  # gyro, accel, mag, baro, GPS (MAV_SYS_STATUS_SENSOR_*)
 PREARM_CHECK = 0x10000000
 INT16_MAX = 32767
@@ -228,28 +227,24 @@ def _battery_status(p: "Plant", mav):
                                      int(b.consumed_mah), -1, int(b.remaining * 100))
 
 
-def odometry(p: "Plant", mav):
-    """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD (also the
-    lockstep state message)."""
-    s = p.est
-    v_frd = rotate_ned_to_frd(s.q_wxyz, s.vel_ned_m_s)
-    return mav.odometry_encode(p.sim_us, mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_BODY_FRD,
-                               *s.pos_ned_m, s.q_wxyz, *v_frd, *s.omega_frd_rad_s, _NAN21,
-                               _NAN21, 0, 0, 100)
-
-
 _ODOM_TEMPLATE = mavfast.odometry_template(mavlink.MAV_FRAME_LOCAL_NED,
                                            mavlink.MAV_FRAME_BODY_FRD, 100)
 
 
-def odometry_frame(p: "Plant", mav) -> bytes:
-    """odometry(p, mav) packed, byte for byte, without building the message object (the
-    lockstep sends one every period: sitl_plant/mavfast.py)."""
+def odometry(p: "Plant", mav):
+    """ODOMETRY as PX4 streams it: pose in LOCAL_NED, velocity and rates in BODY_FRD,
+    covariances unknown, quality 100 (also the lockstep state message). Packed by mavfast,
+    byte for byte as pymavlink's odometry_encode would (tests/test_mavfast.py)."""
     s = p.est
     q = s.q_wxyz
     v = rotate_ned_to_frd(q, s.vel_ned_m_s)
-    return mavfast.pack_odometry(mav, _ODOM_TEMPLATE, (p.sim_us, *s.pos_ned_m, *q, *v,
-                                                       *s.omega_frd_rad_s))
+    return mavfast.OdometryMessage(_ODOM_TEMPLATE, (p.sim_us, *s.pos_ned_m, *q, *v,
+                                                    *s.omega_frd_rad_s))
+
+
+def odometry_frame(p: "Plant", mav) -> bytes:
+    """odometry(p, mav) packed (the lockstep sends one every period)."""
+    return odometry(p, mav).pack(mav)
 
 
 def _highres_imu(p: "Plant", mav):
