@@ -34,7 +34,7 @@ from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_commands import VehicleCommands
 from sitl_plant.mavfast import decode_set_attitude_target
 from sitl_plant.physics import quaternion as Q
-from sitl_plant.physics.airframe import load_airframe
+from sitl_plant.physics.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
 from sitl_plant.physics.dynamics import step_n
 from sitl_plant.physics.state import NO_EXTERNAL, VehicleState
 
@@ -45,7 +45,6 @@ STATE_LOG_RECORD = struct.Struct("<q17d")
 # often (wall s): a ground station sees telemetry at 50 Hz wall, at a fraction of the wake-ups
 # (links.Link.defer). The API link keeps one message per datagram (lockstep peers, MAVSDK).
 TELEMETRY_FLUSH_S = 0.02
-GRAVITY = 9.80665
 
 
 def _sensor_reason(bits: int) -> str:
@@ -245,11 +244,7 @@ class Plant(VehicleCommands):
                                         int(values["BAT1_N_CELLS"]), values["BAT1_CAPACITY"],
                                         faults.battery_empty)
             self._update_imu(n * dt)
-            # the firmware's estimate (_update_estimate, inlined: this runs three times a period)
-            if faults.scheduled or faults.active:
-                self._update_estimate()
-            else:
-                self.est = self.state
+            self._update_estimate()
 
     def _steps(self, n: int, dt: float, ext) -> None:
         """n single physics steps with one state-log record each; the same floats as one
@@ -271,6 +266,9 @@ class Plant(VehicleCommands):
     def _update_estimate(self) -> None:
         """The firmware's estimate: truth, or truth with the active sensor faults."""
         f = self.faults
+        if not (f.scheduled or f.active):   # the common case, three times a period
+            self.est = self.state
+            return
         if f.scheduled and f.scheduled[0][0] <= self.sim_us * 1e-6:
             for text in f.update(self.sim_us * 1e-6, self.state):
                 self.notify(C.SEVERITY_WARNING, f"Scenario fault: {text}")
