@@ -16,7 +16,7 @@ import sys
 import tempfile
 import time
 
-from benchmarks.common import emit
+from benchmarks.common import cpu_s, emit
 
 
 def run(iterations: int = 8, duration_s: float = 20.0) -> dict:
@@ -48,9 +48,8 @@ def run(iterations: int = 8, duration_s: float = 20.0) -> dict:
 
 
 def _follow_cpu(proc: subprocess.Popen, deadline: float) -> dict:
-    """Wait for proc; meanwhile sample the CPU time (user + system, /proc/<pid>/stat) of it and
-    its children every 20 ms, keeping each one's last reading (Linux; {} elsewhere)."""
-    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    """Wait for proc; meanwhile sample the CPU time (cpu_s) of it and its children every
+    20 ms, keeping each one's last reading; {"cpu_<plant|offboard|gcs>_s": seconds}."""
     last: dict[int, tuple[str, float]] = {}
     while proc.poll() is None:
         if time.perf_counter() > deadline:
@@ -58,22 +57,26 @@ def _follow_cpu(proc: subprocess.Popen, deadline: float) -> dict:
             proc.wait()
             break
         for pid in _tree(proc.pid):
-            try:
-                with open(f"/proc/{pid}/stat") as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    cmdline = f.read().decode(errors="replace")
-            except OSError:
+            cpu = cpu_s(pid)
+            if cpu is None:
                 continue
-            name = "plant" if "sitl_plant" in cmdline else (
-                "offboard" if "offboard.cli" in cmdline else (
-                    "gcs" if pid == proc.pid else last.get(pid, ("", 0))[0]))
-            last[pid] = (name, (int(fields[11]) + int(fields[12])) / tick)
+            if pid not in last:
+                try:
+                    with open(f"/proc/{pid}/cmdline", "rb") as f:
+                        cmdline = f.read().decode(errors="replace")
+                except OSError:
+                    continue
+                name = "gcs" if pid == proc.pid else ("plant" if "sitl_plant" in cmdline else
+                                                      "offboard" if "offboard.cli" in cmdline
+                                                      else "")
+            else:
+                name = last[pid][0]
+            last[pid] = (name, cpu)
         time.sleep(0.02)
     out: dict[str, float] = {}
-    for name, cpu_s in last.values():
+    for name, cpu in last.values():
         if name:
-            out[f"cpu_{name}_s"] = out.get(f"cpu_{name}_s", 0.0) + cpu_s
+            out[f"cpu_{name}_s"] = out.get(f"cpu_{name}_s", 0.0) + cpu
     return out
 
 

@@ -42,6 +42,16 @@ def circle_ref_ned(t_s: float) -> CircleRef:
                      (-r * w * w * s, -r * w * w * c, 0.0))
 
 
+def cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a process (Linux /proc; None elsewhere or once it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def rmse(errors_m: list[float]) -> float:
     """Root mean square of a list of position error norms (m)."""
     return math.sqrt(math.fsum(e * e for e in errors_m) / max(len(errors_m), 1))

@@ -26,7 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.common import emit
+from benchmarks.common import cpu_s, emit
 
 TARGET_RTF = {100: 100.0, 250: 50.0}
 
@@ -44,15 +44,6 @@ def _start_py_spy(pid: int, out: Path) -> subprocess.Popen | None:
     return subprocess.Popen([exe, "record", "--pid", str(pid), "--rate", "500", "--format", "raw",
                              "--nonblocking", "-o", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def _cpu_s(pid: int) -> float | None:
-    """User + system CPU seconds of a process (Linux /proc; None elsewhere)."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _pin(pid: int, cpu: int | None) -> None:
@@ -87,9 +78,9 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
                     time.sleep(0.5 if spy else 0.0)  # py-spy attaches; lockstep waits for us
                     prof = cProfile.Profile()
                     prof.enable()
-                plant_cpu0, peer_cpu0 = _cpu_s(plant.process.pid), time.process_time()
+                plant_cpu0, peer_cpu0 = cpu_s(plant.process.pid), time.process_time()
                 rep = peer.run(periods, period_us, hover, arm_at_s=0.2)
-                plant_cpu1, peer_cpu1 = _cpu_s(plant.process.pid), time.process_time()
+                plant_cpu1, peer_cpu1 = cpu_s(plant.process.pid), time.process_time()
                 if prof is not None:
                     prof.disable()
                     prof.dump_stats(str(profile_dir / f"peer-{rate_hz}hz.pstats"))
