@@ -101,7 +101,10 @@ class Plant(VehicleCommands):
         self.links: list[Link] = []
         self.streams: dict[str, StreamSet] = {}
         for name, (bind, remote) in cfg.endpoints().items():
-            self.links.append(Link(name, bind, remote, self.sysid, 1))
+            # the GCS link batches its streams faster than real time; the API link never does
+            # (lockstep peers read one frame per datagram)
+            self.links.append(Link(name, bind, remote, self.sysid, 1,
+                                   batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
         self.handlers = Handlers(self)
@@ -318,7 +321,7 @@ class Plant(VehicleCommands):
                 link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
-                if cap and link.name == "gcs":   # batched, flushed every TELEMETRY_FLUSH_S
+                if cap and link.batch_streams:   # batched, flushed every TELEMETRY_FLUSH_S
                     link.defer(BUILDERS[mid](self, link.mav))
                 else:
                     link.send(BUILDERS[mid](self, link.mav))

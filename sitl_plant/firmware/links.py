@@ -45,8 +45,10 @@ DATAGRAM_MAX_BYTES = 1200
 class Link:
     """One UDP link: a bound socket, a remote, an encoder (own sequence) and a parser."""
 
-    def __init__(self, name: str, bind: Endpoint, remote: Endpoint, sysid: int, compid: int):
+    def __init__(self, name: str, bind: Endpoint, remote: Endpoint, sysid: int, compid: int,
+                 batch_streams: bool = False):
         self.name = name
+        self.batch_streams = batch_streams   # stream messages may be deferred (defer / flush)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind(bind)
