@@ -20,9 +20,8 @@ from gcs_cli import action, param
 from gcs_cli.connection import OFFBOARD_COMPID, GcsError, Vehicle, connect
 from offboard import params as P
 from offboard.trajectories import TrajectoryError, make_trajectory
+from sitl_plant.commands import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 
-CMD_TRIAL = 31012
-ACT_LOAD, ACT_START, ACT_ABORT = 1, 2, 3
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping

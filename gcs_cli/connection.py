@@ -15,9 +15,11 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: P
 
 from pymavlink import mavutil  # noqa: E402
 
+from sitl_plant.commands import OFFBOARD_COMPID  # noqa: E402,F401 (gcs_cli's name for it)
+
 DEFAULT_URL = "udpin:0.0.0.0:14550"   # where PX4 SITL's GCS link sends, as QGC listens
 GCS_SYSID, GCS_COMPID = 255, 190
-PLANT_COMPID, OFFBOARD_COMPID = 1, 191
+PLANT_COMPID = 1
 
 MAV_RESULT = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED",
               4: "FAILED", 5: "IN_PROGRESS", 6: "CANCELLED"}

@@ -25,12 +25,12 @@ from gcs_cli import action, param
 from gcs_cli.connection import (MAV_RESULT, OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle)
 from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
                                   ParamStep, TakeoffStep, TrajectoryStep, action_of)
+from sitl_plant.commands import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 from sitl_plant.firmware.modes import Mode
 
 POSITION_RATE_HZ = 20.0          # LOCAL_POSITION_NED on the GCS link, sim time
 SILENCE_S = 5.0                  # wall seconds without telemetry = the vehicle is gone
 SETTLE_S = 1.0                   # sim seconds inside a goto's tolerance that count as arrived
-CMD_TRIAL, ACT_LOAD, ACT_START, ACT_ABORT = 31012, 1, 2, 3
 
 
 class StepResult(NamedTuple):

@@ -38,8 +38,8 @@ HANDLED_IDS = frozenset(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in 
     "COMMAND_LONG", "COMMAND_ACK", "ODOMETRY"))
 log = logging.getLogger("offboard")
 
-from offboard.trial_protocol import (ACCEPTED, CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC,
-                                     CMD_TRIAL, COMPID, FAILED, IN_PROGRESS, TrialProtocol)
+from offboard.trial_protocol import ACCEPTED, COMPID, FAILED, IN_PROGRESS, TrialProtocol
+from sitl_plant.commands import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL
 
 OFFBOARD_MAIN_MODE = 6
 ODOMETRY_ID = 331

@@ -12,13 +12,12 @@ import math
 import time
 
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase
+from sitl_plant.commands import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START,
+                                 ACT_STATUS, CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, OFFBOARD_COMPID)
 
 log = logging.getLogger("offboard")
 
-COMPID = 191                   # MAV_COMP_ID_ONBOARD_COMPUTER
-CMD_TRIAL = 31012              # MAV_CMD_USER_3 on compid 191: the trial protocol
-ACT_LOAD, ACT_START, ACT_ABORT, ACT_RESET_LEARNER, ACT_STATUS = 1, 2, 3, 4, 5
-CMD_RESET, CMD_LOCKSTEP, CMD_RESET_ACC = 31010, 31011, 31013   # the plant's (architecture.md)
+COMPID = OFFBOARD_COMPID
 ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
 
 

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl_plant.commands import CMD_LOCKSTEP
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.modes import Mode
 from sitl_plant.firmware.param_protocol import ParamRejected
@@ -26,9 +27,6 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("sitl_plant.rx")
 
-CMD_RESET = 31010      # MAV_CMD_USER_1: reset the vehicle state (docs/architecture.md)
-CMD_LOCKSTEP = 31011   # MAV_CMD_USER_2: lockstep enable/disable
-CMD_RESET_ACC = 31013  # MAV_CMD_USER_4: after a reset, start accelerating as the reference
 MAV_FRAME_LOCAL_NED = 1
 MAV_FRAME_BODY_NED = 8
 

@@ -31,11 +31,12 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from sitl_plant.commands import CMD_LOCKSTEP
 from sitl_plant.mavfast import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
 from sitl_plant.firmware.control.control_math import bodyz_to_attitude
 
-LOCKSTEP_CMD = 31011            # MAV_CMD_USER_2, docs/architecture.md
+LOCKSTEP_CMD = CMD_LOCKSTEP     # MAV_CMD_USER_2, docs/architecture.md
 RESET_CMD = 31010               # MAV_CMD_USER_1
 GRAVITY_M_S2 = 9.80665
 # SET_ATTITUDE_TARGET type_mask: ignore roll (1), pitch (2) and yaw (4) body rates.
