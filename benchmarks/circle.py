@@ -26,7 +26,7 @@ def run(duration_s: float = CIRCLE_DURATION_S, control_hz: int = 250,
         airframe: str = "x500") -> dict:
     from sitl_plant.firmware.control.cascade import Cascade
     from sitl_plant.physics import dynamics
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
 
     model = load_airframe(airframe)
     cascade = Cascade.for_airframe(model)

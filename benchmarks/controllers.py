@@ -1,6 +1,6 @@
 """Cost of one control step per offboard law (µs), on a representative state and reference.
 
-Each law is updated along a seed 000 lemniscate flown on the pure physics (offboard.sim), so
+Each law is updated along a seed 000 lemniscate flown on the pure physics (studies.harness), so
 its branches see realistic errors; the timed loop replays the recorded (estimate, reference)
 pairs through a fresh instance of the law. Results: µs per update for every discovered law,
 against the 10 ms (100 Hz) control period it must fit.
@@ -15,8 +15,8 @@ from benchmarks.common import emit
 
 def run(samples: int = 2000, repeats: int = 3) -> dict:
     from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
-    from offboard.trajectories import make_trajectory
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.trajectories import make_trajectory
+    from mavcore.model.airframe import load_airframe
 
     airframe = load_airframe("seed000")
     traj = make_trajectory("lemniscate")

@@ -1,6 +1,6 @@
 """Lockstep round trip: the real `sitl-plant` process and the minimal peer, both on loopback.
 
-The plant is started with sitl_plant.testing.launch.start_plant (free ports, ready line, first
+The plant is started with mavcore.spawn.start_plant (free ports, ready line, first
 HEARTBEATs), the peer (sitl_plant.testing.lockstep_peer) binds the plant's API remote port, enables
 lockstep with the given period, arms and switches to OFFBOARD after 0.2 simulated seconds and holds
 1 m altitude.  Result: simulated seconds per wall second over the whole run (rtf), and where a
@@ -32,7 +32,7 @@ TARGET_RTF = {100: 100.0, 250: 50.0}
 
 
 def _hover_throttle(airframe: str) -> float:
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
 
     return load_airframe(airframe).hover_throttle
 
@@ -56,7 +56,7 @@ def _pin(pid: int, cpu: int | None) -> None:
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
         airframe: str = "x500", profile_dir: Path | None = None,
         pin_cpu: int | None = None) -> dict:
-    from sitl_plant.testing.launch import start_plant, stop_plant
+    from mavcore.spawn import start_plant, stop_plant
     from sitl_plant.testing.lockstep_peer import LockstepError, LockstepPeer
 
     period_us = 1_000_000 // rate_hz

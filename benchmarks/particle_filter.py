@@ -20,10 +20,10 @@ import numpy as np
 
 from benchmarks.common import emit
 from offboard.controllers import make_controller
-from offboard.controllers.attitude_ref import hold
+from mavcore.model.trajectories.attitude import hold
 from offboard.controllers.base import VehicleEstimate
 from offboard.controllers.pf_estimator import ParticleDisturbanceEstimator, PfConfig
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 
 def _inputs(n: int, dt: float) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:

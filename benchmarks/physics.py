@@ -24,7 +24,7 @@ def run(sim_s: float, scenario: str = "dryden_light", airframe: str = "x500",
         seed: int = 1) -> dict:
     from sitl_plant.environment import load_scenario
     from sitl_plant.physics import dynamics
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
 
     model = load_airframe(airframe)
     scen = load_scenario(scenario, seed)

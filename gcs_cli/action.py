@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from gcs_cli.connection import MAV_RESULT, GcsError, Vehicle
-from sitl_plant.firmware.modes import Mode
+from mavcore.px4_mode import Mode
 
 MODE_NAMES = {m.name.lower().replace("auto_", ""): m for m in Mode}
 MODE_NAMES.update({"hold": Mode.AUTO_LOITER, "position": Mode.POSCTL, "altitude": Mode.ALTCTL,

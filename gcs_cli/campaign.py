@@ -19,8 +19,8 @@ from pathlib import Path
 from gcs_cli import action, param
 from gcs_cli.connection import OFFBOARD_COMPID, GcsError, Vehicle, connect
 from offboard import params as P
-from offboard.trajectories import TrajectoryError, make_trajectory
-from sitl_plant.commands import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
+from mavcore.model.trajectories import TrajectoryError, make_trajectory
+from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time

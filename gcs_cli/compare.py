@@ -73,7 +73,7 @@ def check_controllers(test: CompareTest, names: list[str]) -> None:
             raise GcsError(f"unknown controller {n!r}; known: {', '.join(LAW_NAMES)}")
     if test.attitude:
         from offboard.node import attitude_laws
-        from sitl_plant.physics.airframe import load_airframe
+        from mavcore.model.airframe import load_airframe
         able = attitude_laws(load_airframe(test.airframe))
         bad = [n for n in names if n not in able]
         if bad:
@@ -163,7 +163,7 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
     """PNG of the responses: the tested angle (attitude tests) or north/east/up (square) against
     reference time, every law, with the reference dashed."""
     from matplotlib.figure import Figure
-    from offboard.trajectories import make_trajectory
+    from mavcore.model.trajectories import make_trajectory
     traj = make_trajectory(test.kind, test.traj_set)
     ts = [i * 0.01 for i in range(int(traj.duration_s * 100) + 1)]
     fig = Figure(figsize=(8.0, 4.5 if test.attitude else 7.0), dpi=110, layout="constrained")
@@ -198,7 +198,7 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
 def _with_overrides(test: CompareTest, items: list[str], axis: int) -> CompareTest:
     """The test with --set KEY=VALUE trajectory overrides and the axis; GcsError if invalid."""
     from gcs_cli.args import parse_pairs
-    from offboard.trajectories import TrajectoryError, make_trajectory
+    from mavcore.model.trajectories import TrajectoryError, make_trajectory
     traj_set = {**test.traj_set, **({"axis": AXES[axis]} if test.attitude else {}),
                 **parse_pairs(items, "--set")}
     try:

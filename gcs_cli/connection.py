@@ -15,7 +15,7 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: P
 
 from pymavlink import mavutil  # noqa: E402
 
-from sitl_plant.commands import OFFBOARD_COMPID  # noqa: E402,F401 (gcs_cli's name for it)
+from mavcore.wire import OFFBOARD_COMPID  # noqa: E402,F401 (gcs_cli's name for it)
 
 DEFAULT_URL = "udpin:0.0.0.0:14550"   # where PX4 SITL's GCS link sends, as QGC listens
 GCS_SYSID, GCS_COMPID = 255, 190

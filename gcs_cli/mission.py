@@ -1,7 +1,7 @@
 """`gcs mission FILE.toml`: fly a scripted mission end to end over MAVLink, step by step.
 
 The file is validated first (gcs_cli/mission_file.py: keys, types, and each trajectory's
-feasibility on the airframe, offboard.trajectories.summarize); the flight is
+feasibility on the airframe, mavcore.model.trajectories.summarize); the flight is
 gcs_cli/mission_flight.py. Without a vehicle on --connect (or with --spawn) a plant and an
 offboard computer are started in lockstep (gcs_cli.spawn) and stopped afterwards; waits are in
 sim time, so the mission runs faster than real time there. Prints progress lines and a summary
@@ -40,8 +40,8 @@ def resolve_path(text: str) -> Path:
 
 
 def check_feasible(mission: Mission, airframe: str) -> None:
-    """Refuse a trajectory step the airframe cannot fly (offboard.trajectories.summarize)."""
-    from offboard.trajectories import make_trajectory, summarize
+    """Refuse a trajectory step the airframe cannot fly (mavcore.model.trajectories.summarize)."""
+    from mavcore.model.trajectories import make_trajectory, summarize
     for n, step in enumerate(mission.steps, 1):
         if isinstance(step, TrajectoryStep):
             try:

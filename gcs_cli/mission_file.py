@@ -29,8 +29,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from gcs_cli.connection import GcsError
-from offboard.trajectories import TrajectoryError, make_trajectory
-from offboard.trajectories.params import did_you_mean
+from mavcore.model.trajectories import TrajectoryError, make_trajectory
+from mavcore.model.trajectories.params import did_you_mean
 
 
 class MissionError(GcsError):

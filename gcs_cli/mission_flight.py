@@ -2,7 +2,7 @@
 
 takeoff: ARM + NAV_TAKEOFF (AMSL from HOME_POSITION), done in Hold within 0.3 m of the altitude.
 goto: MAV_CMD_DO_REPOSITION (192) as COMMAND_INT (lat/lon degE7 from HOME_POSITION and the NED
-target, sitl_plant.firmware.geo's projection), flown by the plant in Hold at MPC_XY_CRUISE; done
+target, mavcore.geo's projection), flown by the plant in Hold at MPC_XY_CRUISE; done
 when LOCAL_POSITION_NED stays within tolerance_m for SETTLE_S. trajectory: the offboard trial
 protocol (docs/protocol.md): PARAM_SET of TRJ_KIND, <KIND>_<FIELD> (offboard.params.
 trajectory_values) and OFB_CTRL (index into LAW_NAMES) on compid 191, LOAD, START k (start mode
@@ -25,8 +25,8 @@ from gcs_cli import action, param
 from gcs_cli.connection import (MAV_RESULT, OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle)
 from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
                                   ParamStep, TakeoffStep, TrajectoryStep, action_of)
-from sitl_plant.commands import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
-from sitl_plant.firmware.modes import Mode
+from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
+from mavcore.px4_mode import Mode
 
 POSITION_RATE_HZ = 20.0          # LOCAL_POSITION_NED on the GCS link, sim time
 SILENCE_S = 5.0                  # wall seconds without telemetry = the vehicle is gone
@@ -160,7 +160,7 @@ class Flight:
         return f"altitude {alt:.2f} m (target {target:g}, error {abs(alt - target):.2f} m)"
 
     def goto(self, s: GotoStep) -> str:
-        from sitl_plant.firmware.geo import Geo
+        from mavcore.geo import Geo
         h = self.mon.home
         target = (s.north_m, s.east_m, s.down_m)
         lat_e7, lon_e7, alt_mm = Geo(h.latitude * 1e-7, h.longitude * 1e-7,
@@ -206,7 +206,7 @@ class Flight:
 
     def trajectory(self, s: TrajectoryStep) -> str:
         from offboard.params import LAW_NAMES, trajectory_values
-        from offboard.trajectories import make_trajectory
+        from mavcore.model.trajectories import make_trajectory
         traj = make_trajectory(s.kind, dict(s.set))
         values = trajectory_values(s.kind, traj.params)
         if s.controller is not None:

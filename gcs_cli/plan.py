@@ -1,6 +1,6 @@
 """`gcs plan`: build a reference trajectory, print its peaks and feasibility, plot or export it.
 
-Offline (no vehicle): the trajectory comes from `offboard.trajectories.make_trajectory` with the
+Offline (no vehicle): the trajectory comes from `mavcore.model.trajectories.make_trajectory` with the
 `--set key=value` overrides, the verdict from `summarize(traj, airframe)` (docs/trajectories.md,
 "Feasibility": thrust needed = mass * |acc - g|, tilt needed = atan2(|acc_horizontal|,
 g - acc_down), both world NED). Exit 0 feasible, 1 infeasible (the verdict names the quantity
@@ -16,10 +16,10 @@ from typing import Sequence
 
 from gcs_cli.args import parse_pairs
 from gcs_cli.connection import GcsError
-from offboard.trajectories import (KINDS, TrajectoryError, describe, make_trajectory, samples,
+from mavcore.model.trajectories import (KINDS, TrajectoryError, describe, make_trajectory, samples,
                                    summarize, to_csv)
 # The per-sample needs use the summary's own formula, so the plot and the verdict agree.
-from offboard.trajectories.summary import _needs
+from mavcore.model.trajectories.summary import _needs
 
 EXIT_USAGE = 2
 DEFAULT_AIRFRAME = "x500"
@@ -156,7 +156,7 @@ def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
 
 
 def cmd_plan(args) -> int:
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
     try:
         traj = make_trajectory(args.kind, parse_sets(args.set))
         airframe = load_airframe(args.airframe)
@@ -185,7 +185,7 @@ def add_plan_command(subparsers, common_parent=None) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "plan", help="build a reference trajectory, check feasibility, plot or export it",
         description=textwrap.fill(
-            "Build a reference trajectory (offboard.trajectories), print its duration and peak "
+            "Build a reference trajectory (mavcore.model.trajectories), print its duration and peak "
             "speed, acceleration, tilt and thrust with their times, and whether the airframe "
             "can fly it (thrust within 90 % of its maximum, tilt within 35 deg). Offline: no "
             "vehicle needed.", 79),

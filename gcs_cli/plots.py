@@ -11,7 +11,7 @@ Time base: the vehicle's path is LOCAL_POSITION_NED from the iteration's tlog (w
 ``t_s = time_boot_ms / 1000 - sim_start_s`` (sim_start_s: when the iteration's reference t = 0
 was flown, recorded by the campaign runner). The error is |p_NED - p_ref_NED(t_s)| over the
 reference's span [0, duration_s], the RUN phase of docs/protocol.md. The reference comes from
-the campaign's trajectory spec (offboard.trajectories.from_spec). The 3-D axes show east, north
+the campaign's trajectory spec (mavcore.model.trajectories.from_spec). The 3-D axes show east, north
 and up (= -down) so that the picture is right-handed and the ground is at the bottom.
 
 Figures are built on ``matplotlib.figure.Figure`` (no pyplot global state), saved as PNG.
@@ -57,7 +57,7 @@ class IterationTrack(NamedTuple):
 
 
 def _reference(campaign: CampaignRecord):
-    from offboard.trajectories import TrajectoryError, from_spec
+    from mavcore.model.trajectories import TrajectoryError, from_spec
     try:
         return from_spec(campaign.trajectory_spec)
     except TrajectoryError as exc:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Iterator, Sequence
 
 from gcs_cli.connection import GcsError
-from sitl_plant.testing.launch import (OffboardProcess, PlantStartError, SitlPlant,
+from mavcore.spawn import (OffboardProcess, PlantStartError, SitlPlant,
                                        start_with_offboard, stop_all)
 
 

@@ -6,7 +6,7 @@ import time
 from typing import NamedTuple
 
 from gcs_cli.connection import PLANT_COMPID, Vehicle
-from sitl_plant.firmware.modes import Mode
+from mavcore.px4_mode import Mode
 
 LANDED = {0: "unknown", 1: "on ground", 2: "in air", 3: "taking off", 4: "landing"}
 STATE = {0: "uninit", 3: "standby", 4: "active", 5: "critical", 8: "terminated"}

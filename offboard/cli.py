@@ -5,7 +5,7 @@ import argparse
 import logging
 import sys
 
-from sitl_plant.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
+from mavcore.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,19 +8,58 @@ below the settling tolerance until the end; violations = ticks with |e| above th
 (if one is set); saturations = ticks whose command had to be clamped by the node.
 
 Attitude-axis metrics (AttitudeAccumulator; seed 002 Table 4, 002_012cba0d8ba4afb8.txt sec. 5):
-per Euler channel the settling time, overshoot and IAE of offboard.attitude_sim.axis_metrics
+per Euler channel the settling time, overshoot and IAE of axis_metrics below
 (2 % band of the step), over the attitude test's window; control effort and chattering of the
 torque command, for every torque-mode run.
 """
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
-from offboard.attitude_sim import axis_metrics   # the harness's attitude metrics, reused
 from offboard.controllers.smc import wrap_pi
 
 G_M_S2 = 9.80665
+SETTLE_BAND = 0.02   # settling band: fraction of the step (002 gives none)
+
+
+class AxisMetrics(NamedTuple):
+    """One channel over a window: settling time (s after t0; NaN if it never settles in the
+    window or is not the stepped axis), overshoot (% of the step), IAE (rad s), RMS torque (N m),
+    chattering = total variation of the torque command (N m), max |error| (rad)."""
+
+    settling_time_s: float
+    overshoot_pct: float
+    iae_rad_s: float
+    effort_rms_nm: float
+    chattering_nm: float
+    max_abs_err_rad: float
+
+
+def axis_metrics(t: Sequence[float], err: Sequence[float], tau: Sequence[float],
+                 t_from_s: float, t_to_s: float, step_rad: float | None) -> AxisMetrics:
+    """Metrics of one channel on [t_from_s, t_to_s); step_rad: the step size (None: no step).
+    err = angle - reference (rad); tau: the torque command of that channel (N m)."""
+    idx = [k for k, tk in enumerate(t) if t_from_s <= tk < t_to_s]
+    if len(idx) < 2:
+        return AxisMetrics(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
+    dt = t[idx[1]] - t[idx[0]]
+    iae = sum(abs(err[k]) for k in idx) * dt
+    rms = math.sqrt(sum(tau[k] ** 2 for k in idx) / len(idx))
+    chat = sum(abs(tau[idx[j]] - tau[idx[j - 1]]) for j in range(1, len(idx)))
+    emax = max(abs(err[k]) for k in idx)
+    settle = over = math.nan
+    if step_rad:
+        band = SETTLE_BAND * abs(step_rad)
+        last_out = max((t[k] for k in idx if abs(err[k]) > band), default=None)
+        if last_out is None:
+            settle = 0.0
+        elif last_out < t[idx[-1]]:   # back in the band before the window ends, and stays
+            settle = last_out + dt - t_from_s
+        over = max(0.0, max(math.copysign(1.0, step_rad) * err[k] for k in idx)) \
+            / abs(step_rad) * 100.0
+    return AxisMetrics(settle, over, iae, rms, chat, emax)
+
 
 
 class IterationMetrics(NamedTuple):
@@ -113,12 +152,12 @@ class MetricsAccumulator:
                                 self.saturations)
 
 
-# ---- attitude-axis metrics (seed 002 Table 4; offboard/attitude_sim.py) -----------------------
+# ---- attitude-axis metrics (seed 002 Table 4; studies/attitude_harness.py) -----------------------
 AXIS_LETTERS = "RPY"   # roll, pitch, yaw in the NAMED_VALUE_FLOAT names (docs/protocol.md)
 
 
 class AttitudeMetrics(NamedTuple):
-    """Attitude metrics of one RUN: per axis (roll, pitch, yaw) offboard.attitude_sim.AxisMetrics
+    """Attitude metrics of one RUN: per axis (roll, pitch, yaw) studies.attitude_harness.AxisMetrics
     (None without an attitude reference); control effort = RMS of |torque command| (N m);
     chattering = total variation of the torque commands, summed over the axes (N m)."""
 
@@ -139,7 +178,7 @@ class AttitudeMetrics(NamedTuple):
 class AttitudeAccumulator:
     """Per control tick of the RUN: trial time, Euler error (measured - reference, rad, wrapped)
     and torque command (FRD, N m); metrics over [t_from_s, end) as the pure harness computes
-    them (offboard.attitude_sim.axis_metrics), step_rad on step_axis for settling/overshoot."""
+    them (axis_metrics below), step_rad on step_axis for settling/overshoot."""
 
     def __init__(self, t_from_s: float = 0.0, step_axis: int | None = None,
                  step_rad: float | None = None):

@@ -21,15 +21,15 @@ from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
 from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
-from offboard.trajectories import make_trajectory
+from mavcore.model.trajectories import make_trajectory
 from offboard.trial import Phase, TrialRunner, elapsed_s
-from sitl_plant.firmware.links import Endpoint, Link
-from sitl_plant.firmware.param_protocol import ParamProtocol, ParamRejected
-from sitl_plant.firmware.params import ParamStore
-from sitl_plant.mavfast import (OdometryFrame, decode_odometry,
+from mavcore.link import Endpoint, Link
+from mavcore.params.protocol import ParamProtocol, ParamRejected
+from mavcore.params.store import ParamStore
+from mavcore.fastcodec import (OdometryFrame, decode_odometry,
                                 pack_set_attitude_target, skippable, source)
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.quaternion import rotate_frd_to_ned
+from mavcore.model.airframe import load_airframe
+from mavcore.model.rotation import rotate_frd_to_ned
 
 # Message ids handle() reads; any other single-frame datagram (the plant's default API-link
 # streams: ATTITUDE, SYS_STATUS, ...) is dropped unparsed (mavfast.skippable).
@@ -39,7 +39,7 @@ HANDLED_IDS = frozenset(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in 
 log = logging.getLogger("offboard")
 
 from offboard.trial_protocol import ACCEPTED, COMPID, FAILED, IN_PROGRESS, TrialProtocol
-from sitl_plant.commands import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL
+from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL
 
 OFFBOARD_MAIN_MODE = 6
 ODOMETRY_ID = 331

@@ -19,8 +19,8 @@ import re
 from typing import Any, Mapping
 
 from offboard.controllers import CONTROLLERS, Gains
-from offboard.trajectories import KINDS, make_trajectory
-from sitl_plant.firmware.paramdefs import ParamDef
+from mavcore.model.trajectories import KINDS, make_trajectory
+from mavcore.params.definitions import ParamDef
 
 LAW_NAMES: tuple[str, ...] = tuple(sorted(CONTROLLERS))
 KIND_NAMES: tuple[str, ...] = tuple(KINDS)
@@ -103,7 +103,7 @@ def _kind_slots() -> list[Slot]:
 
 def _law_slots() -> list[Slot]:
     """Each law's gains as built by its factory (laws keep their gains record in .gains)."""
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
     model = load_airframe("x500")
     out = []
     for law in LAW_NAMES:

@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 from offboard.controllers.frames import yaw_of
 from offboard.metrics import IterationMetrics, MetricsAccumulator
-from offboard.trajectories import ReferenceSample
+from mavcore.model.trajectories import ReferenceSample
 
 START_NOW, START_FLY_BACK, START_SIM_RESET = 0, 1, 2
 SETTLE_HOLD_S = 1.0

@@ -12,7 +12,7 @@ import math
 import time
 
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase
-from sitl_plant.commands import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START,
+from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START,
                                  ACT_STATUS, CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, OFFBOARD_COMPID)
 
 log = logging.getLogger("offboard")

@@ -5,8 +5,8 @@ import argparse
 import logging
 import sys
 
-from sitl_plant.firmware.geo import DEFAULT_HOME
-from sitl_plant.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
+from mavcore.geo import DEFAULT_HOME
+from mavcore.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
 
 
 def _home(text: str) -> tuple[float, float, float]:

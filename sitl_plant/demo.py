@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
-from sitl_plant.testing.launch import start_plant, stop_plant
+from mavcore.spawn import start_plant, stop_plant
 
 
 class Check:
@@ -88,7 +88,7 @@ def fly(plant, speed: float, check: Check) -> None:
 
 
 def lockstep(plant, check: Check) -> None:
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
     from sitl_plant.testing.lockstep_peer import LockstepPeer
 
     with LockstepPeer(bind_port=plant.api_remote_port,

@@ -32,9 +32,9 @@ from typing import Callable, Iterator
 
 import pytest
 
-# The launcher lives in sitl_plant.testing.launch so the demo and benchmarks start plants the same
+# The launcher lives in mavcore.spawn so the demo and benchmarks start plants the same
 # way without importing pytest; these names are re-exported for users' tests.
-from sitl_plant.testing.launch import (  # noqa: F401
+from mavcore.spawn import (  # noqa: F401
     HEARTBEAT_TIMEOUT_S, READY_TIMEOUT_S, STOP_TIMEOUT_S, PlantStartError, SitlPlant,
     free_udp_ports, start_plant, stop_plant, tail)
 

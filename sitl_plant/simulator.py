@@ -18,25 +18,25 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
-from sitl_plant.firmware.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
+from mavcore.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
 from sitl_plant.firmware.handlers import Handlers
-from sitl_plant.firmware.links import Endpoint, Link, Router
+from mavcore.link import Endpoint, Link, Router
 from sitl_plant.firmware.lockstep import Lockstep
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.control.quat import q_to_euler, yaw_of
+from mavcore.px4_mode import Mode
+from mavcore.model.rotation import q_to_euler, yaw_of
 from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.onboard import Onboard
-from sitl_plant.firmware.param_protocol import ParamProtocol
-from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
+from mavcore.params.protocol import ParamProtocol
+from mavcore.params.store import PLANT_PARAMS, ParamStore
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_commands import VehicleCommands
-from sitl_plant.mavfast import decode_set_attitude_target
-from sitl_plant.physics import quaternion as Q
-from sitl_plant.physics.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
+from mavcore.fastcodec import decode_set_attitude_target
+from mavcore.model import rotation as Q
+from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
 from sitl_plant.physics.dynamics import step_n
-from sitl_plant.physics.state import NO_EXTERNAL, VehicleState
+from mavcore.model.state import NO_EXTERNAL, VehicleState
 
 log = logging.getLogger("sitl_plant")
 

@@ -11,11 +11,11 @@ import logging
 import math
 
 from sitl_plant.firmware import commander as C
-from sitl_plant.firmware.control.control_math import bodyz_to_attitude
-from sitl_plant.firmware.control.quat import yaw_of
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.physics.airframe import GRAVITY_M_S2 as GRAVITY
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.control_math import bodyz_to_attitude
+from mavcore.model.rotation import yaw_of
+from mavcore.px4_mode import Mode
+from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY
+from mavcore.model.state import VehicleState
 
 log = logging.getLogger("sitl_plant")
 

@@ -1,4 +1,4 @@
-"""Airframe files (sitl_plant/airframes/*.toml) and their validation (physics/airframe.py)."""
+"""Airframe files (mavcore/model/airframes/*.toml) and their validation (physics/airframe.py)."""
 from __future__ import annotations
 
 import dataclasses
@@ -6,7 +6,7 @@ import tomllib
 
 import pytest
 
-from sitl_plant.physics.airframe import (AIRFRAME_DIR, Airframe, AirframeError,
+from mavcore.model.airframe import (AIRFRAME_DIR, Airframe, AirframeError,
                                          airframe_from_mapping, list_airframes, load_airframe)
 
 EXPECTED = ("seed000", "seed000_ideal", "seed001", "seed002", "seed003", "seed004", "x500")

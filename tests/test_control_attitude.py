@@ -7,7 +7,7 @@ import math
 import pytest
 
 from sitl_plant.firmware.control.attitude import AttitudeController, AttitudeGains
-from sitl_plant.firmware.control.quat import (q_canonical, q_conj, q_from_euler, q_mul,
+from mavcore.model.rotation import (q_canonical, q_conj, q_from_euler, q_mul,
                                               q_normalize, rotation_angle)
 
 ANGLES = [-math.pi + 1e-3, -2.0, -math.pi / 2, -0.5, 0.0, 0.5, math.pi / 2, 2.5]

@@ -10,8 +10,8 @@ import pytest
 from sitl_plant.firmware.control import params, tuning
 from sitl_plant.firmware.control.cascade import Cascade, gains_from_params
 from sitl_plant.firmware.control.mixer import Mixer
-from sitl_plant.physics.airframe import list_airframes, load_airframe
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.airframe import list_airframes, load_airframe
+from mavcore.model.state import VehicleState
 
 NAN, INF = math.nan, math.inf
 BAD = (NAN, INF, -INF)

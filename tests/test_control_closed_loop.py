@@ -6,10 +6,10 @@ import math
 import pytest
 
 from sitl_plant.firmware.control.cascade import Cascade
-from sitl_plant.firmware.control.quat import q_from_euler, q_to_euler
-from sitl_plant.physics.airframe import list_airframes, load_airframe
+from mavcore.model.rotation import q_from_euler, q_to_euler
+from mavcore.model.airframe import list_airframes, load_airframe
 from sitl_plant.physics.dynamics import step_n
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.state import VehicleState
 
 NAN3 = (math.nan,) * 3
 DT_S = 0.004

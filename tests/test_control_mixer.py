@@ -5,7 +5,7 @@ import math
 import pytest
 
 from sitl_plant.firmware.control.mixer import Mixer
-from sitl_plant.physics.airframe import list_airframes, load_airframe
+from mavcore.model.airframe import list_airframes, load_airframe
 
 AIRFRAMES = list_airframes()
 

@@ -7,7 +7,7 @@ import pytest
 
 from sitl_plant.firmware.control.cascade import gains_from_params
 from sitl_plant.firmware.control.position import G_M_S2, PositionController
-from sitl_plant.firmware.control.quat import dcm_z, yaw_of
+from mavcore.model.rotation import dcm_z, yaw_of
 
 NAN = math.nan
 GAINS = gains_from_params({}).position

@@ -1,5 +1,5 @@
 """Seed 002 laws (offboard/controllers/backstepping002.py) on the plant's physics via the attitude
-harness (offboard/attitude_sim.py): stability per condition, PF tracking, fault tolerance."""
+harness (studies/attitude_harness.py): stability per condition, PF tracking, fault tolerance."""
 from __future__ import annotations
 
 import math
@@ -7,16 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from offboard.attitude_sim import (AttitudeTest, apply_faults, axis_metrics, recovery_time_s,
+from studies.attitude_harness import (AttitudeTest, apply_faults, axis_metrics, recovery_time_s,
                                    simulate_attitude)
 from offboard.controllers import make_controller
-from offboard.controllers.attitude_ref import hold
+from mavcore.model.trajectories.attitude import hold
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
 from offboard.controllers.frames import q_from_euler
 from offboard.controllers.pf_estimator import ParticleDisturbanceEstimator, PfConfig
-from offboard.sim import simulate
+from studies.harness import simulate
 from sitl_plant.environment.scenario import Fault
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 AF = load_airframe("seed002")
 LAWS_002 = ("backstepping_002", "smb_002", "smb_pf_002", "smb_ft_002")

@@ -1,4 +1,4 @@
-"""Seed 003 laws (ab_abftsmc, smc_003, ibs_003, stsmc_003) on the pure physics (offboard.sim):
+"""Seed 003 laws (ab_abftsmc, smc_003, ibs_003, stsmc_003) on the pure physics (studies.harness):
 003 Table 2 square (smooth profile, first 30 s: three legs) in 003's case 1 and case 2 (+-30 %),
 hover, adaptive gains bounded, and the pieces of the attitude loop (eqs. 39-50)."""
 from __future__ import annotations
@@ -12,16 +12,16 @@ from offboard.controllers import make_controller
 from offboard.controllers.abftsmc import (TABLE3_ATT, AbftsmcGains, CommandFilter, gamma_fts,
                                           sig)
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
-from offboard.sim import FunctionTrajectory, simulate
-from offboard.trajectories import make_trajectory
-from sitl_plant.physics.airframe import load_airframe
+from studies.harness import FunctionTrajectory, simulate
+from mavcore.model.trajectories import make_trajectory
+from mavcore.model.airframe import load_airframe
 
 AF = load_airframe("seed003")
 LAWS_003 = ("ab_abftsmc", "smc_003", "ibs_003", "stsmc_003")
 CASES = ("seed003_case1", "seed003_case2", "seed003_case2_minus30")
 DURATION_S = 30.0
 # (RMSE bound, bound on the max error after t = 10 s) in m, per scenario and law: 1.5-2.5x what
-# each law measured when written (python -m offboard.report_seed003 prints the 60 s figures).
+# each law measured when written (python -m studies.report_seed003 prints the 60 s figures).
 # Case 2's RMSE is dominated by the first seconds (an unknown +-30 % mass); the late max shows
 # whether the law then tracks the square.
 BOUNDS_M = {
@@ -114,7 +114,7 @@ def test_command_filter_reaches_a_step_with_its_derivatives():
 def test_attitude_error_gives_restoring_torque(law):
     """A vehicle rolled right (+phi FRD), pitched up and yawed right of a level reference at
     yaw 0 gets torques that turn it back (each axis negative)."""
-    from sitl_plant.physics.quaternion import quat_from_euler
+    from mavcore.model.rotation import quat_from_euler
     ctrl = make_controller(law, AF)
     ref = ReferenceSample(0.0, (0.0, 0.0, -1.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3,
                           (0.0,) * 3, 0.0, 0.0, 0.0)

@@ -11,8 +11,8 @@ import pytest
 from offboard.controllers import CONTROLLERS, make_controller
 from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
                                        VehicleEstimate)
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.quaternion import quat_from_euler
+from mavcore.model.airframe import load_airframe
+from mavcore.model.rotation import quat_from_euler
 
 AIRFRAME = load_airframe("seed000")
 Z3 = (0.0, 0.0, 0.0)
@@ -94,7 +94,7 @@ def test_gains_are_frozen():
 
 def test_package_imports_without_pymavlink():
     code = ("import sys; sys.modules['pymavlink'] = None\n"
-            "import offboard.controllers as c, offboard.sim\n"
+            "import offboard.controllers as c, studies.harness\n"
             "import offboard.controllers.learning, offboard.controllers.learner_io\n"
             "assert 'pymavlink' not in [m for m in sys.modules if sys.modules[m] is not None]\n"
             "print(len(c.CONTROLLERS))")

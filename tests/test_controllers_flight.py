@@ -1,4 +1,4 @@
-"""Every law flies seed000 (pure physics + the plant's onboard cascade, offboard.sim) in calm air:
+"""Every law flies seed000 (pure physics + the plant's onboard cascade, studies.harness) in calm air:
 hover, a 1 m step and the seed 000 lemniscate (about 2 m altitude)."""
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import math
 import pytest
 
 from offboard.controllers import CONTROLLERS, make_controller
-from offboard.sim import FunctionTrajectory, simulate
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.state import VehicleState
+from studies.harness import FunctionTrajectory, simulate
+from mavcore.model.airframe import load_airframe
+from mavcore.model.state import VehicleState
 
 AF = load_airframe("seed000")
 W = AF.hover_rotor_rad_s

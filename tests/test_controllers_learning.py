@@ -9,8 +9,8 @@ from offboard.controllers import make_controller
 from offboard.controllers.learning import (AdaptivePdUpdate, IterativeLearner, OnlineUpdate,
                                            moving_average, zero_phase_lowpass)
 from offboard.controllers.sm_ailc import SEED000_AILC
-from offboard.sim import run_campaign
-from sitl_plant.physics.airframe import load_airframe
+from studies.harness import run_campaign
+from mavcore.model.airframe import load_airframe
 from test_controllers_flight import lemniscate_000
 
 AF = load_airframe("seed000")

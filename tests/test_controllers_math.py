@@ -10,8 +10,8 @@ from offboard.controllers import make_controller
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
 from offboard.controllers.frames import matvec, rot
 from offboard.controllers.pd_ilc import desired_angles
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.quaternion import quat_from_euler, quat_mul, quat_from_axis_angle
+from mavcore.model.airframe import load_airframe
+from mavcore.model.rotation import quat_from_euler, quat_mul, quat_from_axis_angle
 
 
 @pytest.mark.parametrize("phi,theta", [(0.3, -0.2), (-0.5, 0.4), (0.05, 0.6)])

@@ -9,9 +9,9 @@ import pytest
 from offboard.controllers import make_controller
 from offboard.controllers.base import ModelParams, ReferenceSample, VehicleEstimate
 from offboard.controllers.smc import PAPER_GAINS, SMC_V1_GAINS, reaching
-from offboard.sim import FunctionTrajectory, simulate
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.state import VehicleState
+from studies.harness import FunctionTrajectory, simulate
+from mavcore.model.airframe import load_airframe
+from mavcore.model.state import VehicleState
 
 AF = load_airframe("seed000")
 HOLD = (0.0, 0.0, -2.0)

@@ -7,7 +7,7 @@ import pytest
 from sitl_plant.environment import load_scenario
 from sitl_plant.environment import processes as proc
 from sitl_plant.environment.noise import NoiseStream
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.state import VehicleState
 
 STATE = VehicleState.at_rest((0.0, 0.0, -10.0))
 

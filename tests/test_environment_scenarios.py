@@ -6,7 +6,7 @@ import pytest
 
 from sitl_plant.environment import (DEFAULT_SCENARIO, Fault, Scenario, list_scenarios,
                                     load_scenario)
-from sitl_plant.physics.state import ExternalInput, VehicleState
+from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 0.001
 HOVER = VehicleState.at_rest((0.0, 0.0, -2.0))
@@ -158,7 +158,7 @@ def test_apply_mismatch_scales_a_frozen_dataclass():
 
 
 def test_apply_mismatch_on_the_project_airframe():
-    airframe = pytest.importorskip("sitl_plant.physics.airframe")
+    airframe = pytest.importorskip("mavcore.model.airframe")
     nominal = airframe.load_airframe("seed003")
     true = load_scenario("seed003_case2_minus30").apply_mismatch(nominal)
     assert type(true) is type(nominal)

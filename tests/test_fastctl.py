@@ -20,9 +20,9 @@ from sitl_plant.firmware.control import cascade as cmod
 from sitl_plant.firmware.control.cascade import Cascade, gains_from_params
 from sitl_plant.firmware.control.params import CONTROL_PARAMS
 from sitl_plant.physics import dynamics as dyn
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.quaternion import quat_from_euler
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.airframe import load_airframe
+from mavcore.model.rotation import quat_from_euler
+from mavcore.model.state import VehicleState
 
 pytestmark = pytest.mark.skipif(
     "c" not in cmod.BACKENDS, reason="C tick unavailable (_fastctl not built, or SITL_PURE_PYTHON=1)")

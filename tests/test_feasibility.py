@@ -1,4 +1,4 @@
-"""offboard.feasibility: rotor thrusts needed to fly a reference exactly."""
+"""studies.feasibility: rotor thrusts needed to fly a reference exactly."""
 from __future__ import annotations
 
 import dataclasses
@@ -7,10 +7,10 @@ import math
 import pytest
 
 from offboard.controllers.base import ReferenceSample
-from offboard.feasibility import required_rotor_speed_rad_s, rotor_demand
-from offboard.sim import FunctionTrajectory
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.state import ExternalInput
+from studies.feasibility import required_rotor_speed_rad_s, rotor_demand
+from studies.harness import FunctionTrajectory
+from mavcore.model.airframe import load_airframe
+from mavcore.model.state import ExternalInput
 
 ZERO = (0.0, 0.0, 0.0)
 

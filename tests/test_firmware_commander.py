@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import pytest
 
-from sitl_plant.firmware import modes as M
+from mavcore import px4_mode as M
 from sitl_plant.firmware.commander import (FORCE_MAGIC, MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
                                            MAV_RESULT_TEMPORARILY_REJECTED, SEVERITY_CRITICAL,
                                            Commander, VehicleView)
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
+from mavcore.px4_mode import Mode
+from mavcore.params.store import PLANT_PARAMS, ParamStore
 
 S = 1_000_000  # µs per second
 OK = VehicleView(landed=True, offboard_fresh=False, offboard_is_position=False,

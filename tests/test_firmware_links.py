@@ -1,4 +1,4 @@
-"""Unit: MAVLink routing between the plant's links (sitl_plant.firmware.links.Router).
+"""Unit: MAVLink routing between the plant's links (mavcore.link.Router).
 
 Rules: mavlink.io/en/guide/routing.html and docs/architecture.md "Routing": a message for a
 (sysid, compid) seen on another link goes there only; broadcasts (target system 0) are handled
@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_plant.firmware.links import Endpoint, Router
+from mavcore.link import Endpoint, Router
 
 PLANT_SYSID = 1
 

@@ -2,13 +2,13 @@
 
 Expected values are the table of /work/shared/reference/px4-wire-contract.md section 3 (PX4
 commander/px4_custom_mode.h, streams/HEARTBEAT.hpp), written out literally so that a change in
-sitl_plant.firmware.modes cannot move the expectation with it.
+mavcore.px4_mode cannot move the expectation with it.
 """
 from __future__ import annotations
 
 import pytest
 
-from sitl_plant.firmware.modes import ARMING_BLOCKED, Mode
+from mavcore.px4_mode import ARMING_BLOCKED, Mode
 
 # mode: (custom_mode, base_mode disarmed), contract §3.
 CONTRACT_TABLE = {

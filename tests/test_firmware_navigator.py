@@ -12,10 +12,10 @@ import math
 
 import pytest
 
-from sitl_plant.firmware.modes import Mode
+from mavcore.px4_mode import Mode
 from sitl_plant.firmware.navigator import Navigator
-from sitl_plant.firmware.params import PLANT_PARAMS, ParamStore
-from sitl_plant.physics.state import VehicleState
+from mavcore.params.store import PLANT_PARAMS, ParamStore
+from mavcore.model.state import VehicleState
 
 DT_S = 0.02
 

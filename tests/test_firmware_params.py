@@ -1,4 +1,4 @@
-"""Unit: the plant's parameter table and store (sitl_plant.firmware.params, paramdefs).
+"""Unit: the plant's parameter table and store (mavcore.params.store, paramdefs).
 
 Wire rules from /work/shared/reference/px4-wire-contract.md section 5: INT32 travels bytewise in
 the float field (PX4 mavlink_parameters.cpp send_param), REAL32 as is, param_id at most 16
@@ -12,8 +12,8 @@ import struct
 import pytest
 
 from sitl_plant.firmware.control.params import CONTROL_PARAMS
-from sitl_plant.firmware.paramdefs import ParamDef
-from sitl_plant.firmware.params import (MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32,
+from mavcore.params.definitions import ParamDef
+from mavcore.params.store import (MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32,
                                         PARAM_ERROR_TYPE_MISMATCH,
                                         PARAM_ERROR_VALUE_OUT_OF_RANGE, PLANT_PARAMS, ParamStore,
                                         decode_value, encode_value)

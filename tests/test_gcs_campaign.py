@@ -25,7 +25,7 @@ from conftest import run_client
 from gcs_cli.store import pid_alive
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
-from sitl_plant.testing.launch import free_udp_ports
+from mavcore.spawn import free_udp_ports
 
 GCS = [sys.executable, "-m", "gcs_cli.cli"]
 CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",

@@ -15,7 +15,7 @@ import pytest
 
 from gcs_cli.connection import DEFAULT_URL, GcsError
 from gcs_cli.plan import add_plan_command
-from offboard.trajectories import (CSV_COLUMNS, KINDS, describe, make_trajectory, sample_times,
+from mavcore.model.trajectories import (CSV_COLUMNS, KINDS, describe, make_trajectory, sample_times,
                                    summarize)
 
 # Wired by the lead into gcs_cli.cli; until then the same registration on a bare parser.

@@ -24,7 +24,7 @@ import pytest
 from gcs_cli.connection import GcsError, mavutil
 from gcs_cli.store import CampaignConfig, Store, StoreError
 from gcs_cli.tlog import TlogWriter, read_tlog
-from offboard.trajectories import make_trajectory
+from mavcore.model.trajectories import make_trajectory
 
 REPO = Path(__file__).resolve().parents[1]
 RATE_HZ = 50.0

@@ -16,7 +16,7 @@ from pymavlink import mavutil
 from test_link_behaviour import HOLD, NAN, command, heartbeat, position, reposition_north, \
     result, set_param, take_off
 
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 MAV = mavutil.mavlink
 OFFBOARD, AUTO_LAND, AUTO_RTL = 0x00060000, 0x06040000, 0x05040000

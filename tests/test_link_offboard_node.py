@@ -24,7 +24,7 @@ from test_link_behaviour import take_off
 
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
-from sitl_plant.testing.launch import start_offboard, start_plant, stop_plant, stop_process, tail
+from mavcore.spawn import start_offboard, start_plant, stop_plant, stop_process, tail
 
 MAV = mavutil.mavlink
 OFB = (1, 191)

@@ -22,7 +22,7 @@ from test_link_offboard_node import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, _of
                                      heartbeats_every_sim_50ms, run_heartbeats, trial)
 
 from offboard import params as P
-from sitl_plant.testing.launch import start_offboard, stop_process, tail
+from mavcore.spawn import start_offboard, stop_process, tail
 
 SQUARE_SIDE_M = 0.3      # 003 Table 2
 PAPER_002_WORST = (2.5, 15.0)   # 002 Table 4, standard backstepping: settling (s), overshoot (%)

@@ -21,7 +21,7 @@ SCENARIO = "dryden_light"             # turbulence from a seeded random generato
 
 
 def _hover_throttle() -> float:
-    from sitl_plant.physics.airframe import load_airframe
+    from mavcore.model.airframe import load_airframe
 
     return load_airframe("x500").hover_throttle
 

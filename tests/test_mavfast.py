@@ -1,4 +1,4 @@
-"""The hot-path codecs of sitl_plant.mavfast against pymavlink: byte-identical frames, the
+"""The hot-path codecs of mavcore.fastcodec against pymavlink: byte-identical frames, the
 same decoded fields, and None (-> pymavlink's path) for anything they do not handle."""
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import random
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_plant import mavfast
-from sitl_plant.firmware.links import Endpoint, Link
+from mavcore import fastcodec as mavfast
+from mavcore.link import Endpoint, Link
 
 
 def _same(a: float, b: float) -> bool:
@@ -183,8 +183,8 @@ def test_plant_odometry_builder_packs_as_pymavlink():
     from types import SimpleNamespace
 
     from sitl_plant.firmware.telemetry import odometry, odometry_frame
-    from sitl_plant.physics.quaternion import rotate_ned_to_frd
-    from sitl_plant.physics.state import VehicleState
+    from mavcore.model.rotation import rotate_ned_to_frd
+    from mavcore.model.state import VehicleState
     est = VehicleState.at_rest((1.5, -2.0, -3.0), 0.7)._replace(vel_ned_m_s=(0.3, -0.2, 0.1),
                                                                  omega_frd_rad_s=(0.01, 0.02, 0.3))
     p = SimpleNamespace(est=est, sim_us=123_456_789)

@@ -7,7 +7,7 @@ import pytest
 
 from offboard.controllers import AttitudeCommand, TorqueCommand
 from offboard.output import AttitudeOut, TorqueOut, normalise
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 AF = load_airframe("seed000")
 NAN, INF = math.nan, math.inf

@@ -14,10 +14,10 @@ import pytest
 from offboard import params as P
 from offboard.controllers import CONTROLLERS, Gains, VehicleEstimate, make_controller
 from offboard.metrics import MetricsAccumulator
-from offboard.trajectories import KINDS, make_trajectory
+from mavcore.model.trajectories import KINDS, make_trajectory
 from offboard.trial import (START_FLY_BACK, START_NOW, START_SIM_RESET, SETTLE_HOLD_S, Phase,
                             TrialRunner, hold_sample)
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 LEVEL = (1.0, 0.0, 0.0, 0.0)
 ZERO3 = (0.0, 0.0, 0.0)

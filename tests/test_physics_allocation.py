@@ -6,8 +6,8 @@ import random
 
 import pytest
 
-from sitl_plant.physics import allocation as al
-from sitl_plant.physics.airframe import list_airframes, load_airframe
+from mavcore.model import allocation as al
+from mavcore.model.airframe import list_airframes, load_airframe
 
 
 @pytest.mark.parametrize("name", list_airframes())

@@ -12,9 +12,9 @@ import random
 import pytest
 
 from sitl_plant.physics import dynamics as dyn
-from sitl_plant.physics.airframe import list_airframes, load_airframe
-from sitl_plant.physics.quaternion import quat_from_euler, quat_normalize
-from sitl_plant.physics.state import ExternalInput, VehicleState
+from mavcore.model.airframe import list_airframes, load_airframe
+from mavcore.model.rotation import quat_from_euler, quat_normalize
+from mavcore.model.state import ExternalInput, VehicleState
 
 pytestmark = pytest.mark.skipif("c" not in dyn.BACKENDS,
                                 reason="C extension sitl_plant.physics._fastdyn not built")

@@ -13,10 +13,10 @@ import sys
 import pytest
 
 from sitl_plant.physics import dynamics as dyn
-from sitl_plant.physics.airframe import GRAVITY_M_S2, list_airframes, load_airframe
-from sitl_plant.physics.quaternion import (quat_angle_between, quat_from_euler, quat_norm,
+from mavcore.model.airframe import GRAVITY_M_S2, list_airframes, load_airframe
+from mavcore.model.rotation import (quat_angle_between, quat_from_euler, quat_norm,
                                            rotate_frd_to_ned)
-from sitl_plant.physics.state import ExternalInput, VehicleState
+from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 1e-3
 X500 = load_airframe("x500")

@@ -21,10 +21,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from sitl_plant.physics import dynamics as dyn
-from sitl_plant.physics.airframe import load_airframe
-from sitl_plant.physics.allocation import thrusts_from_wrench
-from sitl_plant.physics.quaternion import quat_angle_between, quat_from_euler
-from sitl_plant.physics.state import ExternalInput, VehicleState
+from mavcore.model.airframe import load_airframe
+from mavcore.model.allocation import thrusts_from_wrench
+from mavcore.model.rotation import quat_angle_between, quat_from_euler
+from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 1e-3
 SEGMENT_S = 0.01     # a 100 Hz controller's command updates

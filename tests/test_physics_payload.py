@@ -4,9 +4,9 @@ from __future__ import annotations
 import pytest
 
 from sitl_plant.physics import dynamics as dyn
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 from sitl_plant.physics.payload import NO_SUBSYSTEM, Subsystem, step_coupled
-from sitl_plant.physics.state import ExternalInput
+from mavcore.model.state import ExternalInput
 
 MODEL = load_airframe("seed004")
 DT = 1e-3

@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from sitl_plant.physics.quaternion import (quat_angle_between, quat_conj, quat_from_axis_angle,
+from mavcore.model.rotation import (quat_angle_between, quat_conj, quat_from_axis_angle,
                                            quat_from_euler, quat_mul, quat_normalize,
                                            rotate_frd_to_ned, rotate_ned_to_frd)
 

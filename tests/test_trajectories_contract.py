@@ -20,11 +20,11 @@ import sys
 
 import pytest
 
-import offboard.trajectories as trajectories
-from offboard.trajectories import (KINDS, ReferenceSample, Trajectory, TrajectoryError, from_spec,
+import mavcore.model.trajectories as trajectories
+from mavcore.model.trajectories import (KINDS, ReferenceSample, Trajectory, TrajectoryError, from_spec,
                                    make_trajectory, summarize)
-from offboard.trajectories.base import TrajectoryBase
-from offboard.trajectories.quintic import SEGMENTS
+from mavcore.model.trajectories.base import TrajectoryBase
+from mavcore.model.trajectories.quintic import SEGMENTS
 
 # Every kind at its defaults, plus the variants that change the formula (not just a number).
 CASES = ([(kind, {}) for kind in KINDS]
@@ -51,7 +51,7 @@ def _interior_times(duration_s: float) -> list[float]:
 def test_kinds_are_discovered_from_the_package():
     found = {}
     for info in pkgutil.iter_modules(trajectories.__path__):
-        module = importlib.import_module(f"offboard.trajectories.{info.name}")
+        module = importlib.import_module(f"mavcore.model.trajectories.{info.name}")
         for obj in vars(module).values():
             if (isinstance(obj, type) and issubclass(obj, TrajectoryBase)
                     and obj is not TrajectoryBase):
@@ -161,6 +161,6 @@ def test_defaults_are_feasible_on_x500(kind):
 
 
 def test_package_imports_without_pymavlink_or_the_plant():
-    code = ("import sys; sys.modules['pymavlink'] = None; import offboard.trajectories; "
+    code = ("import sys; sys.modules['pymavlink'] = None; import mavcore.model.trajectories; "
             "assert 'sitl_plant' not in sys.modules, 'imports the plant'")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=30)

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from offboard.trajectories import TrajectoryError, make_trajectory
-from offboard.trajectories.quintic import SEGMENTS
-from offboard.trajectories.square import WAYPOINTS_ZUP_M
+from mavcore.model.trajectories import TrajectoryError, make_trajectory
+from mavcore.model.trajectories.quintic import SEGMENTS
+from mavcore.model.trajectories.square import WAYPOINTS_ZUP_M
 
 REPO = Path(__file__).resolve().parent.parent
 ZERO3 = (0.0, 0.0, 0.0)

@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from offboard.trajectories import (CSV_COLUMNS, GRAVITY_M_S2, KINDS, TrajectoryError, describe,
+from mavcore.model.trajectories import (CSV_COLUMNS, GRAVITY_M_S2, KINDS, TrajectoryError, describe,
                                    from_spec, make_trajectory, sample_times, samples, summarize,
                                    to_csv)
 

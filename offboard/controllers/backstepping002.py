@@ -50,7 +50,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .attitude_ref import AttitudeReference
+from mavcore.model.trajectories.attitude import AttitudeReference
 from .base import (G_M_S2, Gains, ModelParams, ReferenceSample, TorqueCommand, VehicleEstimate,
                    clamp, clean_estimate, clean_reference, dt_or, finite)
 from .frames import euler_rates, q_to_euler

@@ -20,10 +20,10 @@ from typing import Any, Literal, NamedTuple, Protocol, Union, runtime_checkable
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
-G_M_S2 = 9.80665   # same constant as the plant (sitl_plant.physics.airframe.GRAVITY_M_S2)
+G_M_S2 = 9.80665   # same constant as the plant (mavcore.model.airframe.GRAVITY_M_S2)
 
 try:   # the trajectory library owns ReferenceSample; this fallback keeps the field list only
-    from offboard.trajectories.base import ReferenceSample
+    from mavcore.model.trajectories.base import ReferenceSample
 except ImportError:   # pragma: no cover - until offboard/trajectories lands
     class ReferenceSample(NamedTuple):   # type: ignore[no-redef]
         """Reference at t_s (NED, m and derivatives; yaw from north, rad)."""

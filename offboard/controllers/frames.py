@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 
-from sitl_plant.firmware.control.control_math import bodyz_to_attitude, limit_tilt
-from sitl_plant.firmware.control.quat import (q_from_dcm_columns, q_from_euler, q_mul,
+from mavcore.model.control_math import bodyz_to_attitude, limit_tilt
+from mavcore.model.rotation import (q_from_dcm_columns, q_from_euler, q_mul,
                                               q_conj, q_to_euler, yaw_of)
 
 from .base import Quat, Vec3

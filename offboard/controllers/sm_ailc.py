@@ -42,7 +42,7 @@ Like every law of 000's form, any e_k with e_k = e_{k-1} is a fixed point of the
 (Gamma = 0): it converges to "error stops changing", not to "error zero".
 
 The learner's memory persists across reset(); begin_iteration(k) / end_iteration() bracket a
-trial (offboard.sim.run_campaign, or the offboard node between plant resets).
+trial (studies.harness.run_campaign, or the offboard node between plant resets).
 """
 from __future__ import annotations
 

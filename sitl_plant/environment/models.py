@@ -23,7 +23,7 @@ from typing import Protocol, Sequence
 from sitl_plant.environment.expr import Expression
 from sitl_plant.environment.noise import NoiseStream
 from sitl_plant.environment.processes import Filter
-from sitl_plant.physics.state import Vec3, VehicleState
+from mavcore.model.state import Vec3, VehicleState
 
 # Channel order of the accumulator and of the files' force_x .. torque_z keys.
 CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")

@@ -23,7 +23,7 @@ import numpy as np
 
 from sitl_plant.environment.expr import Expression
 from sitl_plant.environment.models import Disturbance, Wind
-from sitl_plant.physics.state import NO_EXTERNAL, ExternalInput, VehicleState
+from mavcore.model.state import NO_EXTERNAL, ExternalInput, VehicleState
 
 
 class Mismatch(NamedTuple):

@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 from typing import Callable, NamedTuple
 
-from sitl_plant.firmware import modes as M
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.params import ParamStore
+from mavcore import px4_mode as M
+from mavcore.px4_mode import Mode
+from mavcore.params.store import ParamStore
 
 MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_TEMPORARILY_REJECTED = 1

@@ -13,16 +13,16 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_plant.commands import CMD_LOCKSTEP
+from mavcore.wire import CMD_LOCKSTEP
 from sitl_plant.firmware import commander as C
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.param_protocol import ParamRejected
+from mavcore.px4_mode import Mode
+from mavcore.params.protocol import ParamRejected
 from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
     TorqueSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS
 
 if TYPE_CHECKING:
-    from sitl_plant.firmware.links import Link
+    from mavcore.link import Link
     from sitl_plant.simulator import Plant
 
 log = logging.getLogger("sitl_plant.rx")
@@ -209,7 +209,7 @@ class Handlers:
             raise Rejected("SET_MODE without custom mode flag")
         self.p.request_mode(Mode.from_custom_mode(msg.custom_mode))
 
-    # ---- parameters (sitl_plant.firmware.param_protocol) -----------------------------------
+    # ---- parameters (mavcore.params.protocol) -----------------------------------
     def param_request_list(self, msg, link) -> None:
         self.p.param_protocol.request_list(msg, link)
 

@@ -16,7 +16,7 @@ from sitl_plant.firmware.commander import SEVERITY_INFO, SEVERITY_WARNING
 from sitl_plant.firmware.telemetry import odometry_frame
 
 if TYPE_CHECKING:
-    from sitl_plant.firmware.links import Link
+    from mavcore.link import Link
     from sitl_plant.simulator import Plant
 
 log = logging.getLogger("sitl_plant.lockstep")

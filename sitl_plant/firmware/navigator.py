@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 
-from sitl_plant.firmware.control.quat import yaw_of  # noqa: F401 (re-exported)
-from sitl_plant.firmware.modes import Mode
-from sitl_plant.firmware.params import ParamStore
+from mavcore.model.rotation import yaw_of  # noqa: F401 (re-exported)
+from mavcore.px4_mode import Mode
+from mavcore.params.store import ParamStore
 from sitl_plant.firmware.setpoints import NAN, TrajectorySetpoint
-from sitl_plant.physics.state import VehicleState, Vec3
+from mavcore.model.state import VehicleState, Vec3
 
 TAKEOFF_ACCEPT_M = 0.1     # altitude error at which takeoff is complete
 ARRIVE_M = 0.3

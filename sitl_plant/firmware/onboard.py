@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from sitl_plant.firmware.control.cascade import Cascade, gains_from_params
 from sitl_plant.firmware.control.params import CONTROL_PARAMS
-from sitl_plant.firmware.params import ParamStore
+from mavcore.params.store import ParamStore
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, RatesSetpoint, Setpoint, \
     TorqueSetpoint, TrajectorySetpoint
-from sitl_plant.physics.state import MotorCommand, VehicleState
+from mavcore.model.state import MotorCommand, VehicleState
 
 
 class Onboard:

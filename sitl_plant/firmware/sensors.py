@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from sitl_plant.physics.quaternion import quat_from_euler, quat_mul
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.rotation import quat_from_euler, quat_mul
+from mavcore.model.state import VehicleState
 
 WRONG_GYRO_BIAS_RAD_S = 0.2
 WRONG_ACCEL_BIAS_M_S2 = 1.0

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from sitl_plant.physics.state import Quat, Vec3
+from mavcore.model.state import Quat, Vec3
 
 NAN = math.nan
 NAN3: Vec3 = (NAN, NAN, NAN)

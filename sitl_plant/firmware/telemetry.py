@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING, Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_plant import mavfast
+from mavcore import fastcodec as mavfast
 
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
-from sitl_plant.physics.quaternion import rotate_ned_to_frd
-from sitl_plant.firmware.modes import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
+from mavcore.model.rotation import rotate_ned_to_frd
+from mavcore.px4_mode import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
     LANDED_TAKEOFF, Mode
 
 if TYPE_CHECKING:

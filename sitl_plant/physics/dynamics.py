@@ -39,8 +39,8 @@ from typing import Callable, Sequence
 
 from sitl_plant.accel import load_accelerator
 
-from .airframe import GRAVITY_M_S2, Airframe
-from .state import NO_EXTERNAL, ExternalInput, MotorCommand, VehicleState
+from mavcore.model.airframe import GRAVITY_M_S2, Airframe
+from mavcore.model.state import NO_EXTERNAL, ExternalInput, MotorCommand, VehicleState
 
 MU_GROUND = 0.5          # Coulomb friction of landing gear on ground (rubber/plastic on grass)
 N_STATE = 17
@@ -243,7 +243,7 @@ def step_n(state: VehicleState, motor_cmd: MotorCommand, dt_s: float, n: int,
            model: Airframe, ext: ExternalInput = NO_EXTERNAL) -> VehicleState:
     """n RK4 steps of dt_s seconds with the same motor command and external input.
 
-    motor_cmd: 4 normalised commands in [0, 1], motor order of sitl_plant.physics.allocation.
+    motor_cmd: 4 normalised commands in [0, 1], motor order of mavcore.model.allocation.
     Each step renormalises the quaternion and applies ground contact.  n = 0 returns the state.
     """
     return _step_n_impl(state, motor_cmd, dt_s, n, model, ext)

@@ -19,8 +19,8 @@ from __future__ import annotations
 from typing import Protocol, Sequence, runtime_checkable
 
 from . import dynamics as _dyn
-from .airframe import Airframe
-from .state import NO_EXTERNAL, ZERO3, ExternalInput, MotorCommand, Vec3, VehicleState
+from mavcore.model.airframe import Airframe
+from mavcore.model.state import NO_EXTERNAL, ZERO3, ExternalInput, MotorCommand, Vec3, VehicleState
 
 
 @runtime_checkable

@@ -11,7 +11,7 @@ stream in the very same order (the plant's state log is then byte-identical).
 The control law (:func:`hover_attitude_setpoint`) is pure, plain floats, no I/O: a PD on NED
 position giving a desired acceleration, turned into a thrust direction and an attitude by PX4's
 ``ControlMath::bodyzToAttitude`` (PX4 ``src/modules/mc_pos_control/PositionControl/ControlMath.cpp``,
-reused from sitl_plant.firmware.control.control_math; Mellinger & Kumar, ICRA 2011, sec. IV).  It is not a law from the seed papers; it only needs to
+reused from mavcore.model.control_math; Mellinger & Kumar, ICRA 2011, sec. IV).  It is not a law from the seed papers; it only needs to
 move the vehicle reproducibly.
 
 The per-period path is kept short on purpose: a plain UDP socket (``recvfrom``), the MAVLink
@@ -31,10 +31,10 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from sitl_plant.commands import CMD_LOCKSTEP
-from sitl_plant.mavfast import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
+from mavcore.wire import CMD_LOCKSTEP
+from mavcore.fastcodec import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
-from sitl_plant.firmware.control.control_math import bodyz_to_attitude
+from mavcore.model.control_math import bodyz_to_attitude
 
 LOCKSTEP_CMD = CMD_LOCKSTEP     # MAV_CMD_USER_2, docs/architecture.md
 RESET_CMD = 31010               # MAV_CMD_USER_1
@@ -355,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--period-us", type=int, default=10000)
     ap.add_argument("--periods", type=int, default=1000)
     ap.add_argument("--hover-throttle", type=float, default=None,
-                    help="default: from --airframe via sitl_plant.physics.airframe")
+                    help="default: from --airframe via mavcore.model.airframe")
     ap.add_argument("--airframe", default="x500")
     ap.add_argument("--arm-at-s", type=float, default=None)
     ap.add_argument("--step-at-s", type=float, default=None)
@@ -363,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     hover = args.hover_throttle
     if hover is None:
-        from sitl_plant.physics.airframe import load_airframe
+        from mavcore.model.airframe import load_airframe
         hover = load_airframe(args.airframe).hover_throttle
     plant = None
     if args.plant:

@@ -23,7 +23,7 @@ import math
 from array import array
 from typing import NamedTuple
 
-from .quat import (Quat, Vec3, dcm_z, q_canonical, q_conj, q_from_two_vectors, q_mul,
+from mavcore.model.rotation import (Quat, Vec3, dcm_z, q_canonical, q_conj, q_from_two_vectors, q_mul,
                    q_normalize, world_z_in_body)
 
 PACK_LEN = 7

@@ -25,13 +25,13 @@ from array import array
 from typing import Mapping, NamedTuple
 
 from sitl_plant.accel import load_accelerator
-from sitl_plant.physics.state import MotorCommand, VehicleState
+from mavcore.model.state import MotorCommand, VehicleState
 
 from .attitude import AttitudeController, AttitudeGains
 from .mixer import Mixer, MixerOutput
 from .params import resolve
 from .position import G_M_S2, PositionController, PositionGains, PositionOutput
-from .quat import Quat, Vec3, yaw_of
+from mavcore.model.rotation import Quat, Vec3, yaw_of
 from .rate import RateController, RateGains
 
 # dt clamps of PX4's modules: mc_rate_control [0.125 ms, 20 ms], mc_pos_control [2 ms, 40 ms].

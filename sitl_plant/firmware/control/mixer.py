@@ -27,10 +27,10 @@ from __future__ import annotations
 from array import array
 from typing import TYPE_CHECKING, NamedTuple, Sequence
 
-from sitl_plant.physics.allocation import invert4
+from mavcore.model.allocation import invert4
 
 if TYPE_CHECKING:
-    from sitl_plant.physics.airframe import Airframe
+    from mavcore.model.airframe import Airframe
 
 Vec3 = tuple[float, float, float]
 Bool3 = tuple[bool, bool, bool]

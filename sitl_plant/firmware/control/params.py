@@ -4,14 +4,14 @@ Defaults and ranges are PX4's (`mc_rate_control_params.yaml`, `mc_att_control_pa
 `multicopter_position_control_*_params.yaml`, `sensors` IMU_DGYRO_CUTOFF) for the default x500
 airframe, except where a line says otherwise. Angles and rates are in degrees as in PX4; the
 conversion to radians happens once, in cascade.gains_from_params. Per-airframe values go into
-the `[params]` table of sitl_plant/airframes/<name>.toml (like PX4 airframe scripts'
+the `[params]` table of mavcore/model/airframes/<name>.toml (like PX4 airframe scripts'
 `param set-default`); control/tuning.py derives suggestions from an airframe's physics.
 """
 from __future__ import annotations
 
 from typing import Mapping
 
-from sitl_plant.firmware.paramdefs import ParamDef
+from mavcore.params.definitions import ParamDef
 
 
 def _r(name: str, default: float, lo: float, hi: float, unit: str, text: str) -> ParamDef:

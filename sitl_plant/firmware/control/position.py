@@ -22,8 +22,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .control_math import constrain_xy, limit_tilt, thrust_to_attitude
-from .quat import Quat, Vec3
+from mavcore.model.control_math import constrain_xy, limit_tilt, thrust_to_attitude
+from mavcore.model.rotation import Quat, Vec3
 
 G_M_S2 = 9.80665  # PX4 CONSTANTS_ONE_G
 _NAN = math.nan

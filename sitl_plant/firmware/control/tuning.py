@@ -27,9 +27,9 @@ from typing import TYPE_CHECKING, Sequence
 from .params import default_values
 
 if TYPE_CHECKING:
-    from sitl_plant.physics.airframe import Airframe
+    from mavcore.model.airframe import Airframe
 
-# alpha of sitl_plant/airframes/x500.toml (quad-x, arm 0.246 m, T_max 8.549 N,
+# alpha of mavcore/model/airframes/x500.toml (quad-x, arm 0.246 m, T_max 8.549 N,
 # I = 0.02167/0.02167/0.04): 2.974/0.02167, 2.974/0.02167, 0.2736/0.04 rad/s^2.
 # tests/test_control_cascade.py checks both constants against the file and the mixer.
 X500_AUTHORITY_RAD_S2: tuple[float, float, float] = (137.26, 137.26, 6.839)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Callable, Iterable
 
-from sitl_plant.firmware.params import PARAM_ERROR_DOES_NOT_EXIST, ParamStore, decode_value
+from mavcore.params.store import PARAM_ERROR_DOES_NOT_EXIST, ParamStore, decode_value
 
 
 class ParamRejected(Exception):

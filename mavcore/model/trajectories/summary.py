@@ -78,12 +78,12 @@ def _first_over(needs: list[tuple[float, float, float]], column: int, limit: flo
 
 def _resolve_airframe(airframe: Any) -> Any:
     if isinstance(airframe, str):   # a shipped airframe name or a path: the one lazy import
-        from sitl_plant.physics.airframe import load_airframe
+        from mavcore.model.airframe import load_airframe
         return load_airframe(airframe)
     for attr in ("mass_kg", "max_total_thrust_n"):
         if not hasattr(airframe, attr):
             raise TrajectoryError(f"airframe {airframe!r} has no {attr}; pass an Airframe "
-                                  "(sitl_plant.physics.airframe) or an airframe name")
+                                  "(mavcore.model.airframe) or an airframe name")
     return airframe
 
 

@@ -8,7 +8,7 @@ import os
 import signal
 import sys
 
-from sitl_plant.firmware.links import Endpoint
+from mavcore.link import Endpoint
 
 
 def endpoint_arg(text: str) -> Endpoint:

@@ -16,7 +16,7 @@ Reproduces what the plant process does in lockstep with an offboard peer
 
 Cost: plain floats in the loop (no numpy); a 10 s run at 100 Hz control is about 3 500 physics
 chunks (C RK4), 2 500 cascade ticks and 1 000 law updates: 0.1-0.2 s of one core here, i.e.
-~50-100x real time (``python -m offboard.report_seed000`` prints the wall time of its 104 trials:
+~50-100x real time (``python -m studies.report_seed000`` prints the wall time of its 104 trials:
 12.5 s).
 
 ``run_campaign`` repeats a run for ILC: the same initial state and a freshly loaded scenario
@@ -29,10 +29,10 @@ from typing import Any, Callable, NamedTuple, Sequence
 
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware.control.cascade import Cascade
-from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
+from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 from sitl_plant.physics.dynamics import step_n
-from sitl_plant.physics.quaternion import quat_angle_between
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.rotation import quat_angle_between
+from mavcore.model.state import VehicleState
 
 from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
                                        VehicleEstimate)
@@ -77,7 +77,7 @@ class FunctionTrajectory:
     """Reference from a smooth position function p(t) (NED, m) and yaw(t) (rad).
 
     Derivatives by central differences of step h_s (O(h^2)); for tests and benchmarks where an
-    analytic trajectory from offboard.trajectories is not needed.
+    analytic trajectory from mavcore.model.trajectories is not needed.
     """
 
     def __init__(self, pos_ned_fn: Callable[[float], Sequence[float]],

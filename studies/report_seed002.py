@@ -1,9 +1,9 @@
 """Seed 002 results: settling time / overshoot / IAE per law beside 002's Table 4.
 
-    python -m offboard.report_seed002            # print the markdown tables
-    python -m offboard.report_seed002 --write    # also write docs/controllers/results-seed002.md
+    python -m studies.report_seed002            # print the markdown tables
+    python -m studies.report_seed002 --write    # also write docs/controllers/results-seed002.md
 
-Setting (offboard/attitude_sim.py): seed002 airframe hovering (thrust = weight), law at 250 Hz
+Setting (studies/attitude_harness.py): seed002 airframe hovering (thrust = weight), law at 250 Hz
 through ``update_attitude``, the plant's cascade/mixer at 250 Hz (torque mode), physics 1 kHz;
 0.2 rad steps at t = 1 s on one channel per run, 15 s runs, metrics from the step on, 2 % band.
 Conditions: calm; seed002_gust (0.5 N m roll step from 5 s); the 0.2 rad roll sensor bias of
@@ -18,11 +18,11 @@ import math
 import sys
 import time
 
-from offboard.attitude_sim import AttitudeTest, recovery_time_s, simulate_attitude
-from offboard.reporting import write_generated
+from studies.attitude_harness import AttitudeTest, recovery_time_s, simulate_attitude
+from studies.reporting import write_generated
 from offboard.controllers import make_controller
 from offboard.controllers.backstepping002 import PAPER_TORQUE_MAX_NM
-from sitl_plant.physics.airframe import load_airframe
+from mavcore.model.airframe import load_airframe
 
 DURATION_S, GUST_T_S, FAULT_T_S = 15.0, 5.0, 10.0
 # (label, law, 002 Table 4 row: settling roll s, overshoot pitch %, IAE yaw)
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(out)
     print(text)
     if args.write:
-        write_generated("results-seed002.md", "offboard.report_seed002", text + "\n")
+        write_generated("results-seed002.md", "studies.report_seed002", text + "\n")
     return 0
 
 

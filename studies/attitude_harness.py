@@ -6,7 +6,7 @@ metrics of Table 4 (settling time, overshoot, IAE). 002 gives neither step size,
 length nor settling band: ours are ``STEP_RAD`` 0.2 rad at t = 1 s, 0.2 rad at 0.5 Hz, 15 s, 2 %
 band, recorded in docs/controllers/results-seed002.md.
 
-The loop is offboard/sim.py's (physics 1 kHz RK4 on ``scenario.apply_mismatch(airframe)``, the
+The loop is studies/harness.py's (physics 1 kHz RK4 on ``scenario.apply_mismatch(airframe)``, the
 plant's Cascade at 250 Hz holding the last setpoint, torque mode through
 ``cascade.update_torque(torque / max_torque, thrust / max_thrust)``, i.e. the plant's mixer), with
 the law called through ``update_attitude(est, att_ref, dt)`` at ``control_rate_hz`` and thrust =
@@ -26,59 +26,21 @@ from typing import Any, NamedTuple, Sequence
 from sitl_plant.environment import load_scenario
 from sitl_plant.environment.scenario import Fault
 from sitl_plant.firmware.control.cascade import Cascade
-from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
+from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 from sitl_plant.physics.dynamics import step_n
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.state import VehicleState
 
-from offboard.controllers.attitude_ref import AttitudeReference
+from mavcore.model.trajectories.attitude import STEP_RAD, STEP_T_S, SINE_HZ, AttitudeReference, AttitudeTest  # noqa: F401
 from offboard.controllers.base import TorqueCommand, VehicleEstimate
+from offboard.metrics import AxisMetrics, axis_metrics
 from offboard.controllers.frames import q_from_euler, q_to_euler
-from offboard.sim import FIRMWARE_PERIOD_MS, PHYSICS_DT_MS
+from studies.harness import FIRMWARE_PERIOD_MS, PHYSICS_DT_MS
 
-STEP_RAD, STEP_T_S, SINE_HZ = 0.2, 1.0, 0.5
-SETTLE_BAND = 0.02                    # fraction of the step
 DIVERGED_RAD = 1.5
 CHANNELS = ("roll", "pitch", "yaw")
 # name -> (physics scenario, take its faults from): 002's three conditions
 CONDITIONS = {"calm": ("calm", None), "gust": ("seed002_gust", None),
               "fault": ("calm", "seed002_gust"), "gust_fault": ("seed002_gust", "seed002_gust")}
-
-
-class AttitudeTest(NamedTuple):
-    """A step (kind "step", at t0_s) or sinusoid (kind "sine", A sin(2 pi f (t - t0))) of
-    amplitude_rad on channel axis (0 roll, 1 pitch, 2 yaw); the other channels hold 0."""
-
-    kind: str
-    axis: int
-    amplitude_rad: float = STEP_RAD
-    t0_s: float = STEP_T_S
-    freq_hz: float = SINE_HZ
-
-    def reference(self, t_s: float, thrust_n: float) -> AttitudeReference:
-        ang, rate, acc = [0.0] * 3, [0.0] * 3, [0.0] * 3
-        if t_s >= self.t0_s:
-            if self.kind == "step":
-                ang[self.axis] = self.amplitude_rad
-            else:
-                w = 2.0 * math.pi * self.freq_hz
-                x = w * (t_s - self.t0_s)
-                ang[self.axis] = self.amplitude_rad * math.sin(x)
-                rate[self.axis] = self.amplitude_rad * w * math.cos(x)
-                acc[self.axis] = -self.amplitude_rad * w * w * math.sin(x)
-        return AttitudeReference(t_s, tuple(ang), tuple(rate), tuple(acc), thrust_n)
-
-
-class AxisMetrics(NamedTuple):
-    """One channel over a window: settling time (s after t0; NaN if it never settles in the
-    window or is not the stepped axis), overshoot (% of the step), IAE (rad s), RMS torque (N m),
-    chattering = total variation of the torque command (N m), max |error| (rad)."""
-
-    settling_time_s: float
-    overshoot_pct: float
-    iae_rad_s: float
-    effort_rms_nm: float
-    chattering_nm: float
-    max_abs_err_rad: float
 
 
 class AttitudeResult(NamedTuple):
@@ -126,31 +88,6 @@ def apply_faults(euler_rad: tuple[float, float, float], t_s: float,
         else:
             raise ValueError(f"attitude harness: unknown fault type {f.type!r}")
     return (out[0], out[1], out[2])
-
-
-def axis_metrics(t: Sequence[float], err: Sequence[float], tau: Sequence[float],
-                 t_from_s: float, t_to_s: float, step_rad: float | None) -> AxisMetrics:
-    """Metrics of one channel on [t_from_s, t_to_s); step_rad: the step size (None: no step).
-    err = angle - reference (rad); tau: the torque command of that channel (N m)."""
-    idx = [k for k, tk in enumerate(t) if t_from_s <= tk < t_to_s]
-    if len(idx) < 2:
-        return AxisMetrics(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan)
-    dt = t[idx[1]] - t[idx[0]]
-    iae = sum(abs(err[k]) for k in idx) * dt
-    rms = math.sqrt(sum(tau[k] ** 2 for k in idx) / len(idx))
-    chat = sum(abs(tau[idx[j]] - tau[idx[j - 1]]) for j in range(1, len(idx)))
-    emax = max(abs(err[k]) for k in idx)
-    settle = over = math.nan
-    if step_rad:
-        band = SETTLE_BAND * abs(step_rad)
-        last_out = max((t[k] for k in idx if abs(err[k]) > band), default=None)
-        if last_out is None:
-            settle = 0.0
-        elif last_out < t[idx[-1]]:   # back in the band before the window ends, and stays
-            settle = last_out + dt - t_from_s
-        over = max(0.0, max(math.copysign(1.0, step_rad) * err[k] for k in idx)) \
-            / abs(step_rad) * 100.0
-    return AxisMetrics(settle, over, iae, rms, chat, emax)
 
 
 def recovery_time_s(res: AttitudeResult, axis: int, t_event_s: float, tol_rad: float) -> float:

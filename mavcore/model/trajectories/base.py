@@ -24,7 +24,7 @@ from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 from .jets import Jet, derivatives
 
 Vec3 = tuple[float, float, float]
-GRAVITY_M_S2 = 9.80665   # same value as sitl_plant.physics.airframe (not imported: kept pure)
+GRAVITY_M_S2 = 9.80665   # same value as mavcore.model.airframe (not imported: kept pure)
 
 
 class TrajectoryError(ValueError):

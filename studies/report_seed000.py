@@ -1,15 +1,15 @@
 """Seed 000 results: position RMSE per iteration per law, beside 000's Table 4.
 
-    python -m offboard.report_seed000            # print the markdown tables
-    python -m offboard.report_seed000 --write    # also write docs/controllers/results-seed000.md
+    python -m studies.report_seed000            # print the markdown tables
+    python -m studies.report_seed000 --write    # also write docs/controllers/results-seed000.md
 
 Setting: seed000 airframe (model = plant, no mismatch), offboard at 100 Hz (torque-mode laws
 smc_torque / sm_ailc_torque at TORQUE_RATE_HZ, 250 Hz, unless a row says otherwise), firmware at 250 Hz,
-physics at 1 kHz (offboard.sim); 000's lemniscate (offboard.trajectories 'lemniscate') about
+physics at 1 kHz (studies.harness); 000's lemniscate (mavcore.model.trajectories 'lemniscate') about
 2 m altitude, one 10 s period per trial (000 gives no trial length), 8 trials k = 0..7, the
 scenario clock restarting each trial so the disturbance repeats exactly.
 
-Two initial states: the harness's (offboard.sim.run_campaign: the reference's position and
+Two initial states: the harness's (studies.harness.run_campaign: the reference's position and
 velocity, *level*, rotors at hover speed) and 000's convergence assumption x~_k(0) = 0 (000
 sec. 4, assumption 3 and conclusion 2): also the reference's flat-output attitude and the rotor
 speed of its thrust. The lemniscate starts with a 4.7 m/s^2 lateral acceleration (26 deg of
@@ -25,15 +25,15 @@ import time
 from typing import Any
 
 from offboard.controllers import CONTROLLERS, make_controller
-from offboard.reporting import write_generated
+from studies.reporting import write_generated
 from offboard.controllers.sm_ailc import (IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC,
                                           TORQUE_RATE_HZ)
 from offboard.controllers.smc import DISTURBED_TORQUE_GAINS, PAPER_GAINS, SMC_V1_GAINS
-from offboard.feasibility import required_rotor_speed_rad_s, rotor_demand
-from offboard.sim import _flat_attitude, initial_state, run_campaign, simulate
-from offboard.trajectories import make_trajectory
+from studies.feasibility import required_rotor_speed_rad_s, rotor_demand
+from studies.harness import _flat_attitude, initial_state, run_campaign, simulate
+from mavcore.model.trajectories import make_trajectory
 from sitl_plant.environment import load_scenario
-from sitl_plant.physics.airframe import GRAVITY_M_S2, load_airframe
+from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 
 SCENARIOS = (("seed000_lemniscate_feasible",
               "FEASIBLE: 000's d(t) with torque channels scaled to ~46 % of authority (not the paper)"),
@@ -64,7 +64,7 @@ LEARNING = [
      {"q_cutoff_hz": 0.0, "learn_attitude": True, "s_max": 1e9}),
 ]
 FLAT_START = LEARNING[:8]
-# 000's unlimited-actuator stand-in (sitl_plant/airframes/seed000_ideal.toml): 000's x~(0) = 0
+# 000's unlimited-actuator stand-in (mavcore/model/airframes/seed000_ideal.toml): 000's x~(0) = 0
 # start, run to IDEAL_ITERATIONS to see that the error stays down.
 IDEAL, IDEAL_ITERATIONS = "seed000_ideal", 14
 IDEAL_SCENARIOS = ("seed000_lemniscate", "seed000_lemniscate_feasible", "calm")
@@ -158,7 +158,7 @@ def table(scenario: str, af, flat: bool = False) -> tuple[list[str], float, int]
 
 
 def feasibility_table(traj) -> list[str]:
-    """Rotor thrusts the exact lemniscate needs (offboard.feasibility), per airframe, scenario."""
+    """Rotor thrusts the exact lemniscate needs (studies.feasibility), per airframe, scenario."""
     lines = ["| airframe | scenario | T_max (N) | time > T_max (s) | time < 0 (s) | infeasible (s) "
              "| peak T_i / T_max | lowest T_i (N) | rotor speed needed (rad/s) |",
              "|" + "---|" * 9]
@@ -200,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
                 *lines, "", f"({trials} trials of {DURATION_S:.0f} s simulated in {cost:.1f} s "
                 "wall)", ""]
     traj = make_trajectory("lemniscate", base_altitude_m=2.0)
-    out += ["### Rotor thrusts needed to fly the lemniscate exactly (`offboard.feasibility`)", "",
+    out += ["### Rotor thrusts needed to fly the lemniscate exactly (`studies.feasibility`)", "",
             f"Flat outputs along the reference, 1 ms grid, 0.002-{DURATION_S - 0.002:g} s; "
             "infeasible: some rotor above T_max or below 0 (rotors do not reverse).", "",
             *feasibility_table(traj), ""]
@@ -213,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(out)
     print(text)
     if args.write:
-        write_generated("results-seed000.md", "offboard.report_seed000", text)
+        write_generated("results-seed000.md", "studies.report_seed000", text)
     return 0
 
 

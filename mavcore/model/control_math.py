@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .quat import Quat, Vec3, q_from_dcm_columns
+from .rotation import Quat, Vec3, q_from_dcm_columns
 
 _FLT_EPSILON = 1.1920929e-07  # PX4 compares squared norms against float32 epsilon
 

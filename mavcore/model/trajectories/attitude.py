@@ -4,15 +4,15 @@
 Source: 002_012cba0d8ba4afb8.txt, sec. 5 "simulation validation": "step changes and sinusoidal
 attitude references" while hovering, metrics of Table 4 (settling time, overshoot, IAE). 002
 gives neither step size, sinusoid nor timing; the defaults are those of the pure harness
-(offboard/attitude_sim.py: 0.2 rad at t = 1 s, 0.5 Hz; docs/controllers/results-seed002.md).
+(STEP_RAD, STEP_T_S, SINE_HZ below: 0.2 rad at t = 1 s, 0.5 Hz; docs/controllers/results-seed002.md).
 
 These are ordinary trajectory kinds: ``sample(t)`` holds the hover point (north_m, east_m,
 base_altitude_m up, yaw 0) for every t, so every law, the trial runner and the position metrics
 work with them. The attitude reference itself comes from the extra method
-``attitude(t_s, thrust_n) -> AttitudeReference`` (offboard/controllers/attitude_ref.py), which
-the offboard node feeds to laws that have ``update_attitude`` (docs/protocol.md, "Attitude
-tests"); it is ``offboard.attitude_sim.AttitudeTest.reference`` itself, so the link test and the
-harness fly the same reference.
+``attitude(t_s, thrust_n) -> AttitudeReference`` (defined here), which the offboard node feeds
+to laws that have ``update_attitude`` (docs/protocol.md, "Attitude tests"); it is
+``AttitudeTest.reference`` (below), which the pure harness (studies/attitude_harness.py) flies
+too, so the link test and the harness fly the same reference.
 
 Deviation from the harness: the harness hovers at 2 km with thrust = weight. Over the link the
 vehicle flies a few metres up, so the reference thrust is ``thrust_n / (cos(roll) cos(pitch))``
@@ -25,15 +25,60 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
-from .base import ReferenceSample, TrajectoryBase, TrajectoryError
+from .base import ReferenceSample, TrajectoryBase, TrajectoryError, Vec3
 from .params import param, validate
 from .simple import Hover, HoverParams
 
 _SRC = "002 sec. 5"
-_HARNESS = "chosen: 002 gives none; as offboard/attitude_sim.py"
+_HARNESS = "chosen: 002 gives none; as studies/attitude_harness.py"
 AXES = ("roll", "pitch", "yaw")
+# 002 gives neither step size nor sinusoid: 0.2 rad at t = 1 s, 0.2 rad at 0.5 Hz
+# (docs/controllers/results-seed002.md).
+STEP_RAD, STEP_T_S, SINE_HZ = 0.2, 1.0, 0.5
+
+ZERO3: Vec3 = (0.0, 0.0, 0.0)
+
+
+class AttitudeReference(NamedTuple):
+    """Desired attitude at t_s (s): Euler angles (rad), their rates (rad/s) and accelerations
+    (rad/s^2), ZYX, body FRD -> NED; collective thrust (N, along body -z)."""
+
+    t_s: float
+    euler_rad: Vec3
+    rates_rad_s: Vec3
+    acc_rad_s2: Vec3
+    thrust_n: float
+
+
+def hold(t_s: float, euler_rad: Vec3, thrust_n: float) -> AttitudeReference:
+    """A constant attitude (zero rate and acceleration)."""
+    return AttitudeReference(t_s, euler_rad, ZERO3, ZERO3, thrust_n)
+
+
+class AttitudeTest(NamedTuple):
+    """A step (kind "step", at t0_s) or sinusoid (kind "sine", A sin(2 pi f (t - t0))) of
+    amplitude_rad on channel axis (0 roll, 1 pitch, 2 yaw); the other channels hold 0."""
+
+    kind: str
+    axis: int
+    amplitude_rad: float = STEP_RAD
+    t0_s: float = STEP_T_S
+    freq_hz: float = SINE_HZ
+
+    def reference(self, t_s: float, thrust_n: float) -> AttitudeReference:
+        ang, rate, acc = [0.0] * 3, [0.0] * 3, [0.0] * 3
+        if t_s >= self.t0_s:
+            if self.kind == "step":
+                ang[self.axis] = self.amplitude_rad
+            else:
+                w = 2.0 * math.pi * self.freq_hz
+                x = w * (t_s - self.t0_s)
+                ang[self.axis] = self.amplitude_rad * math.sin(x)
+                rate[self.axis] = self.amplitude_rad * w * math.cos(x)
+                acc[self.axis] = -self.amplitude_rad * w * w * math.sin(x)
+        return AttitudeReference(t_s, tuple(ang), tuple(rate), tuple(acc), thrust_n)
 
 
 def _check_window(p: Any, kind: str) -> None:
@@ -82,7 +127,7 @@ class AttStep(TrajectoryBase):
     name = "att_step"
     Params = AttStepParams
     source = _SRC
-    shape = "step"     # offboard.attitude_sim.AttitudeTest.kind
+    shape = "step"     # AttitudeTest.kind
 
     def __init__(self, params: Any) -> None:
         super().__init__(params)
@@ -109,9 +154,6 @@ class AttStep(TrajectoryBase):
         """AttitudeReference at trial time t_s (s): Euler angles (rad) and their derivatives,
         ZYX body FRD -> NED; thrust (N) = thrust_n (hover) / (cos roll cos pitch)."""
         if self._test is None:
-            # Imported here: the harness pulls in the plant's physics, and the trajectory
-            # package must import without sitl_plant (tests/test_trajectories_contract.py).
-            from offboard.attitude_sim import AttitudeTest
             p = self.params
             self._test = AttitudeTest(self.shape, self.axis_index, p.amplitude_rad, p.t0_s,
                                       getattr(p, "freq_hz", 0.0))

@@ -7,7 +7,7 @@ Conventions, stated once for the whole project:
 - Attitude quaternion q_wxyz = (w, x, y, z), Hamilton convention, rotating body FRD vectors into
   NED: v_ned = R(q) v_frd.  This is PX4's and MAVLink's convention (ATTITUDE_QUATERNION q1..q4).
 - Angular velocity omega_frd_rad_s is the body rate in FRD (p, q, r).
-- Rotor speeds are in rad/s, motor order as documented in sitl_plant.physics.allocation.
+- Rotor speeds are in rad/s, motor order as documented in mavcore.model.allocation.
 
 These are NamedTuples rather than dataclasses: they are typed and immutable, a misspelt field
 raises, and they stay cheap in the 1 kHz loop (tuple construction, no __dict__).

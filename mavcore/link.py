@@ -73,7 +73,7 @@ class Link:
         mav.seq = (mav.seq + 1) & 0xFF
 
     def send_own_frame(self, frame: bytes) -> None:
-        """Send a frame packed elsewhere with this link's encoder state (sitl_plant.mavfast)."""
+        """Send a frame packed elsewhere with this link's encoder state (mavcore.fastcodec)."""
         self.send_bytes(frame)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
 

@@ -13,7 +13,7 @@ import math
 import struct
 from typing import Iterable, Mapping
 
-from sitl_plant.firmware.paramdefs import ParamDef
+from mavcore.params.definitions import ParamDef
 
 MAV_PARAM_TYPE_INT32 = 6
 MAV_PARAM_TYPE_REAL32 = 9

@@ -1,11 +1,11 @@
 """Seed 003 results: max position error, RMSE and control effort per law and scenario.
 
-    python -m offboard.report_seed003            # print the markdown tables
-    python -m offboard.report_seed003 --write    # also write docs/controllers/results-seed003.md
+    python -m studies.report_seed003            # print the markdown tables
+    python -m studies.report_seed003 --write    # also write docs/controllers/results-seed003.md
 
 Setting: seed003 airframe as plant, its unscaled file as the offboard model (so the case 2
 mismatch is unknown to every law), true state as the estimate, offboard at 100 Hz, firmware
-mixer at 250 Hz, physics 1 kHz (offboard.sim); 003 Table 2 square ('square', smooth profile,
+mixer at 250 Hz, physics 1 kHz (studies.harness); 003 Table 2 square ('square', smooth profile,
 60 s: one lap, landing at 50 s), started on the reference at (0.6, 0.6, 0.6) m (z up).
 """
 from __future__ import annotations
@@ -15,10 +15,10 @@ import sys
 import time
 
 from offboard.controllers import make_controller
-from offboard.reporting import write_generated
-from offboard.sim import simulate
-from offboard.trajectories import make_trajectory
-from sitl_plant.physics.airframe import load_airframe
+from studies.reporting import write_generated
+from studies.harness import simulate
+from mavcore.model.trajectories import make_trajectory
+from mavcore.model.airframe import load_airframe
 
 SCENARIOS = ("seed003_case1", "seed003_case2", "seed003_case2_minus30")
 DURATION_S = 60.0
@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     text = "\n".join(out)
     print(text)
     if args.write:
-        write_generated("results-seed003.md", "offboard.report_seed003", text)
+        write_generated("results-seed003.md", "studies.report_seed003", text)
     return 0
 
 

@@ -1,4 +1,4 @@
-"""Airframe records: physical constants of one quadrotor, read from sitl_plant/airframes/*.toml.
+"""Airframe records: physical constants of one quadrotor, read from mavcore/model/airframes/*.toml.
 
 Each file holds one flat table of the keys below (units in the names), an optional `[params]`
 table of PX4 parameter overrides (name -> number, applied by the firmware) and a `[notes]` table
@@ -32,7 +32,7 @@ from . import allocation
 from .allocation import Geometry, Matrix4, RotorSpec
 
 GRAVITY_M_S2 = 9.80665
-AIRFRAME_DIR = Path(__file__).resolve().parent.parent / "airframes"
+AIRFRAME_DIR = Path(__file__).resolve().parent / "airframes"
 # Principal moments of a rigid body obey I_a + I_b >= I_c.  Flat quadrotors sit on that limit
 # (seed 003 Table 1 is 0.03 % below it); the tolerance absorbs such rounding, not real errors.
 _INERTIA_TRIANGLE_TOL = 0.01
@@ -222,7 +222,7 @@ def airframe_from_mapping(data: Mapping[str, Any], origin: str = "<mapping>") ->
 
 
 def list_airframes() -> tuple[str, ...]:
-    """Names of the airframe files shipped in sitl_plant/airframes/, sorted."""
+    """Names of the airframe files shipped in mavcore/model/airframes/, sorted."""
     return tuple(sorted(p.stem for p in AIRFRAME_DIR.glob("*.toml")))
 
 

@@ -14,7 +14,7 @@ Model (the plant's, sitl_plant.physics.dynamics, NED / FRD; seed 000 sec. 2 in z
 
 with a, v the reference's acceleration and velocity, w the scenario's wind, F_ext (NED) and
 tau_ext (FRD) its force and torque, D = drag_lin_n_s_m (NED), D_r = drag_rot_nm_s_rad (FRD),
-E the airframe's effectiveness matrix (sitl_plant.physics.allocation). The attitude R is the
+E the airframe's effectiveness matrix (mavcore.model.allocation). The attitude R is the
 flat-output one (body -z along the needed force, heading yaw_ref: offboard.controllers.frames.
 thrust_vector_attitude, PX4's bodyzToAttitude); body rates w = vee(R^T R_dot) and w_dot by
 central differences of R on the grid dt_s (O(dt^2)). The rotors' gyroscopic term J_r w_r x w is
@@ -32,14 +32,14 @@ import numpy as np
 
 from offboard.controllers.base import ReferenceSample
 from offboard.controllers.frames import rot, thrust_vector_attitude
-from sitl_plant.physics.airframe import GRAVITY_M_S2
-from sitl_plant.physics.state import VehicleState
+from mavcore.model.airframe import GRAVITY_M_S2
+from mavcore.model.state import VehicleState
 
 _EDGE_SAMPLES = 2        # central differences of R, then of w: 2 grid points lost at each end
 
 
 class RotorDemand(NamedTuple):
-    """Rotor thrusts needed along a reference (allocation order of sitl_plant.physics.allocation).
+    """Rotor thrusts needed along a reference (allocation order of mavcore.model.allocation).
 
     t_s: evaluation times (s); thrust_rotor_n: (len(t_s), 4) needed thrust per rotor (N, may be
     negative: a rotor would have to push downwards); t_max_n, t_min_n: the bounds compared with
