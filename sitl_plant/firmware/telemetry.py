@@ -80,22 +80,30 @@ class StreamSet:
         self._next_min_us = 0            # due() returns [] at once before this sim time ...
         self._next_wall_gate_s = 0.0     # ... and this wall time (streams held by the cap)
         self._gate_cap = False
-        self.requested: set[int] = set()  # rates asked for by SET_MESSAGE_INTERVAL: no wall cap
+        # Rates asked for by SET_MESSAGE_INTERVAL, and HEARTBEAT, are not capped in wall time:
+        # PX4 in lockstep sends its heartbeat once per second of its own (simulated) clock,
+        # and a client that asked for a rate records every sample of it.
+        self.requested: set[int] = {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
 
     def set_interval(self, msg_id: int, interval_us: float) -> bool:
-        """SET_MESSAGE_INTERVAL semantics: 0 = default, -1 = off. False if unknown."""
-        if interval_us == 0:
-            if msg_id not in self.defaults:
-                return msg_id in BUILDERS
-            self.interval_us[msg_id] = self.defaults[msg_id]
-            self.requested.discard(msg_id)
-        elif interval_us < 0:
+        """SET_MESSAGE_INTERVAL as PX4's MavlinkReceiver::set_message_interval
+        (src/modules/mavlink/mavlink_receiver.cpp): HEARTBEAT is refused (it stays at 1 Hz
+        whatever a client asks), as is a message we have no stream for; an interval below
+        -1e-5 µs stops the stream, one within +-1e-5 µs restores the default rate, any other
+        sets it (at most 1 kHz here). False (acked FAILED) when refused."""
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT or msg_id not in BUILDERS:
+            return False
+        if interval_us < -1e-5:
             self.interval_us.pop(msg_id, None)
             self.requested.discard(msg_id)
             return True
+        if interval_us <= 1e-5:
+            if msg_id in self.defaults:
+                self.interval_us[msg_id] = self.defaults[msg_id]
+            else:            # no default stream: the default rate is off
+                self.interval_us.pop(msg_id, None)
+            self.requested.discard(msg_id)
         else:
-            if msg_id not in BUILDERS:
-                return False
             self.interval_us[msg_id] = max(int(interval_us), 1000)
             self.requested.add(msg_id)
         self.next_sim_us.setdefault(msg_id, 0)
