@@ -118,7 +118,7 @@ def _law_slots() -> list[Slot]:
                 suffix = "" if len(values) == 1 else "XYZ"[i] if len(values) == 3 else str(i)
                 name = f"{_law_prefix(law)}_{_short(f.name)}{suffix}"[:16]
                 if isinstance(v, bool):
-                    pdef = ParamDef(name, "INT32", int(v), 0, 1, "", f"{law}: {f.name} (0/1)")
+                    pdef = ParamDef.flag(name, v, f"{law}: {f.name} (0/1)")
                 elif isinstance(v, int):
                     pdef = ParamDef(name, "INT32", v, -BIG, BIG, "", f"{law}: {f.name}")
                 else:
@@ -165,9 +165,7 @@ def law_gains(law: str, values: Mapping[str, float]) -> dict[str, Any]:
         if s.owner != law:
             continue
         v = values[s.pdef.name]
-        v = int(v) if s.pdef.type == "INT32" else float(v)
-        if "(0/1)" in s.pdef.description:
-            v = bool(v)
+        v = bool(v) if s.pdef.boolean else int(v) if s.pdef.type == "INT32" else float(v)
         if s.index is None:
             gains[s.field] = v
         else:

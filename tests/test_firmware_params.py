@@ -132,7 +132,41 @@ def test_paramdef_refuses_long_names_bad_defaults_and_fractional_int_defaults():
         ParamDef("X", "INT32", 0.5, 0.0, 1.0, "", "")
 
 
+def test_a_flag_is_an_int32_in_0_1_declared_boolean():
+    on = ParamDef.flag("T_FLAG", True, "a switch")
+    assert on == ParamDef("T_FLAG", "INT32", 1, 0, 1, "", "a switch", boolean=True)
+    assert ParamDef.flag("T_FLAG", False, "a switch").default == 0
+    assert not SMALL_INT.boolean and not REAL.boolean
+
+
+@pytest.mark.parametrize("args", [("REAL32", 0.0, 0.0, 1.0), ("INT32", 0, 0, 2),
+                                  ("INT32", 0, -1, 1)])
+def test_a_boolean_must_be_an_int32_in_0_1(args):
+    with pytest.raises(ValueError, match="boolean"):
+        ParamDef("T_FLAG", *args, "", "", boolean=True)
+
+
+@pytest.mark.parametrize("value", [0, 1])
+def test_a_flag_travels_as_an_int32_bytewise(value):
+    flag = ParamDef.flag("T_FLAG", True, "a switch")
+    s = ParamStore((flag,))
+    s.set("T_FLAG", float(value))
+    pid, wire, ptype, count, index = s.wire("T_FLAG")
+    assert (pid, ptype, count, index) == (b"T_FLAG", MAV_PARAM_TYPE_INT32, 1, 0)
+    assert wire == bytewise(value)
+    assert decode_value(flag, bytewise(value), MAV_PARAM_TYPE_INT32) == value
+    with pytest.raises(ValueError) as exc:
+        s.set("T_FLAG", 2.0)
+    assert exc.value.args[1] == PARAM_ERROR_VALUE_OUT_OF_RANGE
+
+
 ALL_DEFS = PLANT_PARAMS + tuple(CONTROL_PARAMS)
+
+
+def test_the_plants_booleans_are_declared_as_such():
+    assert {p.name for p in ALL_DEFS if p.boolean} == {"SYS_FAILURE_EN"}
+    flag = next(p for p in ALL_DEFS if p.name == "SYS_FAILURE_EN")
+    assert (flag.type, flag.default, flag.min, flag.max) == ("INT32", 1, 0, 1)
 
 
 @pytest.mark.parametrize("pdef", ALL_DEFS, ids=lambda d: d.name)

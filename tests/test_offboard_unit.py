@@ -92,6 +92,23 @@ def test_law_gains_scalar_and_bool_changes_reach_the_law():
     assert P.law_gains("sm_ailc", values)["signed_schedule"] is True
 
 
+def test_bool_gains_are_declared_boolean_parameters():
+    """Each bool gain's parameter is a declared boolean, every other one is not."""
+    for s in P.LAW_SLOTS:
+        ctrl = make_controller(s.owner, load_airframe("x500"))
+        default = next(getattr(g, s.field) for g in _gain_records(ctrl)
+                       if hasattr(g, s.field))
+        assert s.pdef.boolean == isinstance(default, bool), s.pdef
+    assert any(s.pdef.boolean for s in P.LAW_SLOTS), "no bool gain: this test checks nothing"
+
+
+def test_law_gains_takes_booleans_from_the_declaration_not_the_text(monkeypatch):
+    slot = next(s for s in P.LAW_SLOTS if s.pdef.name == "AILC_SIGNED_SCHE")
+    monkeypatch.setattr(slot, "pdef", dataclasses.replace(slot.pdef, description="signed"))
+    gains = P.law_gains("sm_ailc", dict(DEFAULTS, AILC_SIGNED_SCHE=1))
+    assert gains["signed_schedule"] is True
+
+
 @pytest.mark.parametrize("kind", sorted(KINDS))
 def test_trajectory_values_overrides_round_trip(kind):
     params = make_trajectory(kind).params

@@ -32,7 +32,7 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
     ParamDef("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in auto modes"),
     ParamDef("MPC_TKO_SPEED", _F, 1.5, 0.5, 5.0, "m/s", "Takeoff climb rate"),
     ParamDef("MPC_LAND_SPEED", _F, 0.7, 0.3, 3.0, "m/s", "Landing descent rate"),
-    ParamDef("SYS_FAILURE_EN", _I, 1, 0, 1, "", "Enable failure injection (PX4 SITL sets 1)"),
+    ParamDef.flag("SYS_FAILURE_EN", True, "Enable failure injection (PX4 SITL sets 1)"),
     ParamDef("COM_OF_LOSS_T", _F, 1.0, 0.0, 60.0, "s", "Offboard setpoint loss timeout"),
     ParamDef("COM_OBL_RC_ACT", _I, 0, 0, 7, "", "Offboard loss action with RC (no RC here: "
              "NAV_RCL_ACT applies)"),
