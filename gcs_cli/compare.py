@@ -72,9 +72,8 @@ def check_controllers(test: CompareTest, names: list[str]) -> None:
         if n not in LAW_NAMES:
             raise GcsError(f"unknown controller {n!r}; known: {', '.join(LAW_NAMES)}")
     if test.attitude:
-        from offboard.node import attitude_laws
-        from mavcore.model.airframe import load_airframe
-        able = attitude_laws(load_airframe(test.airframe))
+        from offboard.controllers import attitude_laws
+        able = attitude_laws()
         bad = [n for n in names if n not in able]
         if bad:
             raise GcsError(f"{', '.join(bad)} cannot fly {test.kind} (no attitude entry point); "

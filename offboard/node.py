@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink2
 
 from offboard import params as P
-from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
+from offboard.controllers import (REGISTRY, Law, VehicleEstimate, attitude_laws,
+                                  make_controller)
 from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
@@ -60,11 +61,6 @@ class NodeConfig:
     duration_s: float | None = None
 
 
-def attitude_laws(model) -> list[str]:
-    """Names of the laws that can fly an attitude test (they have update_attitude)."""
-    return [n for n in P.LAW_NAMES if hasattr(CONTROLLERS[n](model), "update_attitude")]
-
-
 class OffboardNode(TrialProtocol):
     def __init__(self, cfg: NodeConfig):
         self.cfg = cfg
@@ -96,6 +92,7 @@ class OffboardNode(TrialProtocol):
         self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
+        self.law: Law | None = None        # the registry's record of self.controller
         self.build()
         if cfg.memory:
             self._load_memory()
@@ -107,7 +104,8 @@ class OffboardNode(TrialProtocol):
 
     @property
     def law_name(self) -> str:
-        return P.LAW_NAMES[int(self.params["OFB_CTRL"])]
+        """The law OFB_CTRL selects (a value no law declares -> ValueError)."""
+        return P.law_name(self.params["OFB_CTRL"])
 
     def build(self) -> str:
         """(Re)build the law and the trajectory from the parameters; keeps the learner's memory
@@ -115,20 +113,18 @@ class OffboardNode(TrialProtocol):
         v = self.params.values
         kind, fields = P.trajectory_overrides(v)
         trajectory = make_trajectory(kind, fields)
-        gains = P.law_gains(self.law_name, v)
+        law = REGISTRY[self.law_name]
+        gains = P.law_gains(law.name, v)
         if "sample_dt_s" in gains:   # the learner's grid is the control period
             gains["sample_dt_s"] = 1.0 / self.rate_hz
-        old = self.controller
-        controller = make_controller(self.law_name, self.model, **gains)
-        if hasattr(trajectory, "attitude") and not hasattr(controller, "update_attitude"):
+        old, old_law = self.controller, self.law
+        controller = law.factory(self.model, **gains)
+        if hasattr(trajectory, "attitude") and not law.attitude:
             raise ValueError(f"{kind} needs a law with update_attitude: "
-                             + ", ".join(attitude_laws(self.model)))
-        if old is not None and getattr(old, "name", None) == controller.name:
-            learner_old, learner_new = getattr(old, "learner", None), \
-                getattr(controller, "learner", None)
-            if learner_old is not None and learner_new is not None:
-                learner_new.set_state(learner_old.state())
-        self.controller, self.trajectory = controller, trajectory
+                             + ", ".join(attitude_laws()))
+        if old is not None and old_law is law and law.learning:   # same law: keep its memory
+            controller.learner.set_state(old.learner.state())
+        self.controller, self.law, self.trajectory = controller, law, trajectory
         self.hold_law = make_controller(HOLD_LAW, self.model)
         self.runner = TrialRunner(trajectory, v["OFB_SETTLE_TOL"], v["OFB_APPR_SPD"],
                                   v["OFB_APPR_TO"], v["OFB_EBOUND"])
@@ -137,7 +133,10 @@ class OffboardNode(TrialProtocol):
                 f"{trajectory.duration_s:g} s at {self.rate_hz:g} Hz")
 
     def _learner(self):
-        return getattr(self.controller, "learner", None)
+        """The current law's learner; None for a law that declares no LearningController (or
+        while no law is built: a learner reset clears the controller before rebuilding)."""
+        return self.controller.learner if self.controller is not None and self.law.learning \
+            else None
 
     def _load_memory(self) -> None:
         learner = self._learner()
@@ -224,7 +223,7 @@ class OffboardNode(TrialProtocol):
         runner, ctrl = self.runner, self.controller
         step = runner.step(est, est.t_s, offboard, saturated=False)
         if step.finished is not None:
-            report = ctrl.end_iteration() if hasattr(ctrl, "end_iteration") else None
+            report = ctrl.end_iteration() if self.law.learning else None
             self._finish(step.finished, report)
         if step.phase is Phase.RUN:
             if self._run_started is None:
@@ -232,7 +231,7 @@ class OffboardNode(TrialProtocol):
                 self.link.send(self.link.mav.named_value_float_encode(
                     (stamp_us // 1000) & 0xFFFFFFFF, b"T_RUN0", est.t_s))
                 ctrl.reset()
-                if hasattr(ctrl, "begin_iteration"):
+                if self.law.learning:
                     ctrl.begin_iteration(runner.iteration)
                 self._att = AttitudeAccumulator.for_trajectory(self.trajectory)
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
@@ -271,8 +270,9 @@ class OffboardNode(TrialProtocol):
 
     def _run_command(self, ctrl, est: VehicleEstimate, ref, dt_s: float):
         """The law's command in RUN (est on trial time): its attitude entry point for an
-        attitude test kind (offboard/trajectories/attitude.py; build() checked the law has it),
-        else update(); the attitude metrics record every tick."""
+        attitude test kind (mavcore/model/trajectories/attitude.py; build() checked that the
+        law declares AttitudeController), else update(); the attitude metrics record every
+        tick."""
         att = None
         if hasattr(self.trajectory, "attitude"):
             att = self.trajectory.attitude(est.t_s, self.model.weight_n)

@@ -2,7 +2,8 @@
 
 Three groups, all in one table (docs/protocol.md lists them):
 
-- the node's own: OFB_CTRL (law, index into the sorted law names), OFB_RATE_HZ, ...;
+- the node's own: OFB_CTRL (the law, by the fixed value each law declares in its module's
+  ``LAWS``: offboard/controllers), OFB_RATE_HZ, ...;
 - the trajectory to fly: TRJ_KIND (index into the kinds) and one parameter per field of every
   kind's parameter dataclass, named ``<KIND>_<FIELD>`` (e.g. LEM_RATE, CIR_RADIUS);
 - every law's gains: one parameter per field of its gains dataclass, ``<LAW>_<FIELD>``.
@@ -18,11 +19,14 @@ import math
 import re
 from typing import Any, Mapping
 
-from offboard.controllers import CONTROLLERS, Gains
+from offboard.controllers import CONTROLLERS, REGISTRY, Gains, law_of_ofb_ctrl
 from mavcore.model.trajectories import KINDS, make_trajectory
 from mavcore.params.definitions import ParamDef
 
 LAW_NAMES: tuple[str, ...] = tuple(sorted(CONTROLLERS))
+# name -> OFB_CTRL value, as each law declares it (never a position in a list: offboard/controllers)
+LAW_VALUES: dict[str, int] = {n: REGISTRY[n].ofb_ctrl for n in LAW_NAMES}
+DEFAULT_LAW = "smc"
 KIND_NAMES: tuple[str, ...] = tuple(KINDS)
 BIG = 1e6
 
@@ -38,9 +42,9 @@ def _unit(field: str) -> str:
     return "" if m is None else _UNITS.get(m.group(1), m.group(1))
 
 NODE_PARAMS: tuple[ParamDef, ...] = (
-    ParamDef("OFB_CTRL", "INT32", LAW_NAMES.index("smc") if "smc" in LAW_NAMES else 0, 0,
-             len(LAW_NAMES) - 1, "", "control law: " + ", ".join(
-                 f"{i} {n}" for i, n in enumerate(LAW_NAMES))),
+    ParamDef("OFB_CTRL", "INT32", LAW_VALUES[DEFAULT_LAW], min(LAW_VALUES.values()),
+             max(LAW_VALUES.values()), "", "control law: " + ", ".join(
+                 f"{v} {n}" for v, n in sorted((v, n) for n, v in LAW_VALUES.items()))),
     ParamDef("OFB_RATE_HZ", "REAL32", 100.0, 10.0, 500.0, "Hz", "control rate (lockstep "
              "period = 1/rate)"),
     ParamDef("OFB_SETTLE_TOL", "REAL32", 0.1, 0.01, 10.0, "m", "settling tolerance of the "
@@ -156,6 +160,11 @@ def trajectory_values(kind: str, params: Any) -> dict[str, float]:
             v = getattr(params, s.field)
             out[s.pdef.name] = float(s.choices.index(v)) if s.choices else float(v)
     return out
+
+
+def law_name(ofb_ctrl: float) -> str:
+    """The law selected by an OFB_CTRL value (a value no law declares -> ValueError)."""
+    return law_of_ofb_ctrl(int(ofb_ctrl)).name
 
 
 def law_gains(law: str, values: Mapping[str, float]) -> dict[str, Any]:

@@ -12,7 +12,8 @@ import math
 import pytest
 
 from offboard import params as P
-from offboard.controllers import CONTROLLERS, Gains, VehicleEstimate, make_controller
+from offboard.controllers import (CONTROLLERS, REGISTRY, Gains, VehicleEstimate,
+                                  make_controller)
 from offboard.metrics import MetricsAccumulator
 from mavcore.model.trajectories import KINDS, make_trajectory
 from offboard.trial import (START_FLY_BACK, START_NOW, START_SIM_RESET, SETTLE_HOLD_S, Phase,
@@ -107,6 +108,20 @@ def test_law_gains_takes_booleans_from_the_declaration_not_the_text(monkeypatch)
     monkeypatch.setattr(slot, "pdef", dataclasses.replace(slot.pdef, description="signed"))
     gains = P.law_gains("sm_ailc", dict(DEFAULTS, AILC_SIGNED_SCHE=1))
     assert gains["signed_schedule"] is True
+
+
+def test_ofb_ctrl_selects_laws_by_their_declared_values():
+    pdef = next(p for p in P.OFFBOARD_PARAMS if p.name == "OFB_CTRL")
+    values = {n: REGISTRY[n].ofb_ctrl for n in P.LAW_NAMES}
+    assert P.LAW_VALUES == values
+    assert pdef.default == values["smc"]
+    assert (pdef.min, pdef.max) == (min(values.values()), max(values.values()))
+    listed = dict(item.split(" ") for item in pdef.description.split(": ", 1)[1].split(", "))
+    assert {n: int(v) for v, n in listed.items()} == values
+    for name, value in values.items():
+        assert P.law_name(float(value)) == name
+    with pytest.raises(ValueError, match="no control law"):
+        P.law_name(float(max(values.values()) + 1))
 
 
 @pytest.mark.parametrize("kind", sorted(KINDS))

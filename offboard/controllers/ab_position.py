@@ -37,7 +37,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample,
+from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
 from .frames import euler_zup_to_ned, ned_to_zup, q_from_euler
 
@@ -101,4 +101,4 @@ def from_gains(model_airframe: Any, **gains: Any) -> AbPosition:
     return AbPosition(ModelParams.of(model_airframe), AbGains.build(**gains))
 
 
-LAWS = {"ab_position": from_gains}
+LAWS = (Law("ab_position", 1, from_gains),)

@@ -66,8 +66,8 @@ import math
 from typing import Any
 
 from .ab_position import AbGains, AbPosition
-from .base import (ModelParams, ReferenceSample, TorqueCommand, Vec3, VehicleEstimate, clamp,
-                   clean_estimate, clean_reference, dt_or)
+from .base import (Law, ModelParams, ReferenceSample, TorqueCommand, Vec3, VehicleEstimate,
+                   clamp, clean_estimate, clean_reference, dt_or)
 from .frames import euler_rates, q_to_euler
 from .smc import wrap_pi
 
@@ -234,6 +234,6 @@ def ab_abftsmc(model_airframe: Any, **gains: Any) -> AbAbftsmc:
                      rot_drag_of(model_airframe))
 
 
-LAWS = {"ab_abftsmc": ab_abftsmc}
+LAWS = (Law("ab_abftsmc", 0, ab_abftsmc),)
 __all__ = ["AbAbftsmc", "AbftsmcGains", "TABLE3_ATT", "CommandFilter", "AttitudeReference",
            "attitude_errors", "rigid_body_terms", "torque_of", "gamma_fts", "sig", "rot_drag_of"]

@@ -51,8 +51,9 @@ import math
 from typing import Any
 
 from mavcore.model.trajectories.attitude import AttitudeReference
-from .base import (G_M_S2, Gains, ModelParams, ReferenceSample, TorqueCommand, VehicleEstimate,
-                   clamp, clean_estimate, clean_reference, dt_or, finite)
+from .base import (G_M_S2, AttitudeController, Gains, Law, ModelParams, ReferenceSample,
+                   TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or,
+                   finite)
 from .frames import euler_rates, q_to_euler
 from .pf_estimator import ParticleDisturbanceEstimator, PfConfig
 from .pid import BaselinePid, PidGains
@@ -233,9 +234,10 @@ def _factory(cls: type, preset: dict):
     return make
 
 
-LAWS = {"backstepping_002": _factory(Backstepping002, {}),
-        "smb_002": _factory(SlidingModeBackstepping002, {}),
-        "smb_pf_002": _factory(HybridSmb002, HYBRID),
-        "smb_ft_002": _factory(FaultTolerantSmb002, FAULT_TOLERANT)}
+_ATT = (AttitudeController,)
+LAWS = (Law("backstepping_002", 2, _factory(Backstepping002, {}), _ATT),
+        Law("smb_002", 10, _factory(SlidingModeBackstepping002, {}), _ATT),
+        Law("smb_pf_002", 12, _factory(HybridSmb002, HYBRID), _ATT),
+        Law("smb_ft_002", 11, _factory(FaultTolerantSmb002, FAULT_TOLERANT), _ATT))
 __all__ = ["Bs002Gains", "Backstepping002", "SlidingModeBackstepping002", "HybridSmb002",
            "FaultTolerantSmb002", "HYBRID", "FAULT_TOLERANT", "PAPER_TORQUE_MAX_NM", "LAWS"]

@@ -1,6 +1,6 @@
-"""Records and the protocol shared by every offboard control law.
+"""Records and the protocols shared by every offboard control law.
 
-Frames and units as stated once in sitl_plant/physics/state.py: world NED (m), body FRD,
+Frames and units as stated once in mavcore/model/state.py: world NED (m), body FRD,
 q_wxyz = (w, x, y, z) rotating FRD vectors into NED. Laws whose paper is written z-up convert in
 offboard/controllers/frames.py and nowhere else.
 
@@ -9,34 +9,26 @@ offboard/controllers/frames.py and nowhere else.
 - ``TorqueCommand``: torque mode (SET_ACTUATOR_CONTROL_TARGET group 0): thrust (N), torque (N m).
   The node normalises: thrust_norm = thrust_n / max_total_thrust_n, torque_norm_i =
   torque_frd_nm[i] / max_torque_frd_nm[i] (docs/onboard-control.md, torque mode).
-- ``Controller``: name, mode, reset(), update(est, ref, dt_s) -> command.
+- ``Controller``: name, mode, reset(), update(est, ref, dt_s) -> command; every law is one.
+- ``AttitudeController``: a Controller that also flies an attitude test (update_attitude).
+- ``LearningController``: a Controller with an iterative learner (begin/end_iteration, learner).
+- ``Law``: a law's registry record: name, fixed OFB_CTRL value, factory, declared capabilities.
 - ``Gains``: frozen-dataclass base; ``Gains.build(**overrides)`` rejects unknown names.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, Literal, NamedTuple, Protocol, Union, runtime_checkable
+from typing import Any, Callable, Literal, NamedTuple, Protocol, Union, runtime_checkable
+
+from mavcore.model.trajectories.attitude import AttitudeReference
+from mavcore.model.trajectories.base import ReferenceSample
+
+from .learning import IterativeLearner, LearnerReport
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 G_M_S2 = 9.80665   # same constant as the plant (mavcore.model.airframe.GRAVITY_M_S2)
-
-try:   # the trajectory library owns ReferenceSample; this fallback keeps the field list only
-    from mavcore.model.trajectories.base import ReferenceSample
-except ImportError:   # pragma: no cover - until offboard/trajectories lands
-    class ReferenceSample(NamedTuple):   # type: ignore[no-redef]
-        """Reference at t_s (NED, m and derivatives; yaw from north, rad)."""
-
-        t_s: float
-        pos_ned_m: Vec3
-        vel_ned_m_s: Vec3
-        acc_ned_m_s2: Vec3
-        jerk_ned_m_s3: Vec3
-        snap_ned_m_s4: Vec3
-        yaw_rad: float
-        yaw_rate_rad_s: float
-        yaw_acc_rad_s2: float
 
 
 class VehicleEstimate(NamedTuple):
@@ -82,6 +74,69 @@ class Controller(Protocol):
 
     def update(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float) -> Command:
         """Command for the estimate est and reference ref; dt_s since the previous update (s)."""
+
+
+@runtime_checkable
+class AttitudeController(Controller, Protocol):
+    """A law with an attitude-level entry point (seed 002 sec. 5): the node calls it instead of
+    update() in the RUN phase of an attitude test (att_step, att_sine)."""
+
+    def update_attitude(self, est: VehicleEstimate, att_ref: AttitudeReference,
+                        dt_s: float) -> Command:
+        """Command for est (trial time) tracking att_ref (Euler angles, rates, accelerations,
+        rad; thrust N); dt_s since the previous update (s)."""
+
+
+@runtime_checkable
+class LearningController(Controller, Protocol):
+    """A law with an iterative learner: its memory (learner) survives reset(); the node brackets
+    every trial with begin_iteration(k) / end_iteration() and saves / loads the memory."""
+
+    learner: IterativeLearner
+
+    def begin_iteration(self, k: int) -> None:
+        """Start trial k (0-based); the learner keeps its memory u_k."""
+
+    def end_iteration(self) -> LearnerReport:
+        """Form u_{k+1} from the trial just flown; the report says what was learned."""
+
+
+CAPABILITIES: tuple[type, ...] = (AttitudeController, LearningController)
+
+
+@dataclasses.dataclass(frozen=True)
+class Law:
+    """A law's registry record, declared in its module's ``LAWS`` (offboard/controllers).
+
+    ``ofb_ctrl`` is the law's OFB_CTRL value, fixed for good (as PX4 parameter files declare
+    ``values:``): a stored campaign or a GCS of another version names the same law by it, so a
+    new law takes a new number and no law's number ever changes. ``implements`` lists the
+    capabilities beyond Controller that the law's objects have (AttitudeController,
+    LearningController); the node asks this record, never the object."""
+
+    name: str
+    ofb_ctrl: int
+    factory: Callable[..., Controller]
+    implements: tuple[type, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not (type(self.ofb_ctrl) is int and 0 <= self.ofb_ctrl <= 2**31 - 1):
+            raise ValueError(f"law {self.name!r}: OFB_CTRL value {self.ofb_ctrl!r} is not an "
+                             "INT32 >= 0")
+        unknown = [c for c in self.implements if c not in CAPABILITIES]
+        if unknown:
+            raise ValueError(f"law {self.name!r}: {unknown} are not capabilities; known: "
+                             f"{[c.__name__ for c in CAPABILITIES]}")
+
+    @property
+    def attitude(self) -> bool:
+        """It flies attitude tests (AttitudeController)."""
+        return AttitudeController in self.implements
+
+    @property
+    def learning(self) -> bool:
+        """It has an iterative learner (LearningController)."""
+        return LearningController in self.implements
 
 
 @dataclasses.dataclass(frozen=True)
@@ -177,5 +232,6 @@ def dt_or(dt_s: float, default_s: float = 0.01) -> float:
 
 
 __all__ = ["ReferenceSample", "VehicleEstimate", "AttitudeCommand", "TorqueCommand", "Command",
-           "Controller", "Gains", "ModelParams", "G_M_S2", "finite", "clamp", "sat",
-           "clean_estimate", "clean_reference", "dt_or", "Vec3", "Quat", "Mode"]
+           "Controller", "AttitudeController", "LearningController", "CAPABILITIES", "Law",
+           "Gains", "ModelParams", "G_M_S2", "finite", "clamp", "sat", "clean_estimate",
+           "clean_reference", "dt_or", "Vec3", "Quat", "Mode"]

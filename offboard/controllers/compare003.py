@@ -38,7 +38,7 @@ import math
 from typing import Any
 
 from .abftsmc import AttitudeReference, attitude_errors, rigid_body_terms, rot_drag_of, torque_of
-from .base import (G_M_S2, Gains, ModelParams, ReferenceSample, TorqueCommand, Vec3,
+from .base import (G_M_S2, Gains, Law, ModelParams, ReferenceSample, TorqueCommand, Vec3,
                    VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or, sat)
 from .smc import desired_tilt
 
@@ -204,6 +204,7 @@ def stsmc_003(model_airframe: Any, **gains: Any) -> Cascade003:
                       rot_drag_of(model_airframe), pos, att)
 
 
-LAWS = {"smc_003": smc_003, "ibs_003": ibs_003, "stsmc_003": stsmc_003}
+LAWS = (Law("smc_003", 14, smc_003), Law("ibs_003", 5, ibs_003),
+        Law("stsmc_003", 17, stsmc_003))
 __all__ = ["Cascade003", "SmcChannel", "IbChannel", "StChannel", "Smc003Gains", "Ibs003Gains",
            "Stsmc003Gains", "smc_003", "ibs_003", "stsmc_003"]

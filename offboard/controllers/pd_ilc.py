@@ -59,8 +59,8 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, Gains, ModelParams, ReferenceSample, TorqueCommand,
-                   VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
+from .base import (G_M_S2, Gains, Law, LearningController, ModelParams, ReferenceSample,
+                   TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
 from .frames import euler_rates, q_to_euler
 from .learning import IterativeLearner, LearnerReport, OnlineUpdate
 from .smc import wrap_pi
@@ -192,4 +192,5 @@ def spd_ilc(model_airframe: Any, **gains: Any) -> PdIlc:
     return PdIlc(ModelParams.of(model_airframe), PdIlcGains.build(**gains), switching=True)
 
 
-LAWS = {"pd_ilc": pd_ilc, "spd_ilc": spd_ilc}
+LAWS = (Law("pd_ilc", 6, pd_ilc, (LearningController,)),
+        Law("spd_ilc", 16, spd_ilc, (LearningController,)))

@@ -18,7 +18,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample,
+from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
 from .frames import thrust_vector_attitude
 
@@ -93,4 +93,4 @@ def from_gains(model_airframe: Any, **gains: Any) -> BaselinePid:
     return BaselinePid(ModelParams.of(model_airframe), PidGains.build(**gains))
 
 
-LAWS = {"baseline_pid": from_gains}
+LAWS = (Law("baseline_pid", 3, from_gains),)

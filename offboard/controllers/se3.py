@@ -25,7 +25,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample,
+from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
                    dt_or)
 from .frames import (Mat3, cross, matmul, matvec, norm, q_from_rot, rot, transpose, vee_skew)
@@ -130,4 +130,4 @@ def se3_torque(model_airframe: Any, **gains: Any) -> Se3Torque:
     return Se3Torque(ModelParams.of(model_airframe), Se3Gains.build(**gains))
 
 
-LAWS = {"baseline_se3": baseline_se3, "se3_torque": se3_torque}
+LAWS = (Law("baseline_se3", 4, baseline_se3), Law("se3_torque", 7, se3_torque))

@@ -49,7 +49,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from .base import Gains, ModelParams
+from .base import Gains, Law, LearningController, ModelParams
 from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
 from .smc import ATT_CHANNELS, POS_CHANNELS, TORQUE_GAINS, Smc, SmcGains, SmcTorque
 
@@ -164,4 +164,5 @@ def sm_ailc_torque(model_airframe: Any, **gains: Any) -> SmAilcTorque:
                         *_split({**TORQUE_GAINS, **TORQUE_AILC, **gains}))
 
 
-LAWS = {"sm_ailc": sm_ailc, "sm_ailc_torque": sm_ailc_torque}
+LAWS = (Law("sm_ailc", 8, sm_ailc, (LearningController,)),
+        Law("sm_ailc_torque", 9, sm_ailc_torque, (LearningController,)))

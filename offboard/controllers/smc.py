@@ -67,7 +67,7 @@ import dataclasses
 import math
 from typing import Any
 
-from .base import (G_M_S2, AttitudeCommand, Gains, ModelParams, ReferenceSample, Vec3,
+from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample, Vec3,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
                    dt_or, sat)
 from .frames import euler_rates, q_from_euler, q_to_euler, thrust_vector_attitude
@@ -265,6 +265,6 @@ def smc_torque(model_airframe: Any, **gains: Any) -> SmcTorque:
     return SmcTorque(ModelParams.of(model_airframe), SmcGains.build(**{**TORQUE_GAINS, **gains}))
 
 
-LAWS = {"smc": smc, "smc_torque": smc_torque}
+LAWS = (Law("smc", 13, smc), Law("smc_torque", 15, smc_torque))
 __all__ = ["Smc", "SmcTorque", "SmcGains", "TORQUE_GAINS", "DISTURBED_TORQUE_GAINS", "PAPER_GAINS", "reaching", "desired_tilt", "wrap_pi",
            "POS_CHANNELS", "ATT_CHANNELS", "q_from_euler"]
