@@ -48,11 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _overrides(args, ap) -> dict[str, float]:
-    from offboard.params import KIND_NAMES, LAW_NAMES, OFFBOARD_PARAMS
+    from offboard.params import KIND_NAMES, LAW_VALUES, OFFBOARD_PARAMS
     names = {p.name for p in OFFBOARD_PARAMS}
     out: dict[str, float] = {}
     if args.controller:
-        out["OFB_CTRL"] = LAW_NAMES.index(args.controller)
+        out["OFB_CTRL"] = LAW_VALUES[args.controller]
     if args.rate_hz is not None:
         out["OFB_RATE_HZ"] = args.rate_hz
     if args.traj:

@@ -241,13 +241,14 @@ def test_parameters_of_191_through_the_plant(rig):
     m = _param(gcs, name="SMC_LAM_POS")
     assert m.get_type() == "PARAM_VALUE" and m.param_value == pytest.approx(3.5)
 
-    # INT32 bytewise, as the plant's: OFB_CTRL selects a law by index
-    wire = struct.unpack("<f", struct.pack("<i", P.LAW_NAMES.index("smc_torque")))[0]
+    # INT32 bytewise, as the plant's: OFB_CTRL selects a law by its declared value (15)
+    assert P.LAW_VALUES["smc_torque"] == 15
+    wire = struct.unpack("<f", struct.pack("<i", P.LAW_VALUES["smc_torque"]))[0]
     gcs.mav.param_set_send(*OFB, b"OFB_CTRL", wire, MAV.MAV_PARAM_TYPE_INT32)
     m = _param(gcs, name="OFB_CTRL")
     assert m.get_type() == "PARAM_VALUE" and m.param_type == MAV.MAV_PARAM_TYPE_INT32
     assert struct.unpack("<i", struct.pack("<f", m.param_value))[0] == \
-        P.LAW_NAMES.index("smc_torque")
+        P.LAW_VALUES["smc_torque"]
     result, texts = trial(gcs, LOAD)
     assert result == ACCEPTED and any("smc_torque" in t for t in texts), texts
 

@@ -108,8 +108,8 @@ def test_smb_pf_002_flies_an_attitude_step_over_the_link(torque_rig, record_prop
 
 def _set_law(gcs, law: str) -> None:
     """PARAM_SET OFB_CTRL (INT32, bytewise) on 191 and wait for its PARAM_VALUE."""
-    wire = struct.unpack("<f", struct.pack("<i", P.LAW_NAMES.index(law)))[0]
+    wire = struct.unpack("<f", struct.pack("<i", P.LAW_VALUES[law]))[0]
     gcs.mav.param_set_send(*OFB, b"OFB_CTRL", wire, MAV.MAV_PARAM_TYPE_INT32)
     m = gcs.wait("PARAM_VALUE", 3.0, lambda m: m.param_id == "OFB_CTRL", src=OFB)
     assert m is not None and struct.unpack("<i", struct.pack("<f", m.param_value))[0] == \
-        P.LAW_NAMES.index(law)
+        P.LAW_VALUES[law]
