@@ -90,7 +90,7 @@ class Progress:
 
 def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
     traj = spec.trajectory()
-    values = {"OFB_CTRL": P.LAW_NAMES.index(spec.controller), "OFB_RATE_HZ": spec.rate_hz,
+    values = {"OFB_CTRL": P.LAW_VALUES[spec.controller], "OFB_RATE_HZ": spec.rate_hz,
               **P.trajectory_values(spec.traj, traj.params), **spec.gains}
     for name, value in values.items():
         param.set_(vehicle, name, value, OFFBOARD_COMPID)

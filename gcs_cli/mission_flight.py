@@ -5,7 +5,7 @@ goto: MAV_CMD_DO_REPOSITION (192) as COMMAND_INT (lat/lon degE7 from HOME_POSITI
 target, mavcore.geo's projection), flown by the plant in Hold at MPC_XY_CRUISE; done
 when LOCAL_POSITION_NED stays within tolerance_m for SETTLE_S. trajectory: the offboard trial
 protocol (docs/protocol.md): PARAM_SET of TRJ_KIND, <KIND>_<FIELD> (offboard.params.
-trajectory_values) and OFB_CTRL (index into LAW_NAMES) on compid 191, LOAD, START k (start mode
+trajectory_values) and OFB_CTRL (the law's own value) on compid 191, LOAD, START k (start mode
 1 fly back, 0 now) until the final ack, metrics from NAMED_VALUE_FLOAT; then Hold. hold: Hold for
 `seconds` of sim time. land: NAV_LAND until disarmed. param: PARAM_SET with read-back.
 
@@ -205,16 +205,18 @@ class Flight:
         raise GcsError(f"no COMMAND_ACK for command {command}: is the vehicle connected?")
 
     def trajectory(self, s: TrajectoryStep) -> str:
-        from offboard.params import LAW_NAMES, trajectory_values
+        from offboard.params import LAW_VALUES, law_name, trajectory_values
         from mavcore.model.trajectories import make_trajectory
         traj = make_trajectory(s.kind, dict(s.set))
         values = trajectory_values(s.kind, traj.params)
         if s.controller is not None:
-            values["OFB_CTRL"] = float(LAW_NAMES.index(s.controller))
+            values["OFB_CTRL"] = float(LAW_VALUES[s.controller])
         for name, value in values.items():
             param.set_(self.vehicle, name, value, OFFBOARD_COMPID)
-        law = s.controller or LAW_NAMES[int(param.get(self.vehicle, "OFB_CTRL",
-                                                      OFFBOARD_COMPID))]
+        try:   # a value this GCS does not know: an offboard of another version
+            law = s.controller or law_name(param.get(self.vehicle, "OFB_CTRL", OFFBOARD_COMPID))
+        except ValueError as exc:
+            raise StepFailed(f"offboard: {exc}") from None
         self._trial(ACT_LOAD, "LOAD")
         rmse = []
         for k in range(s.iterations):
