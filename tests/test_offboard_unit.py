@@ -12,7 +12,8 @@ import math
 import pytest
 
 from offboard import params as P
-from offboard.controllers import CONTROLLERS, Gains, VehicleEstimate, make_controller
+from offboard.controllers import (CONTROLLERS, REGISTRY, Gains, VehicleEstimate,
+                                  make_controller)
 from offboard.metrics import MetricsAccumulator
 from mavcore.model.trajectories import KINDS, make_trajectory
 from offboard.trial import (START_FLY_BACK, START_NOW, START_SIM_RESET, SETTLE_HOLD_S, Phase,
@@ -90,6 +91,37 @@ def test_law_gains_scalar_and_bool_changes_reach_the_law():
     assert P.law_gains("smc", values)["lambda_pos_1_s"] == pytest.approx(
         DEFAULTS["SMC_LAM_POS"] + 1.25)
     assert P.law_gains("sm_ailc", values)["signed_schedule"] is True
+
+
+def test_bool_gains_are_declared_boolean_parameters():
+    """Each bool gain's parameter is a declared boolean, every other one is not."""
+    for s in P.LAW_SLOTS:
+        ctrl = make_controller(s.owner, load_airframe("x500"))
+        default = next(getattr(g, s.field) for g in _gain_records(ctrl)
+                       if hasattr(g, s.field))
+        assert s.pdef.boolean == isinstance(default, bool), s.pdef
+    assert any(s.pdef.boolean for s in P.LAW_SLOTS), "no bool gain: this test checks nothing"
+
+
+def test_law_gains_takes_booleans_from_the_declaration_not_the_text(monkeypatch):
+    slot = next(s for s in P.LAW_SLOTS if s.pdef.name == "AILC_SIGNED_SCHE")
+    monkeypatch.setattr(slot, "pdef", dataclasses.replace(slot.pdef, description="signed"))
+    gains = P.law_gains("sm_ailc", dict(DEFAULTS, AILC_SIGNED_SCHE=1))
+    assert gains["signed_schedule"] is True
+
+
+def test_ofb_ctrl_selects_laws_by_their_declared_values():
+    pdef = next(p for p in P.OFFBOARD_PARAMS if p.name == "OFB_CTRL")
+    values = {n: REGISTRY[n].ofb_ctrl for n in P.LAW_NAMES}
+    assert P.LAW_VALUES == values
+    assert pdef.default == values["smc"]
+    assert (pdef.min, pdef.max) == (min(values.values()), max(values.values()))
+    listed = dict(item.split(" ") for item in pdef.description.split(": ", 1)[1].split(", "))
+    assert {n: int(v) for v, n in listed.items()} == values
+    for name, value in values.items():
+        assert P.law_name(float(value)) == name
+    with pytest.raises(ValueError, match="no control law"):
+        P.law_name(float(max(values.values()) + 1))
 
 
 @pytest.mark.parametrize("kind", sorted(KINDS))
