@@ -27,7 +27,8 @@ from mavcore.model.rotation import q_to_euler, yaw_of
 from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.onboard import Onboard
 from mavcore.params.protocol import ParamProtocol
-from mavcore.params.store import PLANT_PARAMS, ParamStore
+from mavcore.params.store import ParamStore
+from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet

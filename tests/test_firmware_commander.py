@@ -13,7 +13,8 @@ from sitl_plant.firmware.commander import (FORCE_MAGIC, MAV_RESULT_ACCEPTED, MAV
                                            MAV_RESULT_TEMPORARILY_REJECTED, SEVERITY_CRITICAL,
                                            Commander, VehicleView)
 from mavcore.px4_mode import Mode
-from mavcore.params.store import PLANT_PARAMS, ParamStore
+from mavcore.params.store import ParamStore
+from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 
 S = 1_000_000  # µs per second
 OK = VehicleView(landed=True, offboard_fresh=False, offboard_is_position=False,

@@ -14,7 +14,8 @@ import pytest
 
 from mavcore.px4_mode import Mode
 from sitl_plant.firmware.navigator import Navigator
-from mavcore.params.store import PLANT_PARAMS, ParamStore
+from mavcore.params.store import ParamStore
+from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 from mavcore.model.state import VehicleState
 
 DT_S = 0.02

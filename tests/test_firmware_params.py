@@ -14,9 +14,9 @@ import pytest
 from sitl_plant.firmware.control.params import CONTROL_PARAMS
 from mavcore.params.definitions import ParamDef
 from mavcore.params.store import (MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32,
-                                        PARAM_ERROR_TYPE_MISMATCH,
-                                        PARAM_ERROR_VALUE_OUT_OF_RANGE, PLANT_PARAMS, ParamStore,
-                                        decode_value, encode_value)
+                                  PARAM_ERROR_TYPE_MISMATCH, PARAM_ERROR_VALUE_OUT_OF_RANGE,
+                                  ParamStore, decode_value, encode_value)
+from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 
 WIDE_INT = ParamDef("T_WIDE_INT", "INT32", 0, -2**31, 2**31 - 1, "", "full INT32 range")
 SMALL_INT = ParamDef("T_SMALL_INT", "INT32", 2, -5, 5, "", "small range")

@@ -1,8 +1,8 @@
-"""The plant's parameter table and store, served over the MAVLink PARAM protocol.
+"""The parameter store of one MAVLink component, served over the PARAM protocol.
 
-Each parameter is declared once (ParamDef): the commander's and simulator's here, the onboard
-controllers' in sitl_plant/firmware/control/params.py. Names, defaults and ranges are PX4's
-(src/modules/commander/commander_params.c, navigator/*_params.c, mc_*_control/*_params.c).
+Each component declares its parameters once (ParamDef tables: the plant's in
+sitl_plant/firmware/paramdefs.py and sitl_plant/firmware/control/params.py, the offboard's in
+offboard/params.py); a ParamStore holds their values and validates every set.
 
 INT32 values travel bytewise in PARAM_VALUE.param_value, as PX4 sends them
 (mavlink_parameters.cpp send_param); MAVSDK and MAVProxy decode them that way for a PX4 heartbeat.
@@ -13,46 +13,22 @@ import math
 import struct
 from typing import Iterable, Mapping
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from mavcore.params.definitions import ParamDef
 
-MAV_PARAM_TYPE_INT32 = 6
-MAV_PARAM_TYPE_REAL32 = 9
+MAV_PARAM_TYPE_INT32 = mavlink.MAV_PARAM_TYPE_INT32
+MAV_PARAM_TYPE_REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 
 # MAV_PARAM_ERROR codes (PARAM_ERROR, message 345).
-PARAM_ERROR_DOES_NOT_EXIST = 1
-PARAM_ERROR_VALUE_OUT_OF_RANGE = 2
-PARAM_ERROR_READ_ONLY = 5
-PARAM_ERROR_TYPE_MISMATCH = 7
+PARAM_ERROR_DOES_NOT_EXIST = mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST
+PARAM_ERROR_VALUE_OUT_OF_RANGE = mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
+PARAM_ERROR_READ_ONLY = mavlink.MAV_PARAM_ERROR_READ_ONLY
+# MAV_PARAM_ERROR_TYPE_MISMATCH (7) is in MAVLink's common.xml but not in every pymavlink
+# release this project supports: declared here by its value.
+PARAM_ERROR_TYPE_MISMATCH = getattr(mavlink, "MAV_PARAM_ERROR_TYPE_MISMATCH", 7)
 
 _F, _I = "REAL32", "INT32"
-
-PLANT_PARAMS: tuple[ParamDef, ...] = (
-    ParamDef("MIS_TAKEOFF_ALT", _F, 2.5, 0.0, 100.0, "m", "Takeoff altitude above home"),
-    ParamDef("RTL_RETURN_ALT", _F, 60.0, 0.0, 150.0, "m", "Return altitude above home for RTL"),
-    ParamDef("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in auto modes"),
-    ParamDef("MPC_TKO_SPEED", _F, 1.5, 0.5, 5.0, "m/s", "Takeoff climb rate"),
-    ParamDef("MPC_LAND_SPEED", _F, 0.7, 0.3, 3.0, "m/s", "Landing descent rate"),
-    ParamDef.flag("SYS_FAILURE_EN", True, "Enable failure injection (PX4 SITL sets 1)"),
-    ParamDef("COM_OF_LOSS_T", _F, 1.0, 0.0, 60.0, "s", "Offboard setpoint loss timeout"),
-    ParamDef("COM_OBL_RC_ACT", _I, 0, 0, 7, "", "Offboard loss action with RC (no RC here: "
-             "NAV_RCL_ACT applies)"),
-    ParamDef("NAV_RCL_ACT", _I, 2, 0, 6, "", "RC/offboard loss failsafe: 0 disabled, 1 Hold, "
-             "2 Return, 3 Land, 5 Terminate, 6 Lockdown"),
-    ParamDef("COM_FAIL_ACT_T", _F, 5.0, 0.0, 25.0, "s", "Hold before a failsafe action"),
-    ParamDef("COM_DISARM_LAND", _F, 2.0, -1.0, 20.0, "s", "Auto-disarm delay after landing "
-             "(-1 off)"),
-    ParamDef("COM_DISARM_PRFLT", _F, 10.0, -1.0, 20.0, "s", "Auto-disarm if no takeoff after "
-             "arming (-1 off)"),
-    ParamDef("COM_RC_IN_MODE", _I, 1, 0, 4, "", "RC input mode (SITL: 1, joystick only)"),
-    ParamDef("BAT1_N_CELLS", _I, 4, 1, 14, "", "Battery cells in series"),
-    ParamDef("BAT1_CAPACITY", _F, 5000.0, 100.0, 100000.0, "mAh", "Battery capacity"),
-    ParamDef("BAT_LOW_THR", _F, 0.15, 0.12, 0.5, "", "Low battery threshold (fraction)"),
-    ParamDef("MAV_SYS_ID", _I, 1, 1, 250, "", "MAVLink system id (instance + 1)",
-             reboot_required=True),
-    ParamDef("MAV_TYPE", _I, 2, 0, 30, "", "MAV_TYPE in HEARTBEAT (2 quadrotor)",
-             reboot_required=True),
-)
-
 
 def encode_value(pdef: ParamDef, value: float) -> float:
     """Value as it goes into PARAM_VALUE.param_value (INT32 bytewise, as PX4)."""

@@ -1,0 +1,39 @@
+"""The plant's own parameter table: the commander's, navigator's and simulator's parameters.
+
+Each parameter is declared once (mavcore.params.definitions.ParamDef); the onboard controllers'
+are in sitl_plant/firmware/control/params.py. Names, defaults and ranges are PX4's
+(src/modules/commander/commander_params.c, navigator/*_params.c, mc_*_control/*_params.c).
+"""
+from __future__ import annotations
+
+from mavcore.params.definitions import ParamDef
+
+_F, _I = "REAL32", "INT32"
+
+PLANT_PARAMS: tuple[ParamDef, ...] = (
+    ParamDef("MIS_TAKEOFF_ALT", _F, 2.5, 0.0, 100.0, "m", "Takeoff altitude above home"),
+    ParamDef("RTL_RETURN_ALT", _F, 60.0, 0.0, 150.0, "m", "Return altitude above home for RTL"),
+    ParamDef("MPC_XY_CRUISE", _F, 5.0, 0.5, 20.0, "m/s", "Horizontal cruise speed in auto modes"),
+    ParamDef("MPC_TKO_SPEED", _F, 1.5, 0.5, 5.0, "m/s", "Takeoff climb rate"),
+    ParamDef("MPC_LAND_SPEED", _F, 0.7, 0.3, 3.0, "m/s", "Landing descent rate"),
+    ParamDef.flag("SYS_FAILURE_EN", True, "Enable failure injection (PX4 SITL sets 1)"),
+    ParamDef("COM_OF_LOSS_T", _F, 1.0, 0.0, 60.0, "s", "Offboard setpoint loss timeout"),
+    ParamDef("COM_OBL_RC_ACT", _I, 0, 0, 7, "", "Offboard loss action with RC (no RC here: "
+             "NAV_RCL_ACT applies)"),
+    ParamDef("NAV_RCL_ACT", _I, 2, 0, 6, "", "RC/offboard loss failsafe: 0 disabled, 1 Hold, "
+             "2 Return, 3 Land, 5 Terminate, 6 Lockdown"),
+    ParamDef("COM_FAIL_ACT_T", _F, 5.0, 0.0, 25.0, "s", "Hold before a failsafe action"),
+    ParamDef("COM_DISARM_LAND", _F, 2.0, -1.0, 20.0, "s", "Auto-disarm delay after landing "
+             "(-1 off)"),
+    ParamDef("COM_DISARM_PRFLT", _F, 10.0, -1.0, 20.0, "s", "Auto-disarm if no takeoff after "
+             "arming (-1 off)"),
+    ParamDef("COM_RC_IN_MODE", _I, 1, 0, 4, "", "RC input mode (SITL: 1, joystick only)"),
+    ParamDef("BAT1_N_CELLS", _I, 4, 1, 14, "", "Battery cells in series"),
+    ParamDef("BAT1_CAPACITY", _F, 5000.0, 100.0, 100000.0, "mAh", "Battery capacity"),
+    ParamDef("BAT_LOW_THR", _F, 0.15, 0.12, 0.5, "", "Low battery threshold (fraction)"),
+    ParamDef("MAV_SYS_ID", _I, 1, 1, 250, "", "MAVLink system id (instance + 1)",
+             reboot_required=True),
+    ParamDef("MAV_TYPE", _I, 2, 0, 30, "", "MAV_TYPE in HEARTBEAT (2 quadrotor)",
+             reboot_required=True),
+)
+
