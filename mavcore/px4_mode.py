@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from enum import Enum
 
+# MAVLink's MAV_MODE_FLAG bits, the one standard enum this module declares: the GCS imports it
+# and runs on mavutil's dialect, and importing pymavlink's common dialect here too would add
+# about 12 ms to every `gcs` command. tests/test_wire.py pins each to its pymavlink name.
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_MODE_FLAG_AUTO_ENABLED = 4
 MAV_MODE_FLAG_GUIDED_ENABLED = 8
@@ -16,25 +19,34 @@ MAV_MODE_FLAG_STABILIZE_ENABLED = 16
 MAV_MODE_FLAG_MANUAL_INPUT_ENABLED = 64
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 
+# base_mode (disarmed) per kind of mode, as PX4's HEARTBEAT stream sets it
+_MANUAL = (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED
+           | MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)                                      # 81
+_AUTO = (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_AUTO_ENABLED
+         | MAV_MODE_FLAG_GUIDED_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED)            # 29
+_ACRO = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_MANUAL_INPUT_ENABLED        # 65
+_OFFBOARD = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED       # 17
+_TERMINATION = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED                                      # 1
+
 
 class Mode(Enum):
     """PX4 mode: value = (main_mode, sub_mode, base_mode flags when disarmed)."""
 
-    MANUAL = (1, 0, 81)
-    ALTCTL = (2, 0, 81)
-    POSCTL = (3, 0, 81)
-    AUTO_READY = (4, 1, 29)
-    AUTO_TAKEOFF = (4, 2, 29)
-    AUTO_LOITER = (4, 3, 29)
-    AUTO_MISSION = (4, 4, 29)
-    AUTO_RTL = (4, 5, 29)
-    AUTO_LAND = (4, 6, 29)
-    AUTO_FOLLOW_TARGET = (4, 8, 29)
-    AUTO_PRECLAND = (4, 9, 29)
-    ACRO = (5, 0, 65)
-    OFFBOARD = (6, 0, 17)
-    STABILIZED = (7, 0, 81)
-    TERMINATION = (10, 0, 1)
+    MANUAL = (1, 0, _MANUAL)
+    ALTCTL = (2, 0, _MANUAL)
+    POSCTL = (3, 0, _MANUAL)
+    AUTO_READY = (4, 1, _AUTO)
+    AUTO_TAKEOFF = (4, 2, _AUTO)
+    AUTO_LOITER = (4, 3, _AUTO)
+    AUTO_MISSION = (4, 4, _AUTO)
+    AUTO_RTL = (4, 5, _AUTO)
+    AUTO_LAND = (4, 6, _AUTO)
+    AUTO_FOLLOW_TARGET = (4, 8, _AUTO)
+    AUTO_PRECLAND = (4, 9, _AUTO)
+    ACRO = (5, 0, _ACRO)
+    OFFBOARD = (6, 0, _OFFBOARD)
+    STABILIZED = (7, 0, _MANUAL)
+    TERMINATION = (10, 0, _TERMINATION)
 
     @property
     def main(self) -> int:
@@ -50,6 +62,11 @@ class Mode(Enum):
 
     def base_mode(self, armed: bool) -> int:
         return self.value[2] | (MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+
+    @property
+    def is_auto(self) -> bool:
+        """PX4's AUTO main mode (Hold, Takeoff, Mission, RTL, Land, ...)."""
+        return self.main == 4   # PX4_CUSTOM_MAIN_MODE_AUTO
 
     @property
     def is_manual(self) -> bool:
@@ -73,21 +90,10 @@ class Mode(Enum):
 
     @classmethod
     def from_custom_mode(cls, custom_mode: int) -> "Mode | None":
+        """The mode a HEARTBEAT's custom_mode encodes (the inverse of Mode.custom_mode); the
+        one decoder of custom_mode in the project. None for a mode not simulated here."""
         return cls.from_main_sub((custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF)
 
 
 # Modes from which arming is refused (PX4 ModeUtil/mode_requirements.cpp and Commander.cpp).
 ARMING_BLOCKED = frozenset({Mode.AUTO_RTL, Mode.AUTO_LAND, Mode.TERMINATION})
-
-# MAV_STATE values used in HEARTBEAT.system_status.
-MAV_STATE_UNINIT = 0
-MAV_STATE_STANDBY = 3
-MAV_STATE_ACTIVE = 4
-MAV_STATE_CRITICAL = 5
-MAV_STATE_FLIGHT_TERMINATION = 8
-
-# MAV_LANDED_STATE for EXTENDED_SYS_STATE.
-LANDED_ON_GROUND = 1
-LANDED_IN_AIR = 2
-LANDED_TAKEOFF = 3
-LANDED_LANDING = 4

@@ -10,6 +10,8 @@ from __future__ import annotations
 import logging
 import math
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from sitl_plant.firmware import commander as C
 from mavcore.model.control_math import bodyz_to_attitude
 from mavcore.model.rotation import yaw_of
@@ -24,7 +26,7 @@ class VehicleCommands:
     def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
         before = self.commander.mode
         result = self.commander.request_mode(mode, self.view())
-        if result == C.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
+        if result == mavlink.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
                                                 mode is Mode.AUTO_TAKEOFF):
             self.navigator.enter(self.commander.mode, self.est, takeoff_down_m)
             self.commander.mode_changed = False
@@ -43,7 +45,7 @@ class VehicleCommands:
         """MAV_CMD_DO_REPOSITION as PX4's navigator: NaN keeps a coordinate, yaw in rad (NaN
         keeps the heading), ground speed param1 (-1 or NaN: MPC_XY_CRUISE); then Hold there."""
         if not self.commander.armed or self.landed:
-            return C.MAV_RESULT_TEMPORARILY_REJECTED
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         here = self.est.pos_ned_m
         target = self.geo.to_local(lat if math.isfinite(lat) else 0.0,
                                    lon if math.isfinite(lon) else 0.0,
@@ -52,7 +54,7 @@ class VehicleCommands:
                   target[1] if math.isfinite(lon) else here[1],
                   target[2] if math.isfinite(alt) else here[2])
         result = self.request_mode(Mode.AUTO_LOITER)
-        if result == C.MAV_RESULT_ACCEPTED:
+        if result == mavlink.MAV_RESULT_ACCEPTED:
             yaw = yaw_rad if math.isfinite(yaw_rad) else yaw_of(self.est.q_wxyz)
             speed = speed_m_s if math.isfinite(speed_m_s) and speed_m_s > 0 else \
                 self.params["MPC_XY_CRUISE"]
@@ -73,10 +75,10 @@ class VehicleCommands:
                                       self.state, self.motor_cmd)
         if not ok:
             log.info("failure injection not supported: %s", text)
-            return C.MAV_RESULT_UNSUPPORTED
+            return mavlink.MAV_RESULT_UNSUPPORTED
         self.notify(C.SEVERITY_WARNING, f"Failure injected: {text}")
         self._update_estimate()
-        return C.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def reset(self, pos_ned_m, yaw_rad: float, vel_ned_m_s=(0.0, 0.0, 0.0)) -> int:
         """Place the vehicle level at pos_ned_m with heading yaw_rad and velocity vel_ned_m_s
@@ -99,7 +101,7 @@ class VehicleCommands:
         self.navigator.hold_at(pos_ned_m, yaw_rad)
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
                     f" D{pos_ned_m[2]:.2f}")
-        return C.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def reset_acceleration(self, acc_ned_m_s2) -> int:
         """After a reset in the air: tilt the vehicle and set its rotors so that it is already
@@ -107,15 +109,15 @@ class VehicleCommands:
         it had been flying the reference (MAV_CMD_USER_4, docs/architecture.md "Reset")."""
         s = self.state
         if s.pos_ned_m[2] >= -0.05:
-            return C.MAV_RESULT_DENIED   # on the ground there is nothing to tilt into
+            return mavlink.MAV_RESULT_DENIED   # on the ground there is nothing to tilt into
         m = self.model
         gx, gy, gz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], GRAVITY - acc_ned_m_s2[2]
         thrust_n = m.mass_kg * math.sqrt(gx * gx + gy * gy + gz * gz)
         if gz <= 0.0 or thrust_n > m.max_total_thrust_n:
-            return C.MAV_RESULT_DENIED   # needs more than the motors give, or upside down
+            return mavlink.MAV_RESULT_DENIED   # needs more than the motors give, or upside down
         q = bodyz_to_attitude((gx, gy, gz), yaw_of(s.q_wxyz))
         w = min(m.rotor_max_rad_s, math.sqrt(thrust_n / 4.0 / m.k_thrust_n_s2))
         self.state = s._replace(q_wxyz=q, rotor_rad_s=(w, w, w, w))
         self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
         self.onboard.reset()
-        return C.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED

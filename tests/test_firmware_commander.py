@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import pytest
 
-from mavcore import px4_mode as M
-from sitl_plant.firmware.commander import (FORCE_MAGIC, MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
-                                           MAV_RESULT_TEMPORARILY_REJECTED, SEVERITY_CRITICAL,
-                                           Commander, VehicleView)
+from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20.common import (MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
+                                           MAV_RESULT_TEMPORARILY_REJECTED)
+
+from mavcore.wire import FORCE_MAGIC
+from sitl_plant.firmware.commander import SEVERITY_CRITICAL, Commander, VehicleView
 from mavcore.px4_mode import Mode
 from mavcore.params.store import PLANT_PARAMS, ParamStore
 
@@ -44,7 +46,7 @@ class Rig:
 def test_boots_disarmed_in_hold_and_standby():
     r = Rig()
     assert (r.c.armed, r.c.mode) == (False, Mode.AUTO_LOITER)
-    assert r.c.system_status(OK) == M.MAV_STATE_STANDBY
+    assert r.c.system_status(OK) == mavlink.MAV_STATE_STANDBY
 
 
 # ---- arming --------------------------------------------------------------------------------
@@ -71,7 +73,7 @@ def test_arming_refused_with_reason_and_temporarily_rejected(why, mode, view, re
     sev, text = r.texts[-1]
     assert sev == SEVERITY_CRITICAL and text.startswith("Arming denied: ")
     assert reason in text
-    assert r.c.system_status(view) == M.MAV_STATE_UNINIT
+    assert r.c.system_status(view) == mavlink.MAV_STATE_UNINIT
 
 
 def test_arming_refused_in_termination():
@@ -91,7 +93,7 @@ def test_manual_mode_arms_with_fresh_manual_control_and_offboard_with_a_stream()
     r.c.request_mode(Mode.OFFBOARD, OK)
     assert r.c.arm_disarm(True, False, 0, OK._replace(offboard_fresh=True)) == \
         MAV_RESULT_ACCEPTED
-    assert r.c.system_status(OK) == M.MAV_STATE_ACTIVE
+    assert r.c.system_status(OK) == mavlink.MAV_STATE_ACTIVE
 
 
 def test_force_arm_skips_the_checks():
@@ -114,7 +116,7 @@ def test_disarm_in_air_denied_without_force_and_is_a_kill_with_force():
     assert c.armed and "Disarming denied" in r.last_text()
     assert c.arm_disarm(False, True, 2 * S, FLYING) == MAV_RESULT_ACCEPTED
     assert not c.armed and c.killed
-    assert c.system_status(FLYING) == M.MAV_STATE_FLIGHT_TERMINATION
+    assert c.system_status(FLYING) == mavlink.MAV_STATE_FLIGHT_TERMINATION
     assert FORCE_MAGIC == 21196
 
 
@@ -218,7 +220,7 @@ def offboard_lost(action: int, fail_act_s: float = 1.0):
 def test_offboard_loss_holds_with_critical_status_and_a_statustext():
     r, c = offboard_lost(2, 1.0)
     assert c.mode is Mode.AUTO_LOITER and c.failsafe
-    assert c.system_status(FLYING) == M.MAV_STATE_CRITICAL
+    assert c.system_status(FLYING) == mavlink.MAV_STATE_CRITICAL
     sev, text = r.texts[-1]
     assert sev == SEVERITY_CRITICAL and "offboard" in text.lower()
     c.update(3 * S + 900_000, FLYING)
@@ -232,7 +234,7 @@ def test_offboard_loss_action_after_com_fail_act_t(action, mode):
     c.update(4 * S + 1000, FLYING)
     assert c.mode is mode
     if mode is Mode.TERMINATION:
-        assert c.terminated and c.system_status(FLYING) == M.MAV_STATE_FLIGHT_TERMINATION
+        assert c.terminated and c.system_status(FLYING) == mavlink.MAV_STATE_FLIGHT_TERMINATION
 
 
 def test_offboard_loss_rtl_without_home_lands():
@@ -251,7 +253,7 @@ def test_user_mode_change_during_failsafe_hold_cancels_the_action():
     assert c.request_mode(Mode.AUTO_LOITER, FLYING) == MAV_RESULT_ACCEPTED
     c.update(10 * S, FLYING)
     assert c.mode is Mode.AUTO_LOITER and not c.failsafe
-    assert c.system_status(FLYING) == M.MAV_STATE_ACTIVE
+    assert c.system_status(FLYING) == mavlink.MAV_STATE_ACTIVE
 
 
 # ---- termination ---------------------------------------------------------------------------
@@ -261,7 +263,7 @@ def test_termination_needs_armed_and_latches():
     c = r.armed_in_air()
     assert c.terminate() == MAV_RESULT_ACCEPTED
     assert c.mode is Mode.TERMINATION and c.terminated
-    assert c.system_status(FLYING) == M.MAV_STATE_FLIGHT_TERMINATION
+    assert c.system_status(FLYING) == mavlink.MAV_STATE_FLIGHT_TERMINATION
     assert c.request_mode(Mode.AUTO_LOITER, FLYING) == MAV_RESULT_TEMPORARILY_REJECTED
     assert c.mode is Mode.TERMINATION
 

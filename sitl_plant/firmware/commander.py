@@ -11,23 +11,17 @@ from __future__ import annotations
 import math
 from typing import Callable, NamedTuple
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from mavcore import px4_mode as M
 from mavcore.px4_mode import Mode
 from mavcore.params.store import ParamStore
-
-MAV_RESULT_ACCEPTED = 0
-MAV_RESULT_TEMPORARILY_REJECTED = 1
-MAV_RESULT_DENIED = 2
-MAV_RESULT_UNSUPPORTED = 3
-MAV_RESULT_FAILED = 4
-MAV_RESULT_IN_PROGRESS = 5
 
 SEVERITY_CRITICAL = 2
 SEVERITY_WARNING = 4
 SEVERITY_NOTICE = 5
 SEVERITY_INFO = 6
 
-FORCE_MAGIC = 21196  # PX4's force value for ARM_DISARM param2
 
 # Lockdown/termination keep the motors off until disarmed.
 _FAILSAFE_ACTIONS = {1: Mode.AUTO_LOITER, 2: Mode.AUTO_RTL, 3: Mode.AUTO_LAND,
@@ -68,12 +62,14 @@ class Commander:
     # --- what the heartbeat shows -------------------------------------------------------
     def system_status(self, view: VehicleView) -> int:
         if self.terminated or self.killed:
-            return M.MAV_STATE_FLIGHT_TERMINATION
+            return mavlink.MAV_STATE_FLIGHT_TERMINATION
         if self.failsafe:
-            return M.MAV_STATE_CRITICAL
+            return mavlink.MAV_STATE_CRITICAL
         if self.armed:
-            return M.MAV_STATE_ACTIVE
-        return M.MAV_STATE_STANDBY if not self.arming_problem(view) else M.MAV_STATE_UNINIT
+            return mavlink.MAV_STATE_ACTIVE
+        if self.arming_problem(view):
+            return mavlink.MAV_STATE_UNINIT
+        return mavlink.MAV_STATE_STANDBY
 
     def _set_mode(self, mode: Mode) -> None:
         if mode is not self.mode:
@@ -122,23 +118,23 @@ class Commander:
     def arm_disarm(self, arm: bool, force: bool, now_us: int, view: VehicleView) -> int:
         if arm:
             if self.armed:
-                return MAV_RESULT_ACCEPTED
+                return mavlink.MAV_RESULT_ACCEPTED
             problem = "" if force else self.arming_problem(view)
             if problem:
                 self.notify(SEVERITY_CRITICAL, f"Arming denied: {problem}")
-                return MAV_RESULT_TEMPORARILY_REJECTED
+                return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
             self.armed, self.armed_at_us, self.has_flown = True, now_us, not view.landed
             self.killed = False
             self.landed_since_us = now_us if view.landed else None
             self.notify(SEVERITY_INFO, "Armed by external command")
-            return MAV_RESULT_ACCEPTED
+            return mavlink.MAV_RESULT_ACCEPTED
         if not self.armed:
-            return MAV_RESULT_ACCEPTED
+            return mavlink.MAV_RESULT_ACCEPTED
         if not view.landed and not force and not self.terminated:
             self.notify(SEVERITY_CRITICAL, "Disarming denied: not landed")
-            return MAV_RESULT_TEMPORARILY_REJECTED
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         self.disarm("external command", killed=force and not view.landed)
-        return MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def disarm(self, why: str, killed: bool = False) -> None:
         self.armed = False
@@ -152,30 +148,30 @@ class Commander:
     def request_mode(self, mode: Mode | None, view: VehicleView) -> int:
         """DO_SET_MODE / SET_MODE: always accepted while disarmed (PX4 UserModeIntention)."""
         if mode is None:
-            return MAV_RESULT_DENIED
+            return mavlink.MAV_RESULT_DENIED
         if self.terminated and mode is not Mode.TERMINATION:
             self.notify(SEVERITY_CRITICAL, "Mode change denied: flight terminated")
-            return MAV_RESULT_TEMPORARILY_REJECTED
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         if self.armed:
             problem = self.mode_problem(mode, view)
             if problem:
                 self.notify(SEVERITY_CRITICAL, f"Switching to {mode.label} is currently not "
                             f"possible: {problem}")
-                return MAV_RESULT_TEMPORARILY_REJECTED
+                return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         if mode is Mode.TERMINATION:
             return self.terminate()
         self.failsafe = False
         self._failsafe_hold_until_us = None
         self._set_mode(mode)
-        return MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def terminate(self) -> int:
         if not self.armed:
-            return MAV_RESULT_DENIED
+            return mavlink.MAV_RESULT_DENIED
         self.terminated = True
         self._set_mode(Mode.TERMINATION)
         self.notify(SEVERITY_CRITICAL, "Flight termination active")
-        return MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     # --- periodic -------------------------------------------------------------------------
     def update(self, now_us: int, view: VehicleView) -> None:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from mavcore.wire import CMD_LOCKSTEP
+from mavcore.wire import CMD_LOCKSTEP, FORCE_MAGIC
 from sitl_plant.firmware import commander as C
 from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
@@ -89,7 +89,7 @@ class Handlers:
         fn = getattr(self, f"cmd_{command}", None)
         if fn is None:
             self.p.reject(f"unsupported command {command}")
-            self.ack(link, msg, command, C.MAV_RESULT_UNSUPPORTED)
+            self.ack(link, msg, command, mavlink.MAV_RESULT_UNSUPPORTED)
             return
         try:
             result = fn(prm, msg, link)
@@ -103,21 +103,21 @@ class Handlers:
     @staticmethod
     def _need(value: float, name: str) -> float:
         if not math.isfinite(value):
-            raise Rejected(f"{name} is {value}", C.MAV_RESULT_DENIED)
+            raise Rejected(f"{name} is {value}", mavlink.MAV_RESULT_DENIED)
         return value
 
     def cmd_400(self, prm, msg, link):  # MAV_CMD_COMPONENT_ARM_DISARM
         arm = self._need(prm[0], "param1 (arm)")
         if arm not in (0.0, 1.0):
-            raise Rejected(f"param1 must be 0 or 1, got {arm:g}", C.MAV_RESULT_DENIED)
-        force = prm[1] == C.FORCE_MAGIC
+            raise Rejected(f"param1 must be 0 or 1, got {arm:g}", mavlink.MAV_RESULT_DENIED)
+        force = prm[1] == FORCE_MAGIC
         return self.p.commander.arm_disarm(arm == 1.0, force, self.p.sim_us, self.p.view())
 
     def cmd_176(self, prm, msg, link):  # MAV_CMD_DO_SET_MODE
         base = self._need(prm[0], "param1 (base mode)")
         if not int(base) & 1:
             raise Rejected("only custom modes (base_mode bit 0) are supported",
-                           C.MAV_RESULT_DENIED)
+                           mavlink.MAV_RESULT_DENIED)
         main = self._need(prm[1], "param2 (main mode)")
         sub = prm[2] if math.isfinite(prm[2]) else 0
         return self.p.request_mode(Mode.from_main_sub(int(main), int(sub)))
@@ -128,7 +128,7 @@ class Handlers:
             down = -(prm[6] - self.p.geo.alt_mm * 1e-3)
             if down > -0.5:
                 raise Rejected(f"takeoff altitude {prm[6]:g} m AMSL is below home + 0.5 m",
-                               C.MAV_RESULT_DENIED)
+                               mavlink.MAV_RESULT_DENIED)
         return self.p.request_mode(Mode.AUTO_TAKEOFF, takeoff_down_m=down)
 
     def cmd_21(self, prm, msg, link):  # MAV_CMD_NAV_LAND
@@ -140,7 +140,7 @@ class Handlers:
     def cmd_185(self, prm, msg, link):  # MAV_CMD_DO_FLIGHTTERMINATION
         if self._need(prm[0], "param1") > 0.5:
             return self.p.commander.terminate()
-        return C.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def cmd_192(self, prm, msg, link):  # MAV_CMD_DO_REPOSITION: speed, -, -, yaw rad, lat, lon, alt
         return self.p.reposition(prm[4], prm[5], prm[6], prm[3], prm[0])
@@ -149,7 +149,7 @@ class Handlers:
         msg_id = int(self._need(prm[0], "param1 (message id)"))
         interval = self._need(prm[1], "param2 (interval)")
         ok = self.p.streams[link.name].set_interval(msg_id, interval)
-        return C.MAV_RESULT_ACCEPTED if ok else C.MAV_RESULT_FAILED
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_FAILED
 
     def cmd_512(self, prm, msg, link):  # MAV_CMD_REQUEST_MESSAGE
         return self._request(int(self._need(prm[0], "param1 (message id)")), link)
@@ -163,13 +163,13 @@ class Handlers:
     def _request(self, msg_id: int, link) -> int:
         builder = BUILDERS.get(msg_id)
         if builder is None:
-            return C.MAV_RESULT_DENIED
+            return mavlink.MAV_RESULT_DENIED
         link.send(builder(self.p, link.mav))
-        return C.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def cmd_420(self, prm, msg, link):  # MAV_CMD_INJECT_FAILURE
         if self.p.params["SYS_FAILURE_EN"] == 0:
-            return C.MAV_RESULT_DENIED
+            return mavlink.MAV_RESULT_DENIED
         unit = self._need(prm[0], "param1 (unit)")
         kind = self._need(prm[1], "param2 (type)")
         instance = prm[2] if math.isfinite(prm[2]) else 0.0
@@ -177,10 +177,10 @@ class Handlers:
 
     def cmd_31010(self, prm, msg, link):  # reset: N, E, D (m), yaw (rad), vN, vE, vD (m/s)
         if any(math.isinf(v) for v in prm):
-            raise Rejected("reset values must be finite or NaN", C.MAV_RESULT_DENIED)
+            raise Rejected("reset values must be finite or NaN", mavlink.MAV_RESULT_DENIED)
         vals = [v if math.isfinite(v) else 0.0 for v in prm]
         if any(abs(v) > 50.0 for v in vals[4:]):
-            raise Rejected("reset velocity above 50 m/s", C.MAV_RESULT_DENIED)
+            raise Rejected("reset velocity above 50 m/s", mavlink.MAV_RESULT_DENIED)
         return self.p.reset(tuple(vals[:3]), vals[3], tuple(vals[4:7]))
 
     def cmd_31013(self, prm, msg, link):  # reset's acceleration: N, E, D (m/s^2)
@@ -191,13 +191,13 @@ class Handlers:
         enable = self._need(prm[0], "param1 (enable)")
         if enable == 0:
             self.p.lockstep.disable("peer request")
-            return C.MAV_RESULT_ACCEPTED
+            return mavlink.MAV_RESULT_ACCEPTED
         period = prm[1] if math.isfinite(prm[1]) and prm[1] > 0 else 10000
         dt_us = self.p.physics_dt_us
         if period != int(period) or int(period) % dt_us or not dt_us <= period <= 1_000_000:
             raise Rejected(f"lockstep period {period:g} us must be a multiple of the physics "
-                           f"step {dt_us} us, at most 1 s", C.MAV_RESULT_DENIED)
-        self.ack(link, msg, CMD_LOCKSTEP, C.MAV_RESULT_ACCEPTED)
+                           f"step {dt_us} us, at most 1 s", mavlink.MAV_RESULT_DENIED)
+        self.ack(link, msg, CMD_LOCKSTEP, mavlink.MAV_RESULT_ACCEPTED)
         self.p.lockstep.enable(link, int(period))
         return None
 

@@ -22,8 +22,7 @@ from mavcore import fastcodec as mavfast
 
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from mavcore.model.rotation import rotate_ned_to_frd
-from mavcore.px4_mode import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
-    LANDED_TAKEOFF, Mode
+from mavcore.px4_mode import Mode
 
 if TYPE_CHECKING:
     from sitl_plant.simulator import Plant
@@ -136,7 +135,8 @@ def _heartbeat(p: "Plant", mav):
     base = c.mode.base_mode(c.armed)
     if c.mode is Mode.OFFBOARD and not isinstance(p.offboard_sp, (AttitudeSetpoint,
                                                                   TrajectorySetpoint)):
-        base &= ~16  # rates-only (or torque) offboard: attitude not controlled (HEARTBEAT.hpp)
+        # rates-only (or torque) offboard: attitude not controlled (HEARTBEAT.hpp)
+        base &= ~mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
     return mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
                                 base, c.mode.custom_mode,
                                 c.system_status(p.view()), 3)
@@ -209,15 +209,15 @@ def _home_position(p: "Plant", mav):
 def _extended_sys_state(p: "Plant", mav):
     c = p.commander
     if p.landed:
-        landed = LANDED_ON_GROUND
+        landed = mavlink.MAV_LANDED_STATE_ON_GROUND
     elif c.mode is Mode.AUTO_TAKEOFF:
-        landed = LANDED_TAKEOFF
+        landed = mavlink.MAV_LANDED_STATE_TAKEOFF
     elif c.mode is Mode.AUTO_LAND or (c.mode is Mode.AUTO_RTL and p.navigator.rtl_phase
                                       == "land"):
-        landed = LANDED_LANDING
+        landed = mavlink.MAV_LANDED_STATE_LANDING
     else:
-        landed = LANDED_IN_AIR
-    return mav.extended_sys_state_encode(0, landed)
+        landed = mavlink.MAV_LANDED_STATE_IN_AIR
+    return mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, landed)
 
 
 def _battery_status(p: "Plant", mav):
@@ -263,8 +263,8 @@ def _attitude_target(p: "Plant", mav):
 def _position_target(p: "Plant", mav):
     sp = p.trajectory_target
     x, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2
-    return mav.position_target_local_ned_encode(p.time_boot_ms, 1, 0, *x, *v, *a, sp.yaw_rad,
-                                                sp.yawspeed_rad_s)
+    return mav.position_target_local_ned_encode(p.time_boot_ms, mavlink.MAV_FRAME_LOCAL_NED, 0,
+                                                *x, *v, *a, sp.yaw_rad, sp.yawspeed_rad_s)
 
 
 def _actuator_output_status(p: "Plant", mav):
