@@ -12,8 +12,18 @@ import math
 from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20.common import (
+    ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE, ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE,
+    ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE, ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE,
+    ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE, MAV_COMP_ID_ALL, MAV_FRAME_BODY_NED,
+    MAV_FRAME_LOCAL_NED, POSITION_TARGET_TYPEMASK_AX_IGNORE, POSITION_TARGET_TYPEMASK_AY_IGNORE,
+    POSITION_TARGET_TYPEMASK_AZ_IGNORE, POSITION_TARGET_TYPEMASK_FORCE_SET,
+    POSITION_TARGET_TYPEMASK_VX_IGNORE, POSITION_TARGET_TYPEMASK_VY_IGNORE,
+    POSITION_TARGET_TYPEMASK_VZ_IGNORE, POSITION_TARGET_TYPEMASK_X_IGNORE,
+    POSITION_TARGET_TYPEMASK_Y_IGNORE, POSITION_TARGET_TYPEMASK_YAW_IGNORE,
+    POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE, POSITION_TARGET_TYPEMASK_Z_IGNORE)
 
-from mavcore.wire import CMD_LOCKSTEP, FORCE_MAGIC
+from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, FORCE_MAGIC, PLANT_COMPID
 from sitl_plant.firmware import commander as C
 from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
@@ -27,8 +37,13 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("sitl_plant.rx")
 
-MAV_FRAME_LOCAL_NED = 1
-MAV_FRAME_BODY_NED = 8
+_FOR_US = (MAV_COMP_ID_ALL, PLANT_COMPID)   # target_component of a setpoint we fly
+_IGNORE_POS = (POSITION_TARGET_TYPEMASK_X_IGNORE, POSITION_TARGET_TYPEMASK_Y_IGNORE,
+               POSITION_TARGET_TYPEMASK_Z_IGNORE)
+_IGNORE_VEL = (POSITION_TARGET_TYPEMASK_VX_IGNORE, POSITION_TARGET_TYPEMASK_VY_IGNORE,
+               POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+_IGNORE_ACC = (POSITION_TARGET_TYPEMASK_AX_IGNORE, POSITION_TARGET_TYPEMASK_AY_IGNORE,
+               POSITION_TARGET_TYPEMASK_AZ_IGNORE)
 
 
 class Rejected(Exception):
@@ -51,6 +66,25 @@ class Handlers:
             "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
             "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
+        }
+        # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
+        self.commands = {
+            mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self.cmd_arm_disarm,
+            mavlink.MAV_CMD_DO_SET_MODE: self.cmd_do_set_mode,
+            mavlink.MAV_CMD_NAV_TAKEOFF: self.cmd_nav_takeoff,
+            mavlink.MAV_CMD_NAV_LAND: self.cmd_nav_land,
+            mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH: self.cmd_nav_return_to_launch,
+            mavlink.MAV_CMD_DO_FLIGHTTERMINATION: self.cmd_do_flighttermination,
+            mavlink.MAV_CMD_DO_REPOSITION: self.cmd_do_reposition,
+            mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: self.cmd_set_message_interval,
+            mavlink.MAV_CMD_REQUEST_MESSAGE: self.cmd_request_message,
+            mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+                self.cmd_request_autopilot_capabilities,
+            mavlink.MAV_CMD_GET_HOME_POSITION: self.cmd_get_home_position,
+            mavlink.MAV_CMD_INJECT_FAILURE: self.cmd_inject_failure,
+            CMD_RESET: self.cmd_reset,
+            CMD_RESET_ACC: self.cmd_reset_acceleration,
+            CMD_LOCKSTEP: self.cmd_lockstep,
         }
 
     # ---- dispatch ---------------------------------------------------------------------------
@@ -86,7 +120,7 @@ class Handlers:
         self._command(msg, link, msg.command, params)
 
     def _command(self, msg, link, command: int, prm: tuple) -> None:
-        fn = getattr(self, f"cmd_{command}", None)
+        fn = self.commands.get(command)
         if fn is None:
             self.p.reject(f"unsupported command {command}")
             self.ack(link, msg, command, mavlink.MAV_RESULT_UNSUPPORTED)
@@ -106,23 +140,23 @@ class Handlers:
             raise Rejected(f"{name} is {value}", mavlink.MAV_RESULT_DENIED)
         return value
 
-    def cmd_400(self, prm, msg, link):  # MAV_CMD_COMPONENT_ARM_DISARM
+    def cmd_arm_disarm(self, prm, msg, link):
         arm = self._need(prm[0], "param1 (arm)")
         if arm not in (0.0, 1.0):
             raise Rejected(f"param1 must be 0 or 1, got {arm:g}", mavlink.MAV_RESULT_DENIED)
         force = prm[1] == FORCE_MAGIC
         return self.p.commander.arm_disarm(arm == 1.0, force, self.p.sim_us, self.p.view())
 
-    def cmd_176(self, prm, msg, link):  # MAV_CMD_DO_SET_MODE
+    def cmd_do_set_mode(self, prm, msg, link):
         base = self._need(prm[0], "param1 (base mode)")
-        if not int(base) & 1:
+        if not int(base) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             raise Rejected("only custom modes (base_mode bit 0) are supported",
                            mavlink.MAV_RESULT_DENIED)
         main = self._need(prm[1], "param2 (main mode)")
         sub = prm[2] if math.isfinite(prm[2]) else 0
         return self.p.request_mode(Mode.from_main_sub(int(main), int(sub)))
 
-    def cmd_22(self, prm, msg, link):  # MAV_CMD_NAV_TAKEOFF: p7 = AMSL altitude, NaN = default
+    def cmd_nav_takeoff(self, prm, msg, link):  # p7 = AMSL altitude, NaN = default
         down = None
         if math.isfinite(prm[6]):
             down = -(prm[6] - self.p.geo.alt_mm * 1e-3)
@@ -131,33 +165,33 @@ class Handlers:
                                mavlink.MAV_RESULT_DENIED)
         return self.p.request_mode(Mode.AUTO_TAKEOFF, takeoff_down_m=down)
 
-    def cmd_21(self, prm, msg, link):  # MAV_CMD_NAV_LAND
+    def cmd_nav_land(self, prm, msg, link):
         return self.p.request_mode(Mode.AUTO_LAND)
 
-    def cmd_20(self, prm, msg, link):  # MAV_CMD_NAV_RETURN_TO_LAUNCH
+    def cmd_nav_return_to_launch(self, prm, msg, link):
         return self.p.request_mode(Mode.AUTO_RTL)
 
-    def cmd_185(self, prm, msg, link):  # MAV_CMD_DO_FLIGHTTERMINATION
+    def cmd_do_flighttermination(self, prm, msg, link):
         if self._need(prm[0], "param1") > 0.5:
             return self.p.commander.terminate()
         return mavlink.MAV_RESULT_ACCEPTED
 
-    def cmd_192(self, prm, msg, link):  # MAV_CMD_DO_REPOSITION: speed, -, -, yaw rad, lat, lon, alt
+    def cmd_do_reposition(self, prm, msg, link):  # speed, -, -, yaw rad, lat, lon, alt
         return self.p.reposition(prm[4], prm[5], prm[6], prm[3], prm[0])
 
-    def cmd_511(self, prm, msg, link):  # MAV_CMD_SET_MESSAGE_INTERVAL
+    def cmd_set_message_interval(self, prm, msg, link):
         msg_id = int(self._need(prm[0], "param1 (message id)"))
         interval = self._need(prm[1], "param2 (interval)")
         ok = self.p.streams[link.name].set_interval(msg_id, interval)
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_FAILED
 
-    def cmd_512(self, prm, msg, link):  # MAV_CMD_REQUEST_MESSAGE
+    def cmd_request_message(self, prm, msg, link):
         return self._request(int(self._need(prm[0], "param1 (message id)")), link)
 
-    def cmd_520(self, prm, msg, link):  # MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
+    def cmd_request_autopilot_capabilities(self, prm, msg, link):
         return self._request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link)
 
-    def cmd_410(self, prm, msg, link):  # MAV_CMD_GET_HOME_POSITION
+    def cmd_get_home_position(self, prm, msg, link):
         return self._request(mavlink.MAVLINK_MSG_ID_HOME_POSITION, link)
 
     def _request(self, msg_id: int, link) -> int:
@@ -167,7 +201,7 @@ class Handlers:
         link.send(builder(self.p, link.mav))
         return mavlink.MAV_RESULT_ACCEPTED
 
-    def cmd_420(self, prm, msg, link):  # MAV_CMD_INJECT_FAILURE
+    def cmd_inject_failure(self, prm, msg, link):
         if self.p.params["SYS_FAILURE_EN"] == 0:
             return mavlink.MAV_RESULT_DENIED
         unit = self._need(prm[0], "param1 (unit)")
@@ -175,7 +209,7 @@ class Handlers:
         instance = prm[2] if math.isfinite(prm[2]) else 0.0
         return self.p.inject_failure(unit, kind, instance)
 
-    def cmd_31010(self, prm, msg, link):  # reset: N, E, D (m), yaw (rad), vN, vE, vD (m/s)
+    def cmd_reset(self, prm, msg, link):  # N, E, D (m), yaw (rad), vN, vE, vD (m/s)
         if any(math.isinf(v) for v in prm):
             raise Rejected("reset values must be finite or NaN", mavlink.MAV_RESULT_DENIED)
         vals = [v if math.isfinite(v) else 0.0 for v in prm]
@@ -183,11 +217,11 @@ class Handlers:
             raise Rejected("reset velocity above 50 m/s", mavlink.MAV_RESULT_DENIED)
         return self.p.reset(tuple(vals[:3]), vals[3], tuple(vals[4:7]))
 
-    def cmd_31013(self, prm, msg, link):  # reset's acceleration: N, E, D (m/s^2)
+    def cmd_reset_acceleration(self, prm, msg, link):  # N, E, D (m/s^2)
         acc = tuple(self._need(v, f"param{i + 1} (acceleration)") for i, v in enumerate(prm[:3]))
         return self.p.reset_acceleration(acc)
 
-    def cmd_31011(self, prm, msg, link):  # lockstep
+    def cmd_lockstep(self, prm, msg, link):  # on/off, period (µs)
         enable = self._need(prm[0], "param1 (enable)")
         if enable == 0:
             self.p.lockstep.disable("peer request")
@@ -205,7 +239,7 @@ class Handlers:
     def set_mode(self, msg, link) -> None:
         if msg.target_system not in (0, self.p.sysid):
             return
-        if not msg.base_mode & 1:
+        if not msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             raise Rejected("SET_MODE without custom mode flag")
         self.p.request_mode(Mode.from_custom_mode(msg.custom_mode))
 
@@ -233,7 +267,7 @@ class Handlers:
                                                 msg.mission_type))
 
     def ping(self, msg, link) -> None:
-        if msg.target_system == 0 and msg.target_component == 0:
+        if msg.target_system == 0 and msg.target_component == MAV_COMP_ID_ALL:
             link.send(link.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
                                            msg.get_srcComponent()))
 
@@ -247,28 +281,30 @@ class Handlers:
 
     # ---- offboard setpoints -----------------------------------------------------------------
     def _for_us(self, msg) -> bool:
-        return msg.target_system in (0, self.p.sysid) and msg.target_component in (0, 1)
+        return msg.target_system in (0, self.p.sysid) and msg.target_component in _FOR_US
 
     def set_attitude_target(self, msg, link) -> None:
         if not self._for_us(msg):
             return
         mask = msg.type_mask
         thrust = self.p.last_thrust_norm
-        if not mask & 64:
+        if not mask & ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE:
             thrust = msg.thrust
             if not (math.isfinite(thrust) and 0.0 <= thrust <= 1.0):
                 raise Rejected(f"thrust {thrust} outside 0..1")
-        if not mask & 128:
+        if not mask & ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE:
             q = tuple(msg.q)
             n = math.sqrt(sum(c * c for c in q))
             if not (_finite(*q) and n > 0.5):
                 raise Rejected(f"attitude quaternion {q} is not finite/unit")
             q = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
-            ff = msg.body_yaw_rate if not mask & 4 and math.isfinite(msg.body_yaw_rate) else 0.0
+            ff = msg.body_yaw_rate if not mask & ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE \
+                and math.isfinite(msg.body_yaw_rate) else 0.0
             sp = AttitudeSetpoint(q, thrust, ff)
-        elif not mask & 1 and not mask & 2:
-            rates = (msg.body_roll_rate, msg.body_pitch_rate,
-                     msg.body_yaw_rate if not mask & 4 else 0.0)
+        elif not mask & ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE and \
+                not mask & ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE:
+            rates = (msg.body_roll_rate, msg.body_pitch_rate, 0.0 if mask &
+                     ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE else msg.body_yaw_rate)
             if not _finite(*rates):
                 raise Rejected(f"body rates {rates} not finite")
             sp = RatesSetpoint(rates, thrust)
@@ -280,7 +316,7 @@ class Handlers:
         if not self._for_us(msg):
             return
         m = msg.type_mask
-        if m & 512:
+        if m & POSITION_TARGET_TYPEMASK_FORCE_SET:
             raise Rejected("force setpoints are not supported")
 
         def pick(bits, vals):
@@ -288,11 +324,11 @@ class Handlers:
             if any(math.isinf(v) for v in out):
                 raise Rejected(f"infinite setpoint component {out}")
             return out
-        pos = pick((1, 2, 4), (msg.x, msg.y, msg.z))
-        vel = pick((8, 16, 32), (msg.vx, msg.vy, msg.vz))
-        acc = pick((64, 128, 256), (msg.afx, msg.afy, msg.afz))
-        yaw = NAN if m & 1024 else msg.yaw
-        yaw_rate = NAN if m & 2048 else msg.yaw_rate
+        pos = pick(_IGNORE_POS, (msg.x, msg.y, msg.z))
+        vel = pick(_IGNORE_VEL, (msg.vx, msg.vy, msg.vz))
+        acc = pick(_IGNORE_ACC, (msg.afx, msg.afy, msg.afz))
+        yaw = NAN if m & POSITION_TARGET_TYPEMASK_YAW_IGNORE else msg.yaw
+        yaw_rate = NAN if m & POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE else msg.yaw_rate
         if all(math.isnan(v) for v in pos + vel + acc):
             raise Rejected("no position, velocity or acceleration given")
         if msg.coordinate_frame == MAV_FRAME_BODY_NED:
