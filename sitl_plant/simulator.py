@@ -19,7 +19,7 @@ from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
 from mavcore.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
-from sitl_plant.firmware.handlers import Handlers
+from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from mavcore.link import Endpoint, Link, Router
 from sitl_plant.firmware.lockstep import Lockstep
 from mavcore.px4_mode import Mode
@@ -31,7 +31,7 @@ from mavcore.params.store import PLANT_PARAMS, ParamStore
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
-from sitl_plant.vehicle_commands import VehicleCommands
+from sitl_plant.vehicle_actions import VehicleActions
 from mavcore.fastcodec import decode_set_attitude_target
 from mavcore.model import rotation as Q
 from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
@@ -83,7 +83,7 @@ class PlantConfig:
         }
 
 
-class Plant(VehicleCommands):
+class Plant(VehicleActions):
     def __init__(self, cfg: PlantConfig):
         self.cfg = cfg
         self.sysid = cfg.instance + 1
@@ -107,7 +107,7 @@ class Plant(VehicleCommands):
                                    batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
-        self.handlers = Handlers(self)
+        self.receiver = MavlinkReceiver(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
@@ -300,7 +300,7 @@ class Plant(VehicleCommands):
                 if sat is not None and sat.target_system == self.sysid and \
                         sat.target_component == 1:   # for us: nothing to forward
                     self.router.learn(sat, link)
-                    self.handlers.handle(sat, link)
+                    self.receiver.handle(sat, link)
                     continue
                 for msg in link.parse(data):
                     if msg is None or msg.get_type() == "BAD_DATA":
@@ -308,7 +308,7 @@ class Plant(VehicleCommands):
                         continue
                     self.router.learn(msg, link)
                     if self.router.route(msg, link):
-                        self.handlers.handle(msg, link)
+                        self.receiver.handle(msg, link)
 
     def send_telemetry(self) -> None:
         wall = time.monotonic()

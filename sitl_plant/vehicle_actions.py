@@ -1,5 +1,6 @@
-"""What the plant's command handlers ask of the vehicle: mode requests, offboard setpoints,
-reposition, failure injection and the trial resets (31010, 31013).
+"""What the vehicle does when asked over MAVLink (by sitl_plant/firmware/mavlink_receiver.py):
+mode requests, offboard setpoints, reposition, failure injection and the trial resets
+(wire.CMD_RESET, wire.CMD_RESET_ACC).
 
 A mixin of sitl_plant.simulator.Plant (it uses the Plant's state, commander, navigator,
 onboard cascade, faults and scenario); kept apart so that simulator.py is the simulation loop
@@ -22,7 +23,7 @@ from mavcore.model.state import VehicleState
 log = logging.getLogger("sitl_plant")
 
 
-class VehicleCommands:
+class VehicleActions:
     def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
         before = self.commander.mode
         result = self.commander.request_mode(mode, self.view())

@@ -1,4 +1,5 @@
-"""Incoming MAVLink: commands with truthful acks, parameters, offboard setpoints, and the rest.
+"""The plant's MAVLink receiver: every incoming message the plant handles (commands with
+truthful acks, parameters, offboard setpoints, SET_MODE, PING, ...), as PX4's MavlinkReceiver.
 
 Every rejected input (unparseable frame, unknown message, non-finite or out-of-range field,
 unknown command) is counted in plant.rx_rejected and logged; nothing here may raise into the loop.
@@ -54,7 +55,7 @@ def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-class Handlers:
+class MavlinkReceiver:
     def __init__(self, plant: "Plant"):
         self.p = plant
         self.by_type = {
