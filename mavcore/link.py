@@ -155,7 +155,8 @@ class Link:
 class Router:
     """Forwarding between links by the MAVLink routing rules; the plant is (sysid, own_compid)."""
 
-    def __init__(self, links: list[Link], sysid: int, own_compid: int = 1):
+    def __init__(self, links: list[Link], sysid: int,
+                 own_compid: int = mavlink.MAV_COMP_ID_AUTOPILOT1):
         self.links = links
         self.sysid = sysid
         self.own_compid = own_compid

@@ -129,7 +129,8 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
         readable, _, _ = select.select(list(waiting), [], [], remaining)
         for s in readable:
             for msg in parsers[s].parse_buffer(s.recv(65535)) or []:
-                if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                if msg.get_type() == "HEARTBEAT" and \
+                        msg.get_srcComponent() == mavlink2.MAV_COMP_ID_AUTOPILOT1:
                     waiting.discard(s)
 
 

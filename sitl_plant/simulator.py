@@ -33,6 +33,7 @@ from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_actions import VehicleActions
 from mavcore.fastcodec import decode_set_attitude_target
+from mavcore.wire import PLANT_COMPID
 from mavcore.model import rotation as Q
 from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
 from sitl_plant.physics.dynamics import step_n
@@ -103,7 +104,7 @@ class Plant(VehicleActions):
         for name, (bind, remote) in cfg.endpoints().items():
             # the GCS link batches its streams faster than real time; the API link never does
             # (lockstep peers read one frame per datagram)
-            self.links.append(Link(name, bind, remote, self.sysid, 1,
+            self.links.append(Link(name, bind, remote, self.sysid, PLANT_COMPID,
                                    batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
@@ -298,7 +299,7 @@ class Plant(VehicleActions):
             for data, _addr in link.receive():
                 sat = decode_set_attitude_target(data)   # the per-period setpoint: fast path
                 if sat is not None and sat.target_system == self.sysid and \
-                        sat.target_component == 1:   # for us: nothing to forward
+                        sat.target_component == PLANT_COMPID:   # for us: nothing to forward
                     self.router.learn(sat, link)
                     self.receiver.handle(sat, link)
                     continue
