@@ -56,6 +56,8 @@ def _pin(pid: int, cpu: int | None) -> None:
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
         airframe: str = "x500", profile_dir: Path | None = None,
         pin_cpu: int | None = None) -> dict:
+    from pymavlink.dialects.v20 import common as mavlink2
+
     from mavcore.spawn import start_plant, stop_plant
     from sitl_plant.testing.lockstep_peer import LockstepError, LockstepPeer
 
@@ -70,7 +72,7 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         try:
             with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port)) as peer:
                 result = peer.enable(period_us)
-                if result != 0:
+                if result != mavlink2.MAV_RESULT_ACCEPTED:
                     raise LockstepError(f"lockstep enable at {period_us} us: ack {result}")
                 if profile_dir is not None:
                     profile_dir.mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,11 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+from mavcore.px4_mode import Mode
 from mavcore.spawn import start_plant, stop_plant
+from mavcore.wire import PLANT_COMPID
+
+MAV = mavutil.mavlink
 
 
 class Check:
@@ -41,27 +45,30 @@ def _wait(gcs, predicate, timeout_s: float, types=None):
 
 def _command(gcs, command: int, *params: float, timeout_s: float = 3.0) -> int | None:
     p = list(params) + [0.0] * (7 - len(params))
-    gcs.mav.command_long_send(1, 1, command, 0, *p)
+    gcs.mav.command_long_send(1, PLANT_COMPID, command, 0, *p)
     ack = _wait(gcs, lambda m: m.command == command, timeout_s, "COMMAND_ACK")
     return None if ack is None else ack.result
 
 
 def fly(plant, speed: float, check: Check) -> None:
-    gcs = mavutil.mavlink_connection(plant.gcs_url, source_system=255, source_component=190)
+    gcs = mavutil.mavlink_connection(plant.gcs_url, source_system=255,
+                                     source_component=MAV.MAV_COMP_ID_MISSIONPLANNER)
     hb = gcs.wait_heartbeat(timeout=5)
-    if not check.add("heartbeat", hb is not None and hb.autopilot == 12,
+    if not check.add("heartbeat", hb is not None and hb.autopilot == MAV.MAV_AUTOPILOT_PX4,
                      f"PX4 quadrotor, custom_mode {hb.custom_mode:#x}" if hb else "none in 5 s"):
         return
     # 20 Hz local position on the GCS link (default 1 Hz), as a GCS would ask for it.
-    result = _command(gcs, 511, 32, 50000)
-    check.add("SET_MESSAGE_INTERVAL", result == 0, f"LOCAL_POSITION_NED at 20 Hz, ack {result}")
-    result = _command(gcs, 400, 1)
-    if not check.add("arm", result == 0, f"COMMAND_ACK result {result}"):
+    result = _command(gcs, MAV.MAV_CMD_SET_MESSAGE_INTERVAL, MAV.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+                      50000)
+    check.add("SET_MESSAGE_INTERVAL", result == MAV.MAV_RESULT_ACCEPTED,
+              f"LOCAL_POSITION_NED at 20 Hz, ack {result}")
+    result = _command(gcs, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    if not check.add("arm", result == MAV.MAV_RESULT_ACCEPTED, f"COMMAND_ACK result {result}"):
         return
     t0 = time.monotonic()
-    result = _command(gcs, 22, *([math.nan] * 7))
-    check.add("takeoff command", result == 0, f"COMMAND_ACK result {result}")
-    hold = _wait(gcs, lambda m: (m.custom_mode >> 16) & 0xFF == 4 and m.custom_mode >> 24 == 3,
+    result = _command(gcs, MAV.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 7))
+    check.add("takeoff command", result == MAV.MAV_RESULT_ACCEPTED, f"COMMAND_ACK result {result}")
+    hold = _wait(gcs, lambda m: Mode.from_custom_mode(m.custom_mode) is Mode.AUTO_LOITER,
                  20 / speed + 5, "HEARTBEAT")
     alt = _wait(gcs, lambda m: True, 2, "LOCAL_POSITION_NED")
     check.add("takeoff to 2.5 m", hold is not None and alt is not None and abs(-alt.z - 2.5)
@@ -76,10 +83,11 @@ def fly(plant, speed: float, check: Check) -> None:
     worst = max(samples) if samples else math.inf
     check.add("hold 5 s", worst < 0.25, f"max position error {worst:.3f} m over "
               f"{len(samples)} samples")
-    result = _command(gcs, 21)
-    check.add("land command", result == 0, f"COMMAND_ACK result {result}")
+    result = _command(gcs, MAV.MAV_CMD_NAV_LAND)
+    check.add("land command", result == MAV.MAV_RESULT_ACCEPTED, f"COMMAND_ACK result {result}")
     t0 = time.monotonic()
-    disarmed = _wait(gcs, lambda m: m.get_srcComponent() == 1 and not m.base_mode & 128,
+    disarmed = _wait(gcs, lambda m: m.get_srcComponent() == PLANT_COMPID and
+                     not m.base_mode & MAV.MAV_MODE_FLAG_SAFETY_ARMED,
                      30 / speed + 5, "HEARTBEAT")
     check.add("land + auto-disarm", disarmed is not None,
               f"disarmed {time.monotonic() - t0:.1f} s wall after LAND" if disarmed else
@@ -94,7 +102,8 @@ def lockstep(plant, check: Check) -> None:
     with LockstepPeer(bind_port=plant.api_remote_port,
                       plant_addr=("127.0.0.1", plant.api_bind_port)) as peer:
         result = peer.enable(10000)
-        if not check.add("lockstep handshake", result == 0, f"COMMAND_ACK result {result}"):
+        if not check.add("lockstep handshake", result == MAV.MAV_RESULT_ACCEPTED,
+                         f"COMMAND_ACK result {result}"):
             return
         report = peer.run(1000, 10000, load_airframe("x500").hover_throttle)
         check.add("lockstep 10 s at 100 Hz", report.periods == 1000,

@@ -31,16 +31,18 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from mavcore.wire import CMD_LOCKSTEP
+from mavcore.px4_mode import Mode
+from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, OFFBOARD_COMPID, PLANT_COMPID
 from mavcore.fastcodec import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
 from mavcore.model.control_math import bodyz_to_attitude
 
 LOCKSTEP_CMD = CMD_LOCKSTEP     # MAV_CMD_USER_2, docs/architecture.md
-RESET_CMD = 31010               # MAV_CMD_USER_1
 GRAVITY_M_S2 = 9.80665
-# SET_ATTITUDE_TARGET type_mask: ignore roll (1), pitch (2) and yaw (4) body rates.
-ATT_MASK_IGNORE_RATES = 0x07
+# SET_ATTITUDE_TARGET type_mask: ignore the roll, pitch and yaw body rates.
+ATT_MASK_IGNORE_RATES = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                         | mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
+                         | mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
 _ID_ODOMETRY = mavlink2.MAVLINK_MSG_ID_ODOMETRY
 _ID_ACK = mavlink2.MAVLINK_MSG_ID_COMMAND_ACK
 _ID_STATUSTEXT = mavlink2.MAVLINK_MSG_ID_STATUSTEXT
@@ -128,7 +130,8 @@ class LockstepPeer:
     """Offboard peer on a plain UDP socket; bind it, then :meth:`enable` and :meth:`run`."""
 
     def __init__(self, bind_port: int = 0, plant_addr: tuple[str, int] | None = None,
-                 sysid: int = 1, compid: int = 191, target: tuple[int, int] = (1, 1),
+                 sysid: int = 1, compid: int = OFFBOARD_COMPID,
+                 target: tuple[int, int] = (1, PLANT_COMPID),
                  bind_host: str = "127.0.0.1") -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((bind_host, bind_port))
@@ -231,7 +234,7 @@ class LockstepPeer:
 
     # -- lockstep ----------------------------------------------------------------------------
     def enable(self, period_us: int = 10000, timeout_s: float = 3.0) -> int | None:
-        """Send HEARTBEAT and the lockstep enable command; return the ack result (0 = ACCEPTED).
+        """Send HEARTBEAT and the lockstep enable command; return the ack result (MAV_RESULT).
 
         Retries the command every 0.5 s until acked (UDP may drop it before the plant is up).
         ODOMETRY received before the ack is real-time telemetry and is dropped; :meth:`run`
@@ -288,11 +291,13 @@ class LockstepPeer:
                 if k % hb_every == 0:
                     self.heartbeat()
                 if k == 0 and reset_at_start:
-                    self.command_long(RESET_CMD, 0.0, 0.0, 0.0, 0.0)
+                    self.command_long(CMD_RESET, 0.0, 0.0, 0.0, 0.0)
                 if k == arm_k:
-                    self.command_long(400, 1.0)
+                    self.command_long(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
                 elif arm_k is not None and k == arm_k + 1:
-                    self.command_long(176, 1.0, 6.0, 0.0)
+                    self.command_long(mavlink2.MAV_CMD_DO_SET_MODE,
+                                      float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED),
+                                      float(Mode.OFFBOARD.main), float(Mode.OFFBOARD.sub))
                 sp.time_boot_ms = t_k // 1000
                 sp.q = spt.q_wxyz
                 sp.thrust = spt.thrust
@@ -371,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
         plant = (host, int(port))
     with LockstepPeer(args.bind, plant) as peer:
         result = peer.enable(args.period_us)
-        if result != 0:
+        if result != mavlink2.MAV_RESULT_ACCEPTED:
             print(f"lockstep enable failed: ack result {result}", file=sys.stderr)
             return 1
         rep = peer.run(args.periods, args.period_us, hover, step_at_s=args.step_at_s,
