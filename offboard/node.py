@@ -38,13 +38,15 @@ HANDLED_IDS = frozenset(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}") for name in 
     "COMMAND_LONG", "COMMAND_ACK", "ODOMETRY"))
 log = logging.getLogger("offboard")
 
-from offboard.trial_protocol import ACCEPTED, COMPID, FAILED, IN_PROGRESS, TrialProtocol
-from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL
+from offboard.trial_protocol import TrialProtocol
+from mavcore.px4_mode import Mode
+from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFFBOARD_COMPID,
+                          PLANT_COMPID)
 
-OFFBOARD_MAIN_MODE = 6
-ODOMETRY_ID = 331
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
-ATT_MASK = 1 | 2          # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
+# ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
+ATT_MASK = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+            | mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE)
 
 
 @dataclass
@@ -70,19 +72,19 @@ class OffboardNode(TrialProtocol):
         self.cfg = cfg
         n = cfg.instance
         self.sysid = n + 1
-        self._plant_id = (self.sysid, 1)
+        self._plant_id = (self.sysid, PLANT_COMPID)
         self.model = load_airframe(cfg.airframe)
         self.params = ParamStore(P.OFFBOARD_PARAMS, cfg.overrides)
         bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
         plant = cfg.plant or Endpoint("127.0.0.1", 14580 + n)
-        self.link = Link("api", bind, plant, self.sysid, COMPID)
+        self.link = Link("api", bind, plant, self.sysid, OFFBOARD_COMPID)
         self.protocol = ParamProtocol(self.params, lambda: [self.link])
         self.running = True
         self.est: VehicleEstimate | None = None
         self.last_stamp_us = -1
         self.last_odom_wall = None
         self.telemetry_lost = False
-        self.plant_mode = 0
+        self.plant_mode: Mode | None = None
         self.plant_armed = False
         self.clamped = 0
         self.lockstep_on = False
@@ -156,11 +158,11 @@ class OffboardNode(TrialProtocol):
             learner.save(self.cfg.memory)
 
     # ---- messages out -------------------------------------------------------------------------
-    def notify(self, text: str, severity: int = 6) -> None:
+    def notify(self, text: str, severity: int = mavlink2.MAV_SEVERITY_INFO) -> None:
         log.info("STATUSTEXT %s", text)
         self.link.send(self.link.mav.statustext_encode(severity, text.encode()[:50]))
 
-    def notify_long(self, text: str, severity: int = 6) -> None:
+    def notify_long(self, text: str, severity: int = mavlink2.MAV_SEVERITY_INFO) -> None:
         """A text longer than one STATUSTEXT: 50-character chunks with MAVLink 2's id and
         chunk_seq, which ground stations reassemble (PX4 does the same)."""
         log.info("STATUSTEXT %s", text)
@@ -175,11 +177,13 @@ class OffboardNode(TrialProtocol):
 
     def plant_command(self, command: int, *p: float) -> None:
         p = list(p) + [0.0] * (7 - len(p))
-        self.link.send(self.link.mav.command_long_encode(self.sysid, 1, command, 0, *p))
+        self.link.send(self.link.mav.command_long_encode(*self._plant_id, command, 0, *p))
 
     def _heartbeat(self) -> None:
         # base_mode bit 0 clear: MAVSDK takes flight modes from any heartbeat that sets it.
-        self.link.send(self.link.mav.heartbeat_encode(18, 8, 0, 0, 4 if self.est else 3))
+        self.link.send(self.link.mav.heartbeat_encode(
+            mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+            mavlink2.MAV_STATE_ACTIVE if self.est else mavlink2.MAV_STATE_STANDBY))
 
     def send_command(self, cmd, stamp_us: int) -> bool:
         """Normalise with the node's own airframe model (offboard/output.py), count clamps,
@@ -190,11 +194,12 @@ class OffboardNode(TrialProtocol):
             self.clamped += 1
         if isinstance(out, AttitudeOut):   # every tick: packed by mavfast, byte-identical
             self.link.send_own_frame(pack_set_attitude_target(
-                mav, (stamp_us // 1000) & 0xFFFFFFFF, self.sysid, 1, ATT_MASK, out.q_wxyz, 0.0,
-                0.0, out.yaw_rate_ff_rad_s, out.thrust_norm))
+                mav, (stamp_us // 1000) & 0xFFFFFFFF, self.sysid, PLANT_COMPID, ATT_MASK,
+                out.q_wxyz, 0.0, 0.0, out.yaw_rate_ff_rad_s, out.thrust_norm))
         else:
             self.link.send(mav.set_actuator_control_target_encode(
-                stamp_us, 0, self.sysid, 1, [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0]))
+                stamp_us, 0, self.sysid, PLANT_COMPID,
+                [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0]))
         return out.clamped
 
     # ---- the tick -----------------------------------------------------------------------------
@@ -220,7 +225,7 @@ class OffboardNode(TrialProtocol):
         (t = 0 at the reference's start, the grid its learner indexes); every other phase
         (idle, switching, fly-back, final hold) is flown by the feedback-only hold law, so
         nothing is learned or fed forward outside a trial."""
-        offboard = self.plant_mode == OFFBOARD_MAIN_MODE
+        offboard = self.plant_mode is Mode.OFFBOARD
         runner, ctrl = self.runner, self.controller
         step = runner.step(est, est.t_s, offboard, saturated=False)
         if step.finished is not None:
@@ -264,7 +269,7 @@ class OffboardNode(TrialProtocol):
             self._request_offboard()
         if self.start_request is not None and step.phase is Phase.RUN and \
                 time.monotonic() >= self._next_progress:
-            self.ack(self.start_request, CMD_TRIAL, IN_PROGRESS, step.progress)
+            self.ack(self.start_request, CMD_TRIAL, mavlink2.MAV_RESULT_IN_PROGRESS, step.progress)
             self._next_progress = time.monotonic() + 0.5
         if step.failed:
             self._fail(step.failed)
@@ -288,7 +293,10 @@ class OffboardNode(TrialProtocol):
         setpoints streamed meanwhile are PX4's proof of life)."""
         now = time.monotonic()
         if now - self._mode_asked > 0.3:
-            self.plant_command(176, 1 | (128 if self.plant_armed else 0), OFFBOARD_MAIN_MODE, 0)
+            base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (
+                mavlink2.MAV_MODE_FLAG_SAFETY_ARMED if self.plant_armed else 0)
+            self.plant_command(mavlink2.MAV_CMD_DO_SET_MODE, base, Mode.OFFBOARD.main,
+                               Mode.OFFBOARD.sub)
             self._mode_asked = now
 
     def _finish(self, metrics, report) -> None:
@@ -305,33 +313,34 @@ class OffboardNode(TrialProtocol):
         self.notify(f"iter {metrics.iteration}: rmse {metrics.rmse_pos_m:.3f} m, max "
                     f"{metrics.max_err_pos_m:.3f} m")
         if self.start_request is not None:
-            self.ack(self.start_request, CMD_TRIAL, ACCEPTED, 100)
+            self.ack(self.start_request, CMD_TRIAL, mavlink2.MAV_RESULT_ACCEPTED, 100)
         self.start_request = None
 
     def _fail(self, reason: str) -> None:
-        self.notify(f"offboard: {reason}"[:50], severity=3)
+        self.notify(f"offboard: {reason}"[:50], severity=mavlink2.MAV_SEVERITY_ERROR)
         log.warning("iteration failed: %s", reason)
         if self.start_request is not None:
-            self.ack(self.start_request, CMD_TRIAL, FAILED)
+            self.ack(self.start_request, CMD_TRIAL, mavlink2.MAV_RESULT_FAILED)
         self.start_request = None
 
     # ---- I/O loop -----------------------------------------------------------------------------
     def handle(self, msg) -> None:
         mtype = msg.get_type()
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        if mtype == "ODOMETRY" and src == (self.sysid, 1):   # frames the fast path left
+        if mtype == "ODOMETRY" and src == self._plant_id:   # frames the fast path left
             self.on_odometry(OdometryFrame(msg.time_usec, msg.x, msg.y, msg.z, *msg.q, msg.vx,
                                            msg.vy, msg.vz, msg.rollspeed, msg.pitchspeed,
                                            msg.yawspeed))
-        elif mtype == "HEARTBEAT" and src == (self.sysid, 1):
-            self.plant_mode = (msg.custom_mode >> 16) & 0xFF
-            self.plant_armed = bool(msg.base_mode & 128)
-        elif mtype in ("COMMAND_LONG", "COMMAND_INT") and msg.target_component == COMPID:
+        elif mtype == "HEARTBEAT" and src == self._plant_id:
+            self.plant_mode = Mode.from_custom_mode(msg.custom_mode)
+            self.plant_armed = bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
+        elif mtype in ("COMMAND_LONG", "COMMAND_INT") and msg.target_component == OFFBOARD_COMPID:
             self.on_command(msg)
-        elif mtype == "COMMAND_ACK" and src == (self.sysid, 1) and \
-                msg.target_component in (0, COMPID):
+        elif mtype == "COMMAND_ACK" and src == self._plant_id and \
+                msg.target_component in (mavlink2.MAV_COMP_ID_ALL, OFFBOARD_COMPID):
             self.on_plant_ack(msg)
-        elif mtype.startswith("PARAM_") and getattr(msg, "target_component", -1) in (0, COMPID):
+        elif mtype.startswith("PARAM_") and \
+                getattr(msg, "target_component", -1) in (mavlink2.MAV_COMP_ID_ALL, OFFBOARD_COMPID):
             try:
                 if mtype == "PARAM_REQUEST_LIST":
                     self.protocol.request_list(msg, self.link)
@@ -350,7 +359,8 @@ class OffboardNode(TrialProtocol):
             self._heartbeat()
             self._next_hb = now + 1.0
             if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
-                self.plant_command(511, ODOMETRY_ID, 1e6 / self.rate_hz)
+                self.plant_command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                   mavlink2.MAVLINK_MSG_ID_ODOMETRY, 1e6 / self.rate_hz)
         # Ask for lockstep until acked, and again whenever OFB_RATE_HZ changes the period (a
         # GCS sets the rate after start-up: the plant must step at the rate the law runs at).
         period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000

@@ -11,100 +11,108 @@ import logging
 import math
 import time
 
+from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20.common import (MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
+                                           MAV_RESULT_IN_PROGRESS,
+                                           MAV_RESULT_TEMPORARILY_REJECTED,
+                                           MAV_RESULT_UNSUPPORTED, MAV_SEVERITY_ERROR,
+                                           MAV_SEVERITY_WARNING)
+
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase
-from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START,
-                                 ACT_STATUS, CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, OFFBOARD_COMPID)
+from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START, ACT_STATUS,
+                          CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, MAV_RESULT_CANCELLED)
 
 log = logging.getLogger("offboard")
-
-COMPID = OFFBOARD_COMPID
-ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
 
 
 class TrialProtocol:
     def on_command(self, msg) -> None:
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
         if msg.command != CMD_TRIAL:
-            self.ack(sender, msg.command, UNSUPPORTED)
+            self.ack(sender, msg.command, MAV_RESULT_UNSUPPORTED)
             return
         action = msg.param1
         if action == ACT_LOAD:
             try:
                 text = self.build()
             except (ValueError, TypeError, KeyError) as exc:
-                self.notify_long(f"load failed: {exc}", 3)
+                self.notify_long(f"load failed: {exc}", MAV_SEVERITY_ERROR)
                 log.warning("load failed: %s", exc)
-                self.ack(sender, CMD_TRIAL, DENIED)
+                self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
                 return
             self.notify(f"loaded {text}"[:50])
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
         elif action == ACT_START:
             self._start(msg, sender)
         elif action == ACT_ABORT:
             if self.start_request is not None:
-                self.ack(self.start_request, CMD_TRIAL, CANCELLED)
+                self.ack(self.start_request, CMD_TRIAL, MAV_RESULT_CANCELLED)
                 self.start_request = None
             self.runner.abort()
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
         elif action == ACT_RESET_LEARNER:
             self.controller = None
             self.build()
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
             self.notify("learner reset")
         elif action == ACT_STATUS:
-            self.ack(sender, CMD_TRIAL, ACCEPTED)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
             self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}")
         else:
-            self.ack(sender, CMD_TRIAL, DENIED)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
 
     def _start(self, msg, sender) -> None:
         k, mode = msg.param2, msg.param3
         if not (math.isfinite(k) and k >= 0 and k == int(k)) or mode not in (
                 START_NOW, START_FLY_BACK, START_SIM_RESET):
-            self.notify("start: param2 = iteration >= 0, param3 = 0 now, 1 fly-back, 2 reset", 3)
-            self.ack(sender, CMD_TRIAL, DENIED)
+            self.notify("start: param2 = iteration >= 0, param3 = 0 now, 1 fly-back, 2 reset",
+                        MAV_SEVERITY_ERROR)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
             return
         if self.start_request is not None or self.runner.phase in (Phase.RUN, Phase.APPROACH,
                                                                     Phase.SWITCH, Phase.RESET):
-            self.notify("start refused: an iteration is running (abort it first)", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            self.notify("start refused: an iteration is running (abort it first)",
+                        MAV_SEVERITY_WARNING)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_TEMPORARILY_REJECTED)
             return
         if self.est is None or self.telemetry_lost:
-            self.notify("start refused: no telemetry from the plant", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            self.notify("start refused: no telemetry from the plant", MAV_SEVERITY_WARNING)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_TEMPORARILY_REJECTED)
             return
         if not self.plant_armed:
-            self.notify("start refused: vehicle not armed (arm and take off first)", 4)
-            self.ack(sender, CMD_TRIAL, TEMP_REJECTED)
+            self.notify("start refused: vehicle not armed (arm and take off first)",
+                        MAV_SEVERITY_WARNING)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_TEMPORARILY_REJECTED)
             return
         if self.params.version != self._built_version:
             try:
                 self.build()
             except (ValueError, TypeError, KeyError) as exc:
-                self.notify(f"start refused: {exc}"[:50], 3)
-                self.ack(sender, CMD_TRIAL, DENIED)
+                self.notify(f"start refused: {exc}"[:50], MAV_SEVERITY_ERROR)
+                self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
                 return
         self.runner.begin(int(k), int(mode), self.est.t_s, self.est)
         self._run_started = None
         self.start_request = sender
-        self.ack(sender, CMD_TRIAL, IN_PROGRESS, 0)
+        self.ack(sender, CMD_TRIAL, MAV_RESULT_IN_PROGRESS, 0)
         self._next_progress = time.monotonic() + 0.5
 
     def on_plant_ack(self, msg) -> None:
         if msg.command == CMD_RESET:
-            if msg.result == ACCEPTED:
+            if msg.result == MAV_RESULT_ACCEPTED:
                 self.runner.reset_done(self.est.t_s if self.est else 0.0)
             else:
                 self.runner.abort()
                 self._fail(f"the plant refused the reset (result {msg.result})")
         elif msg.command == CMD_LOCKSTEP:
-            self.lockstep_on = msg.result == ACCEPTED
+            self.lockstep_on = msg.result == MAV_RESULT_ACCEPTED
             if self.lockstep_on:
                 self.lockstep_period_us = self._lockstep_asked_us
             elif not self.lockstep_refused:
                 self.lockstep_refused = True   # a refusal is final: no more requests
                 log.error("plant refused lockstep (result %d); running on its clock",
                           msg.result)
-                self.notify(f"offboard: lockstep refused ({msg.result}); real time", 4)
-        elif msg.command == 176 and msg.result != ACCEPTED:
+                self.notify(f"offboard: lockstep refused ({msg.result}); real time",
+                            MAV_SEVERITY_WARNING)
+        elif msg.command == mavlink.MAV_CMD_DO_SET_MODE and msg.result != MAV_RESULT_ACCEPTED:
             log.info("plant refused OFFBOARD (result %d); retrying", msg.result)

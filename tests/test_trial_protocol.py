@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
-from offboard.trial_protocol import ACCEPTED, CMD_LOCKSTEP, DENIED, TrialProtocol
+from pymavlink.dialects.v20.common import MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED
+
+from mavcore.wire import CMD_LOCKSTEP
+from offboard.trial_protocol import TrialProtocol
 
 
 class _Node(TrialProtocol):
@@ -22,14 +25,14 @@ def _ack(result):
 
 def test_lockstep_refusal_is_final_and_said_once():
     node = _Node()
-    node.on_plant_ack(_ack(DENIED))
-    node.on_plant_ack(_ack(DENIED))
+    node.on_plant_ack(_ack(MAV_RESULT_DENIED))
+    node.on_plant_ack(_ack(MAV_RESULT_DENIED))
     assert not node.lockstep_on and node.lockstep_refused
     assert len(node.said) == 1 and "lockstep refused" in node.said[0]
 
 
 def test_lockstep_accept_turns_it_on():
     node = _Node()
-    node.on_plant_ack(_ack(ACCEPTED))
+    node.on_plant_ack(_ack(MAV_RESULT_ACCEPTED))
     assert node.lockstep_on and not node.lockstep_refused and not node.said
     assert node.lockstep_period_us == 4000   # the period asked for is now the plant's
