@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import math
 
-from gcs_cli.connection import MAV_RESULT, GcsError, Vehicle
+from gcs_cli.connection import GcsError, Vehicle, mavlink, result_name
 from mavcore.px4_mode import Mode
+from mavcore.wire import FORCE_MAGIC
 
 MODE_NAMES = {m.name.lower().replace("auto_", ""): m for m in Mode}
 MODE_NAMES.update({"hold": Mode.AUTO_LOITER, "position": Mode.POSCTL, "altitude": Mode.ALTCTL,
@@ -18,19 +19,21 @@ class ActionError(GcsError):
 
 
 def _check(vehicle: Vehicle, what: str, result: int) -> None:
-    if result != 0:
+    if result != mavlink.MAV_RESULT_ACCEPTED:
         reason = vehicle.last_statustext or getattr(vehicle.recv("STATUSTEXT", 0.3), "text", "")
         extra = f": {reason}" if reason else ""
-        raise ActionError(f"{what} refused by the vehicle ({MAV_RESULT.get(result, result)})"
+        raise ActionError(f"{what} refused by the vehicle ({result_name(result)})"
                           f"{extra}")
 
 
 def arm(vehicle: Vehicle, force: bool = False) -> None:
-    _check(vehicle, "arm", vehicle.command(400, 1, 21196 if force else 0))
+    _check(vehicle, "arm", vehicle.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1,
+                                           FORCE_MAGIC if force else 0))
 
 
 def disarm(vehicle: Vehicle, force: bool = False) -> None:
-    _check(vehicle, "disarm", vehicle.command(400, 0, 21196 if force else 0))
+    _check(vehicle, "disarm", vehicle.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                              FORCE_MAGIC if force else 0))
 
 
 def takeoff(vehicle: Vehicle, altitude_m: float | None = None) -> None:
@@ -39,11 +42,12 @@ def takeoff(vehicle: Vehicle, altitude_m: float | None = None) -> None:
     if altitude_m is not None:
         home = vehicle.recv("HOME_POSITION", 1.0) or _request_home(vehicle)
         amsl = home.altitude * 1e-3 + altitude_m
-    _check(vehicle, "takeoff", vehicle.command(22, *([math.nan] * 6), amsl))
+    _check(vehicle, "takeoff", vehicle.command(mavlink.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 6),
+                                               amsl))
 
 
 def _request_home(vehicle: Vehicle):
-    vehicle.command(512, 242)
+    vehicle.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
     home = vehicle.recv("HOME_POSITION", 2.0)
     if home is None:
         raise ActionError("the vehicle sent no HOME_POSITION: takeoff altitude unknown")
@@ -51,14 +55,16 @@ def _request_home(vehicle: Vehicle):
 
 
 def land(vehicle: Vehicle) -> None:
-    _check(vehicle, "land", vehicle.command(21))
+    _check(vehicle, "land", vehicle.command(mavlink.MAV_CMD_NAV_LAND))
 
 
 def set_mode(vehicle: Vehicle, name: str) -> Mode:
     mode = MODE_NAMES.get(name.lower())
     if mode is None:
         raise ActionError(f"unknown mode {name!r}; known: {', '.join(sorted(MODE_NAMES))}")
-    _check(vehicle, f"mode {mode.label}", vehicle.command(176, 1, mode.main, mode.sub))
+    _check(vehicle, f"mode {mode.label}", vehicle.command(
+        mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode.main,
+        mode.sub))
     return mode
 
 

@@ -17,9 +17,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from gcs_cli import action, param
-from gcs_cli.connection import OFFBOARD_COMPID, GcsError, Vehicle, connect
+from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, connect,
+                                mavlink)
 from offboard import params as P
 from mavcore.model.trajectories import TrajectoryError, make_trajectory
+from mavcore.px4_mode import Mode
 from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
@@ -95,7 +97,7 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
     for name, value in values.items():
         param.set_(vehicle, name, value, OFFBOARD_COMPID)
     result = vehicle.command(CMD_TRIAL, ACT_LOAD, compid=OFFBOARD_COMPID)
-    if result != 0:
+    if result != mavlink.MAV_RESULT_ACCEPTED:
         raise GcsError(f"the offboard refused to load the trajectory/controller: "
                        f"{vehicle.last_statustext or result}")
 
@@ -106,11 +108,12 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
     disarms when no takeoff follows arming within COM_DISARM_PRFLT (sim seconds)."""
     def plant_hb(m):
-        return m.get_srcComponent() == 1
+        return m.get_srcComponent() == PLANT_COMPID
 
     # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz)
     hb = vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
-    if hb is not None and hb.base_mode & 128 and (hb.custom_mode >> 16) & 0xFF == 4:
+    if hb is not None and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and \
+            (mode := Mode.from_custom_mode(hb.custom_mode)) is not None and mode.is_auto:
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
     action.arm(vehicle)
@@ -120,10 +123,10 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
         hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
         if hb is None:
             continue
-        if not hb.base_mode & 128:
+        if not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
             raise GcsError(f"the vehicle disarmed during takeoff: "
                            f"{vehicle.last_statustext or 'see the plant log'}")
-        if (hb.custom_mode >> 16) & 0xFF == 4 and hb.custom_mode >> 24 == 3:
+        if Mode.from_custom_mode(hb.custom_mode) is Mode.AUTO_LOITER:
             return
     raise GcsError("takeoff did not complete (no Hold within 60 s)")
 
@@ -153,14 +156,14 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
         elif mtype == "STATUSTEXT" and comp == OFFBOARD_COMPID:
             reason = m.text
         elif mtype == "COMMAND_ACK" and m.command == CMD_TRIAL and comp == OFFBOARD_COMPID:
-            if m.result == 5:
+            if m.result == mavlink.MAV_RESULT_IN_PROGRESS:
                 started = True
                 progress.update(k, m.progress)
                 deadline = time.monotonic() + timeout_s
                 continue
             return m.result, metrics, reason
     vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
-    return 4, metrics, f"no progress from the offboard for {timeout_s:g} s"
+    return mavlink.MAV_RESULT_FAILED, metrics, f"no progress from the offboard for {timeout_s:g} s"
 
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
@@ -187,8 +190,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             raise GcsError("no offboard computer (compid 191) answers through the vehicle: "
                            "start `offboard` on its API link, or use --spawn") from None
         _configure_offboard(vehicle, spec)
-        for msg_id in (32, 30):   # LOCAL_POSITION_NED, ATTITUDE for the tlogs and plots
-            vehicle.command(511, msg_id, 1e6 / RECORD_RATE_HZ)
+        for msg_id in (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,   # for the tlogs and plots
+                       mavlink.MAVLINK_MSG_ID_ATTITUDE):
+            vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)
         start = spec.trajectory().start_sample()
         _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
         cid = store.create_campaign(_campaign_config(spec, spawn))
@@ -205,7 +209,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                     result, metrics, reason = fly_iteration(
                         vehicle, k, RESET_MODES[spec.reset], tlog, progress,
                         timeout_s=max(30.0, 3 * spec.trajectory().duration_s))
-                if result != 0:
+                if result != mavlink.MAV_RESULT_ACCEPTED:
                     store.fail_iteration(iid, reason or f"offboard result {result}")
                     progress.done(k, f"FAILED: {reason or result}")
                     status = "failed"

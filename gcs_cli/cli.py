@@ -8,7 +8,7 @@ import argparse
 import sys
 import time
 
-from gcs_cli.connection import DEFAULT_URL, GcsError
+from gcs_cli.connection import DEFAULT_URL, GcsError, mavlink
 
 EXIT_FAILURE, EXIT_USAGE = 1, 2
 
@@ -51,7 +51,7 @@ def cmd_action(args) -> int:
     elif name == "takeoff":
         action.takeoff(vehicle, args.altitude)
         hb = vehicle.last_heartbeat
-        if hb is not None and not hb.base_mode & 128:
+        if hb is not None and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
             print("takeoff: accepted; the vehicle is not armed, it takes off once armed "
                   "(`gcs arm`), as PX4 does")
             return 0

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
-from gcs_cli.connection import DEFAULT_URL, GcsError
+from gcs_cli.connection import DEFAULT_URL, OFFBOARD_COMPID, PLANT_COMPID, GcsError
 
 AXES = ("roll", "pitch", "yaw")
 LETTERS = "RPY"
@@ -87,13 +87,13 @@ def _response(store, cid: int, test: CompareTest, axis: int) -> tuple[list, list
     it = store.iterations(cid)[0]
     metrics = {}
     for rec in read_tlog(it.tlog_path, "NAMED_VALUE_FLOAT"):
-        if rec.msg.get_srcComponent() == 191:
+        if rec.msg.get_srcComponent() == OFFBOARD_COMPID:
             metrics[rec.msg.name] = rec.msg.value
     t0 = metrics.get("T_RUN0", it.sim_start_s)
     if test.attitude:
         rows = [(m.time_boot_ms / 1000.0 - t0, (m.roll, m.pitch, m.yaw)[axis])
                 for m in (r.msg for r in read_tlog(it.tlog_path, "ATTITUDE"))
-                if m.get_srcComponent() == 1]
+                if m.get_srcComponent() == PLANT_COMPID]
     else:
         from gcs_cli.plots import iteration_track
         tr = iteration_track(store.campaign(cid), it)

@@ -15,14 +15,25 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: P
 
 from pymavlink import mavutil  # noqa: E402
 
-from mavcore.wire import OFFBOARD_COMPID  # noqa: E402,F401 (gcs_cli's name for it)
+# OFFBOARD_COMPID, PLANT_COMPID: gcs_cli's names for them
+from mavcore.wire import MAV_RESULT_CANCELLED, OFFBOARD_COMPID, PLANT_COMPID  # noqa: E402,F401
+
+# The dialect mavutil loaded (MAVLink 2): the GCS's source of pymavlink's enum names.
+mavlink = mavutil.mavlink
 
 DEFAULT_URL = "udpin:0.0.0.0:14550"   # where PX4 SITL's GCS link sends, as QGC listens
-GCS_SYSID, GCS_COMPID = 255, 190
-PLANT_COMPID = 1
+GCS_SYSID, GCS_COMPID = 255, mavlink.MAV_COMP_ID_MISSIONPLANNER
 
-MAV_RESULT = {0: "ACCEPTED", 1: "TEMPORARILY_REJECTED", 2: "DENIED", 3: "UNSUPPORTED",
-              4: "FAILED", 5: "IN_PROGRESS", 6: "CANCELLED"}
+# MAV_RESULT value -> its name without the prefix ("DENIED"), for messages to a person
+_RESULT_NAMES = {value: entry.name.removeprefix("MAV_RESULT_")
+                 for value, entry in mavlink.enums["MAV_RESULT"].items()
+                 if not entry.name.endswith("_ENUM_END")}
+_RESULT_NAMES.setdefault(MAV_RESULT_CANCELLED, "CANCELLED")
+
+
+def result_name(result: int) -> str | int:
+    """The MAV_RESULT's name ("TEMPORARILY_REJECTED"), or the number itself if unknown."""
+    return _RESULT_NAMES.get(result, result)
 
 
 class GcsError(Exception):
@@ -64,14 +75,15 @@ class Vehicle:
                     continue
                 if ack is None or ack.command != command or ack.get_srcComponent() != compid:
                     continue
-                if ack.result == 5:  # IN_PROGRESS
+                if ack.result == mavlink.MAV_RESULT_IN_PROGRESS:
                     if on_progress is not None:
                         on_progress(ack.progress)
                     deadline = time.monotonic() + max(timeout_s, 3.0)
                     continue
                 return ack.result
         raise GcsError(f"no COMMAND_ACK for command {command} from component {compid} after "
-                       f"{retries} tries: is the {'offboard process' if compid == 191 else 'vehicle'}"
+                       f"{retries} tries: is the "
+                       f"{'offboard process' if compid == OFFBOARD_COMPID else 'vehicle'}"
                        " running and connected?")
 
     def recv(self, types, timeout_s: float = 1.0, predicate=None):
@@ -100,9 +112,11 @@ def connect(url: str = DEFAULT_URL, timeout_s: float = 5.0) -> Vehicle:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
-        if hb is not None and hb.get_srcComponent() == PLANT_COMPID and hb.autopilot != 8:
+        if hb is not None and hb.get_srcComponent() == PLANT_COMPID and \
+                hb.autopilot != mavlink.MAV_AUTOPILOT_INVALID:
             # Let the vehicle learn where we are (PX4 adopts the first peer it hears).
-            conn.mav.heartbeat_send(6, 8, 0, 0, 4)
+            conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                                    mavlink.MAV_STATE_ACTIVE)
             return Vehicle(conn, url, hb.get_srcSystem(), last_heartbeat=hb)
     conn.close()
     raise GcsError(f"no vehicle heartbeat on {url} within {timeout_s:g} s. Start one with "

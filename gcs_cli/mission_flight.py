@@ -22,7 +22,8 @@ import time
 from typing import Callable, NamedTuple
 
 from gcs_cli import action, param
-from gcs_cli.connection import (MAV_RESULT, OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle)
+from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, mavlink,
+                                result_name)
 from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
                                   ParamStep, TakeoffStep, TrajectoryStep, action_of)
 from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
@@ -74,7 +75,7 @@ class Monitor:
                 self.sim_s = max(self.sim_s, msg.time_boot_ms * 1e-3)
                 self.heard_wall = time.monotonic()
             elif mtype == "HEARTBEAT":
-                self.armed, self.mode = bool(msg.base_mode & 128), \
+                self.armed, self.mode = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED), \
                     Mode.from_custom_mode(msg.custom_mode)
             elif mtype == "HOME_POSITION":
                 self.home = msg
@@ -82,7 +83,8 @@ class Monitor:
             self.named[msg.name.rstrip("\x00")] = msg.value
         elif comp == OFFBOARD_COMPID and mtype == "COMMAND_ACK" and msg.command == CMD_TRIAL:
             self.trial_acks.append(msg)
-        if mtype == "STATUSTEXT" and (comp == OFFBOARD_COMPID or msg.severity <= 4):
+        if mtype == "STATUSTEXT" and (comp == OFFBOARD_COMPID or
+                                      msg.severity <= mavlink.MAV_SEVERITY_WARNING):
             text = msg.text.rstrip("\x00")
             if comp == OFFBOARD_COMPID:
                 self.offboard_text = text
@@ -138,8 +140,9 @@ class Flight:
         self.iteration_running = False
 
     def setup(self) -> None:
-        self.vehicle.command(511, 32, 1e6 / POSITION_RATE_HZ)   # LOCAL_POSITION_NED, sim time
-        self.vehicle.command(512, 242)                           # HOME_POSITION
+        self.vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,   # in sim time
+                             mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 1e6 / POSITION_RATE_HZ)
+        self.vehicle.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
         self.mon.position()
         self.mon.wait(lambda: self.mon.home is not None, 5.0, "HOME_POSITION")
 
@@ -152,7 +155,8 @@ class Flight:
         # At once after arming (COM_DISARM_PRFLT disarms an idle vehicle), with the home
         # altitude already known: action.takeoff's wait for HOME_POSITION costs sim seconds.
         amsl = mon.home.altitude * 1e-3 + target
-        self._require(self.vehicle.command(22, *([math.nan] * 6), amsl), "takeoff")
+        self._require(self.vehicle.command(mavlink.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 6), amsl),
+                      "takeoff")
         mon.wait(lambda: mon.mode is Mode.AUTO_LOITER and abs(-mon.pos_ned_m[2] - target) < 0.3,
                  s.timeout_s, f"altitude {target:g} m",
                  lambda: f"altitude {_alt(mon.pos_ned_m)}")
@@ -167,10 +171,12 @@ class Flight:
                                      h.altitude * 1e-3).to_global(target)
         yaw = math.radians(s.yaw_deg) if s.yaw_deg is not None else math.nan  # PX4: radians
         # COMMAND_INT: lat/lon as degE7 integers (a float32 COMMAND_LONG rounds to ~0.4 m).
-        result = self._command_int(192, -1, 1, 0, yaw, lat_e7, lon_e7, alt_mm * 1e-3)
-        if result != 0:
-            raise StepFailed(f"reposition refused ({MAV_RESULT.get(result, result)})"
-                             + (": take off first" if result == 1 else ""))
+        result = self._command_int(mavlink.MAV_CMD_DO_REPOSITION, -1,
+                                   mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, yaw, lat_e7,
+                                   lon_e7, alt_mm * 1e-3)
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            raise StepFailed(f"reposition refused ({result_name(result)})" + (
+                ": take off first" if result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED else ""))
         mon = self.mon
 
         def dist():
@@ -188,16 +194,16 @@ class Flight:
         return f"arrival error {dist():.2f} m at {_fmt_ned(target)} (settled after {t:.1f} s)"
 
     def _require(self, result: int, what: str) -> None:
-        if result != 0:
+        if result != mavlink.MAV_RESULT_ACCEPTED:
             reason = self.vehicle.last_statustext
-            raise StepFailed(f"{what} refused ({MAV_RESULT.get(result, result)})"
+            raise StepFailed(f"{what} refused ({result_name(result)})"
                              + (f": {reason}" if reason else ""))
 
     def _command_int(self, command: int, *p: float) -> int:
         v = self.vehicle
         for _ in range(3):
-            v.conn.mav.command_int_send(v.sysid, PLANT_COMPID, 0, command, 0, 0, *p[:4],
-                                        int(p[4]), int(p[5]), p[6])
+            v.conn.mav.command_int_send(v.sysid, PLANT_COMPID, mavlink.MAV_FRAME_GLOBAL, command,
+                                        0, 0, *p[:4], int(p[4]), int(p[5]), p[6])
             ack = v.recv("COMMAND_ACK", 2.0, lambda m: m.command == command and
                          m.get_srcComponent() == PLANT_COMPID)
             if ack is not None:
@@ -239,8 +245,8 @@ class Flight:
 
     def _trial(self, act: int, what: str) -> None:
         result = self.vehicle.command(CMD_TRIAL, act, compid=OFFBOARD_COMPID)
-        if result != 0:
-            raise StepFailed(f"offboard {what} refused ({MAV_RESULT.get(result, result)})"
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            raise StepFailed(f"offboard {what} refused ({result_name(result)})"
                              + (f": {self.vehicle.last_statustext}"
                                 if self.vehicle.last_statustext else ""))
 
@@ -259,10 +265,11 @@ class Flight:
                                    "is `offboard` running on the vehicle's API link?")
                 return False
             last = mon.trial_acks[-1]
-            if last.result == 5 and last.progress // 25 != shown[0] // 25:
+            if last.result == mavlink.MAV_RESULT_IN_PROGRESS and \
+                    last.progress // 25 != shown[0] // 25:
                 shown[0] = last.progress
                 self.say(f"      iteration {k}: {last.progress:3d} % of the reference")
-            return last.result != 5
+            return last.result != mavlink.MAV_RESULT_IN_PROGRESS
         v.send_command(CMD_TRIAL, ACT_START, k, mode, compid=OFFBOARD_COMPID)
         self.iteration_running = True
 
@@ -275,9 +282,10 @@ class Flight:
                  max(2.0, duration_s / 8))
         self.iteration_running = False
         result = mon.trial_acks[-1].result
-        if result != 0:
-            hint = " (arm and take off first)" if result == 1 else ""
-            raise StepFailed(f"iteration {k}: {MAV_RESULT.get(result, result)}{hint}: "
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            hint = " (arm and take off first)" \
+                if result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED else ""
+            raise StepFailed(f"iteration {k}: {result_name(result)}{hint}: "
                              f"{mon.offboard_text or 'no reason given'}")
         return dict(mon.named)
 

@@ -5,11 +5,17 @@ import math
 import time
 from typing import NamedTuple
 
-from gcs_cli.connection import PLANT_COMPID, Vehicle
+from gcs_cli.connection import PLANT_COMPID, Vehicle, mavlink
 from mavcore.px4_mode import Mode
 
-LANDED = {0: "unknown", 1: "on ground", 2: "in air", 3: "taking off", 4: "landing"}
-STATE = {0: "uninit", 3: "standby", 4: "active", 5: "critical", 8: "terminated"}
+LANDED = {mavlink.MAV_LANDED_STATE_UNDEFINED: "unknown",
+          mavlink.MAV_LANDED_STATE_ON_GROUND: "on ground",
+          mavlink.MAV_LANDED_STATE_IN_AIR: "in air",
+          mavlink.MAV_LANDED_STATE_TAKEOFF: "taking off",
+          mavlink.MAV_LANDED_STATE_LANDING: "landing"}
+STATE = {mavlink.MAV_STATE_UNINIT: "uninit", mavlink.MAV_STATE_STANDBY: "standby",
+         mavlink.MAV_STATE_ACTIVE: "active", mavlink.MAV_STATE_CRITICAL: "critical",
+         mavlink.MAV_STATE_FLIGHT_TERMINATION: "terminated"}
 TYPES = ["HEARTBEAT", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT", "ATTITUDE",
          "BATTERY_STATUS", "SYS_STATUS", "EXTENDED_SYS_STATE"]
 
@@ -40,7 +46,7 @@ class Status(NamedTuple):
 
 
 def mode_name(hb) -> str:
-    if not hb.base_mode & 1:
+    if not hb.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return "unknown"
     mode = Mode.from_custom_mode(hb.custom_mode)
     return mode.label if mode else f"custom {hb.custom_mode:#x}"
@@ -61,7 +67,8 @@ def read_status(vehicle: Vehicle, window_s: float = 1.5) -> Status:
     bat, ss, ess = (last.get(k) for k in ("BATTERY_STATUS", "SYS_STATUS", "EXTENDED_SYS_STATE"))
     volts = (bat.voltages[0] * 1e-3 if bat else ss.voltage_battery * 1e-3 if ss else None)
     pct = bat.battery_remaining if bat else ss.battery_remaining if ss else None
-    return Status(mode_name(hb) if hb else "no heartbeat", bool(hb and hb.base_mode & 128),
+    armed = bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    return Status(mode_name(hb) if hb else "no heartbeat", armed,
                   STATE.get(hb.system_status, str(hb.system_status)) if hb else "-",
                   LANDED.get(ess.landed_state, "?") if ess else "-",
                   (lp.x, lp.y, lp.z) if lp else None,
