@@ -60,8 +60,10 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
-SENSORS = 1 | 2 | 4 | 8 | 32  # gyro, accel, mag, baro, GPS (MAV_SYS_STATUS_SENSOR_*)
-PREARM_CHECK = 0x10000000
+SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+           | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+PREARM_CHECK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 INT16_MAX = 32767
 UINT16_MAX = 65535
 
@@ -163,7 +165,7 @@ def _gps_raw_int(p: "Plant", mav):
     v = p.est.vel_ned_m_s
     gs = math.hypot(v[0], v[1])
     cog = int(math.degrees(math.atan2(v[1], v[0])) % 360 * 100) if gs > 0.1 else UINT16_MAX
-    fix = 0 if p.gps_failed else 3
+    fix = mavlink.GPS_FIX_TYPE_NO_GPS if p.gps_failed else mavlink.GPS_FIX_TYPE_3D_FIX
     return mav.gps_raw_int_encode(p.time_usec, fix, lat, lon, alt_mm, 80, 120, int(gs * 100),
                                   cog, 0 if p.gps_failed else 14)
 
@@ -223,8 +225,10 @@ def _extended_sys_state(p: "Plant", mav):
 def _battery_status(p: "Plant", mav):
     b = p.battery
     volts = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
-    return mav.battery_status_encode(0, 1, 1, INT16_MAX, volts, int(b.current_a * 100),
-                                     int(b.consumed_mah), -1, int(b.remaining * 100))
+    return mav.battery_status_encode(0, mavlink.MAV_BATTERY_FUNCTION_ALL,
+                                     mavlink.MAV_BATTERY_TYPE_LIPO, INT16_MAX, volts,
+                                     int(b.current_a * 100), int(b.consumed_mah), -1,
+                                     int(b.remaining * 100))
 
 
 _ODOM_TEMPLATE = mavfast.odometry_template(mavlink.MAV_FRAME_LOCAL_NED,
