@@ -19,7 +19,7 @@ from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
 from mavcore.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
-from sitl_plant.firmware.handlers import Handlers
+from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from mavcore.link import Endpoint, Link, Router
 from sitl_plant.firmware.lockstep import Lockstep
 from mavcore.px4_mode import Mode
@@ -32,8 +32,9 @@ from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
-from sitl_plant.vehicle_commands import VehicleCommands
+from sitl_plant.vehicle_actions import VehicleActions
 from mavcore.fastcodec import decode_set_attitude_target
+from mavcore.wire import PLANT_COMPID
 from mavcore.model import rotation as Q
 from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
 from sitl_plant.physics.dynamics import step_n
@@ -84,7 +85,7 @@ class PlantConfig:
         }
 
 
-class Plant(VehicleCommands):
+class Plant(VehicleActions):
     def __init__(self, cfg: PlantConfig):
         self.cfg = cfg
         self.sysid = cfg.instance + 1
@@ -104,11 +105,11 @@ class Plant(VehicleCommands):
         for name, (bind, remote) in cfg.endpoints().items():
             # the GCS link batches its streams faster than real time; the API link never does
             # (lockstep peers read one frame per datagram)
-            self.links.append(Link(name, bind, remote, self.sysid, 1,
+            self.links.append(Link(name, bind, remote, self.sysid, PLANT_COMPID,
                                    batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
-        self.handlers = Handlers(self)
+        self.receiver = MavlinkReceiver(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
         self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
@@ -299,9 +300,9 @@ class Plant(VehicleCommands):
             for data, _addr in link.receive():
                 sat = decode_set_attitude_target(data)   # the per-period setpoint: fast path
                 if sat is not None and sat.target_system == self.sysid and \
-                        sat.target_component == 1:   # for us: nothing to forward
+                        sat.target_component == PLANT_COMPID:   # for us: nothing to forward
                     self.router.learn(sat, link)
-                    self.handlers.handle(sat, link)
+                    self.receiver.handle(sat, link)
                     continue
                 for msg in link.parse(data):
                     if msg is None or msg.get_type() == "BAD_DATA":
@@ -309,7 +310,7 @@ class Plant(VehicleCommands):
                         continue
                     self.router.learn(msg, link)
                     if self.router.route(msg, link):
-                        self.handlers.handle(msg, link)
+                        self.receiver.handle(msg, link)
 
     def send_telemetry(self) -> None:
         wall = time.monotonic()

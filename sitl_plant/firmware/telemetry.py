@@ -22,8 +22,7 @@ from mavcore import fastcodec as mavfast
 
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from mavcore.model.rotation import rotate_ned_to_frd
-from mavcore.px4_mode import LANDED_IN_AIR, LANDED_LANDING, LANDED_ON_GROUND, \
-    LANDED_TAKEOFF, Mode
+from mavcore.px4_mode import Mode
 
 if TYPE_CHECKING:
     from sitl_plant.simulator import Plant
@@ -61,8 +60,10 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
-SENSORS = 1 | 2 | 4 | 8 | 32  # gyro, accel, mag, baro, GPS (MAV_SYS_STATUS_SENSOR_*)
-PREARM_CHECK = 0x10000000
+SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+           | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+PREARM_CHECK = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 INT16_MAX = 32767
 UINT16_MAX = 65535
 
@@ -144,7 +145,8 @@ def _heartbeat(p: "Plant", mav):
     base = c.mode.base_mode(c.armed)
     if c.mode is Mode.OFFBOARD and not isinstance(p.offboard_sp, (AttitudeSetpoint,
                                                                   TrajectorySetpoint)):
-        base &= ~16  # rates-only (or torque) offboard: attitude not controlled (HEARTBEAT.hpp)
+        # rates-only (or torque) offboard: attitude not controlled (HEARTBEAT.hpp)
+        base &= ~mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
     return mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
                                 base, c.mode.custom_mode,
                                 c.system_status(p.view()), 3)
@@ -171,7 +173,7 @@ def _gps_raw_int(p: "Plant", mav):
     v = p.est.vel_ned_m_s
     gs = math.hypot(v[0], v[1])
     cog = int(math.degrees(math.atan2(v[1], v[0])) % 360 * 100) if gs > 0.1 else UINT16_MAX
-    fix = 0 if p.gps_failed else 3
+    fix = mavlink.GPS_FIX_TYPE_NO_GPS if p.gps_failed else mavlink.GPS_FIX_TYPE_3D_FIX
     return mav.gps_raw_int_encode(p.time_usec, fix, lat, lon, alt_mm, 80, 120, int(gs * 100),
                                   cog, 0 if p.gps_failed else 14)
 
@@ -217,22 +219,24 @@ def _home_position(p: "Plant", mav):
 def _extended_sys_state(p: "Plant", mav):
     c = p.commander
     if p.landed:
-        landed = LANDED_ON_GROUND
+        landed = mavlink.MAV_LANDED_STATE_ON_GROUND
     elif c.mode is Mode.AUTO_TAKEOFF:
-        landed = LANDED_TAKEOFF
+        landed = mavlink.MAV_LANDED_STATE_TAKEOFF
     elif c.mode is Mode.AUTO_LAND or (c.mode is Mode.AUTO_RTL and p.navigator.rtl_phase
                                       == "land"):
-        landed = LANDED_LANDING
+        landed = mavlink.MAV_LANDED_STATE_LANDING
     else:
-        landed = LANDED_IN_AIR
-    return mav.extended_sys_state_encode(0, landed)
+        landed = mavlink.MAV_LANDED_STATE_IN_AIR
+    return mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED, landed)
 
 
 def _battery_status(p: "Plant", mav):
     b = p.battery
     volts = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
-    return mav.battery_status_encode(0, 1, 1, INT16_MAX, volts, int(b.current_a * 100),
-                                     int(b.consumed_mah), -1, int(b.remaining * 100))
+    return mav.battery_status_encode(0, mavlink.MAV_BATTERY_FUNCTION_ALL,
+                                     mavlink.MAV_BATTERY_TYPE_LIPO, INT16_MAX, volts,
+                                     int(b.current_a * 100), int(b.consumed_mah), -1,
+                                     int(b.remaining * 100))
 
 
 _ODOM_TEMPLATE = mavfast.odometry_template(mavlink.MAV_FRAME_LOCAL_NED,
@@ -271,8 +275,8 @@ def _attitude_target(p: "Plant", mav):
 def _position_target(p: "Plant", mav):
     sp = p.trajectory_target
     x, v, a = sp.pos_ned_m, sp.vel_ned_m_s, sp.acc_ned_m_s2
-    return mav.position_target_local_ned_encode(p.time_boot_ms, 1, 0, *x, *v, *a, sp.yaw_rad,
-                                                sp.yawspeed_rad_s)
+    return mav.position_target_local_ned_encode(p.time_boot_ms, mavlink.MAV_FRAME_LOCAL_NED, 0,
+                                                *x, *v, *a, sp.yaw_rad, sp.yawspeed_rad_s)
 
 
 def _actuator_output_status(p: "Plant", mav):
