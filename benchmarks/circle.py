@@ -1,6 +1,6 @@
 """Ours on the side-by-side circle job: our physics + the onboard cascade, no link in the loop.
 
-Same job as benchmarks/rotorpy_circle.py (/work/shared/reference/peers.md): a horizontal circle of
+Same job as benchmarks/rotorpy_circle.py (benchmarks/common.py): a horizontal circle of
 radius 1 m at 0.2 Hz, 1 m above ground, 20 simulated seconds, starting at rest on the circle with
 rotors at hover speed, no wind.  The vehicle is ours (x500 by default; RotorPy flies its
 crazyflie), the controller is the plant's onboard PX4-style cascade

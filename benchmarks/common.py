@@ -13,8 +13,9 @@ import subprocess
 import sys
 from typing import NamedTuple
 
-# The side-by-side job of /work/shared/reference/peers.md: horizontal circle, radius 1 m,
-# 0.2 Hz (1.26 m/s), 1 m above ground, 20 simulated seconds, starting at rest on the circle.
+# The side-by-side job with RotorPy (benchmarks/rotorpy_circle.py, its ThreeDCircularTraj):
+# horizontal circle, radius 1 m, 0.2 Hz (1.26 m/s), 1 m above ground, 20 simulated seconds,
+# starting at rest on the circle.
 CIRCLE_RADIUS_M = 1.0
 CIRCLE_FREQ_HZ = 0.2
 CIRCLE_HEIGHT_M = 1.0

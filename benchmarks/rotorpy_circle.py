@@ -1,4 +1,4 @@
-"""RotorPy 3 on the side-by-side circle job (/work/shared/reference/peers.md), as a reference.
+"""RotorPy 3 on the side-by-side circle job (benchmarks/common.py), as a reference.
 
 RotorPy's own stock pieces: ``Environment`` with the crazyflie ``Multirotor``, ``SE3Control`` and
 ``ThreeDCircularTraj``; default sim_rate 100 Hz (physics and control at the same rate).  Wall time

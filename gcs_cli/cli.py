@@ -138,16 +138,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trial", help="ILC campaigns: run, list, show, compare, export")
     tsub = p.add_subparsers(dest="trial_command", required=True, metavar="ACTION")
     from gcs_cli.campaign_cli import add_campaign_commands
+    from gcs_cli.compare import add_compare_command
+    from gcs_cli.mission import add_mission_command
+    from gcs_cli.plan import add_plan_command
     from gcs_cli.trial_view import add_trial_view_commands
     add_campaign_commands(sub, tsub, common)
     add_trial_view_commands(tsub)
-    for module, adder in (("gcs_cli.plan", "add_plan_command"),
-                          ("gcs_cli.mission", "add_mission_command"),
-                          ("gcs_cli.compare", "add_compare_command")):
-        try:
-            getattr(__import__(module, fromlist=[adder]), adder)(sub, common)
-        except (ImportError, AttributeError):
-            pass   # not built yet
+    add_plan_command(sub, common)
+    add_mission_command(sub, common)
+    add_compare_command(sub, common)
     return ap
 
 

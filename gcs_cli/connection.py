@@ -1,7 +1,8 @@
 """The one connection seam of the ground station: a pymavlink connection from a URL.
 
 `mavutil.mavlink_connection(url)` picks the transport from the URL (udpin:, udpout:, tcp:, a
-.tlog file), so recorded flights replay through the same code (STYLE.md 7). The GCS identifies as
+.tlog file), so recorded flights replay through the same code, as pymavlink's own tools treat a
+.tlog like a link. The GCS identifies as
 sysid 255 / compid 190 (MAV_COMP_ID_MISSIONPLANNER), as QGroundControl and MAVSDK do.
 """
 from __future__ import annotations

@@ -30,7 +30,7 @@ from typing import Any, Mapping
 
 from gcs_cli.connection import GcsError
 from mavcore.model.trajectories import TrajectoryError, make_trajectory
-from mavcore.model.trajectories.params import did_you_mean
+from mavcore.model.trajectories.fields import did_you_mean
 
 
 class MissionError(GcsError):

@@ -7,7 +7,8 @@ also takes the timestamp's two low bits as a link number; we write them as they 
 MAVProxy does.
 
 Reading goes through ``mavutil.mavlink_connection(path)``, the same seam as a live link
-(STYLE.md 7; gcs_cli/connection.py), so anything that reads a link reads a log.
+(gcs_cli/connection.py): pymavlink treats a .tlog like a link, so anything that reads a link
+reads a log.
 """
 from __future__ import annotations
 

@@ -76,11 +76,6 @@ def skippable(datagram: bytes, wanted_ids) -> bool:
             (datagram[7] | datagram[8] << 8 | datagram[9] << 16) not in wanted_ids)
 
 
-def is_odometry(frame: bytes) -> bool:
-    """An unsigned MAVLink 2 ODOMETRY frame filling the whole datagram (header check only)."""
-    return _header_ok(frame, ODOMETRY_ID)
-
-
 def _payload(frame: bytes, msg_id: int, crc_extra: bytes, size: int) -> bytes | None:
     """The payload of one unsigned MAVLink 2 frame of msg_id, zero-filled back to size bytes
     (MAVLink 2 trims trailing zeros) and cut to it (extension fields dropped); None if the

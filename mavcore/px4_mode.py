@@ -2,8 +2,9 @@
 
 custom_mode: main mode in bits 16-23, sub mode in bits 24-31 (PX4 src/modules/commander/
 px4_custom_mode.h). base_mode flags follow PX4 streams/HEARTBEAT.hpp with ModeUtil/control_mode.cpp;
-the HIL flag (32) is never set, or MAVSDK would treat the vehicle as HITL.
-See ../shared/reference/px4-wire-contract.md section 3.
+the HIL flag (32) is never set, or MAVSDK would treat the vehicle as HITL. MAVSDK decodes the
+mode only if base_mode bit 0 is set (src/mavsdk/core/flight_mode.cpp); QGroundControl looks up
+the whole 32-bit custom_mode (src/FirmwarePlugin/PX4/PX4FirmwarePlugin.cc).
 """
 from __future__ import annotations
 

@@ -34,7 +34,7 @@ def _die_with_parent() -> None:
 
 
 READY_TIMEOUT_S = 30.0       # interpreter start-up on a loaded 2-core CI machine
-HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (px4-wire-contract §1)
+HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (PX4 mavlink_main.cpp)
 STOP_TIMEOUT_S = 10.0
 READY_POLL_S = 0.01          # start-up is ~0.3 s: polling the ready line must not add to it
 _READY_RE = re.compile(r"sitl-plant ready instance=(\d+) gcs_bind=(\d+) gcs_remote=\S+:(\d+) "

@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+from mavcore.model.airframe import GRAVITY_M_S2
 from offboard.controllers.smc import wrap_pi
 
-G_M_S2 = 9.80665
 SETTLE_BAND = 0.02   # settling band: fraction of the step (002 gives none)
 
 
@@ -86,7 +86,7 @@ class IterationMetrics(NamedTuple):
 
 def flat_attitude_z(acc_ned_m_s2) -> tuple[float, float, float]:
     """Unit body z (FRD, down-ish) in NED for the reference acceleration: along a - g."""
-    zx, zy, zz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], G_M_S2 - acc_ned_m_s2[2]
+    zx, zy, zz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], GRAVITY_M_S2 - acc_ned_m_s2[2]
     n = math.sqrt(zx * zx + zy * zy + zz * zz) or 1.0
     return (zx / n, zy / n, zz / n)   # thrust pushes along -z_body, so z_body = (g - a)/|.|
 

@@ -19,7 +19,6 @@ from pymavlink.dialects.v20 import common as mavlink2
 from offboard import params as P
 from offboard.controllers import (REGISTRY, Law, VehicleEstimate, attitude_laws,
                                   make_controller)
-from offboard.controllers.frames import q_to_euler
 from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
 from mavcore.model.trajectories import make_trajectory
@@ -30,7 +29,7 @@ from mavcore.params.store import ParamStore
 from mavcore.fastcodec import (OdometryFrame, decode_odometry,
                                 pack_set_attitude_target, skippable, source)
 from mavcore.model.airframe import load_airframe
-from mavcore.model.rotation import rotate_frd_to_ned
+from mavcore.model.rotation import q_to_euler, rotate_frd_to_ned
 
 # Message ids handle() reads; any other single-frame datagram (the plant's default API-link
 # streams: ATTITUDE, SYS_STATUS, ...) is dropped unparsed (mavfast.skippable).

@@ -24,7 +24,7 @@ import math
 from enum import Enum
 from typing import Any, NamedTuple
 
-from offboard.controllers.frames import yaw_of
+from mavcore.model.rotation import yaw_of
 from offboard.metrics import IterationMetrics, MetricsAccumulator
 from mavcore.model.trajectories import ReferenceSample
 

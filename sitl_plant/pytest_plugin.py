@@ -3,7 +3,7 @@
 Installed with the package (entry point ``pytest11: sitl_plant``), so the fixtures are available in
 every pytest run without a conftest entry. The plant's CLI and ready line are those of
 docs/architecture.md ("Links and ports"); the links behave as PX4 SITL's (GCS link and API /
-offboard link, /work/shared/reference/px4-wire-contract.md §7).
+offboard link, PX4 ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink).
 
 Usage::
 
@@ -18,8 +18,8 @@ Usage::
         ...  # MAVSDK: await mavsdk.add_any_connection(plant.mavsdk_url)
 
 Each started plant is stopped at the end of the test with SIGINT (then SIGKILL after
-``STOP_TIMEOUT_S``); the test fails if the plant exited on its own with a non-zero code or did
-not stop cleanly, and the tail of its stderr and log is attached to the test report.
+``mavcore.spawn.STOP_TIMEOUT_S``); the test fails if the plant exited on its own with a non-zero
+code or did not stop cleanly, and the tail of its stderr and log is attached to the test report.
 Option ``--sitl-plant-log-dir DIR`` keeps every plant's stdout, stderr and log under DIR
 (default: the test's tmp_path). Environment variable ``SITL_PLANT_CMD`` replaces the command
 (default ``<this python> -m sitl_plant.cli``), e.g. to run another build of the plant.
@@ -33,10 +33,10 @@ from typing import Callable, Iterator
 import pytest
 
 # The launcher lives in mavcore.spawn so the demo and benchmarks start plants the same
-# way without importing pytest; these names are re-exported for users' tests.
+# way without importing pytest; these names are re-exported for users' tests. Its timeouts are
+# not: a copy here would be a value nobody reads (patch mavcore.spawn's own).
 from mavcore.spawn import (  # noqa: F401
-    HEARTBEAT_TIMEOUT_S, READY_TIMEOUT_S, STOP_TIMEOUT_S, PlantStartError, SitlPlant,
-    free_udp_ports, start_plant, stop_plant, tail)
+    PlantStartError, SitlPlant, free_udp_ports, start_plant, stop_plant, tail)
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:

@@ -33,7 +33,7 @@ from mavcore.model.state import VehicleState
 from mavcore.model.trajectories.attitude import STEP_RAD, STEP_T_S, SINE_HZ, AttitudeReference, AttitudeTest  # noqa: F401
 from offboard.controllers.base import TorqueCommand, VehicleEstimate
 from offboard.metrics import AxisMetrics, axis_metrics
-from offboard.controllers.frames import q_from_euler, q_to_euler
+from mavcore.model.rotation import q_from_euler, q_to_euler
 from studies.harness import FIRMWARE_PERIOD_MS, PHYSICS_DT_MS
 
 DIVERGED_RAD = 1.5

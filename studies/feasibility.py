@@ -15,7 +15,7 @@ Model (the plant's, sitl_plant.physics.dynamics, NED / FRD; seed 000 sec. 2 in z
 with a, v the reference's acceleration and velocity, w the scenario's wind, F_ext (NED) and
 tau_ext (FRD) its force and torque, D = drag_lin_n_s_m (NED), D_r = drag_rot_nm_s_rad (FRD),
 E the airframe's effectiveness matrix (mavcore.model.allocation). The attitude R is the
-flat-output one (body -z along the needed force, heading yaw_ref: offboard.controllers.frames.
+flat-output one (body -z along the needed force, heading yaw_ref: mavcore.model.control_math.
 thrust_vector_attitude, PX4's bodyzToAttitude); body rates w = vee(R^T R_dot) and w_dot by
 central differences of R on the grid dt_s (O(dt^2)). The rotors' gyroscopic term J_r w_r x w is
 left out (J_r = 1.2e-5 kg m^2 on seed000: < 0.01 N m at the rates here, against the 0.1-4.5 N m
@@ -31,7 +31,8 @@ from typing import Any, Callable, NamedTuple
 import numpy as np
 
 from offboard.controllers.base import ReferenceSample
-from offboard.controllers.frames import rot, thrust_vector_attitude
+from mavcore.model.control_math import thrust_vector_attitude
+from mavcore.model.rotation import dcm
 from mavcore.model.airframe import GRAVITY_M_S2
 from mavcore.model.state import VehicleState
 
@@ -129,7 +130,7 @@ def rotor_demand(airframe: Any, sample: Callable[[float], ReferenceSample],
         f = m * np.asarray(ref.acc_ned_m_s2) - m * g * np.array([0.0, 0.0, 1.0]) \
             + drag * (vel - wind) - force_ext
         thrust[j] = float(np.linalg.norm(f))
-        r_mats[j] = rot(thrust_vector_attitude(tuple(f), ref.yaw_rad, math.pi / 2))
+        r_mats[j] = dcm(thrust_vector_attitude(tuple(f), ref.yaw_rad, math.pi / 2))
     # w = vee(R^T R_dot) at 1..n-2, w_dot at 2..n-3 (central differences).
     r_dot = (r_mats[2:] - r_mats[:-2]) / (2.0 * dt_s)
     omega = _vee(np.einsum("nji,njk->nik", r_mats[1:-1], r_dot))

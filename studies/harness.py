@@ -31,12 +31,12 @@ from sitl_plant.environment import load_scenario
 from sitl_plant.firmware.control.cascade import Cascade
 from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 from sitl_plant.physics.dynamics import step_n
-from mavcore.model.rotation import quat_angle_between
+from mavcore.model.rotation import q_angle_between
 from mavcore.model.state import VehicleState
 
 from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
                                        VehicleEstimate)
-from offboard.controllers.frames import thrust_vector_attitude
+from mavcore.model.control_math import thrust_vector_attitude
 
 PHYSICS_DT_MS = 1
 FIRMWARE_PERIOD_MS = 4          # 250 Hz, the plant's --control-rate-hz default
@@ -155,7 +155,7 @@ def simulate(controller: Any, trajectory: Any, airframe_name: str, scenario_name
             cmd = controller.update(est, ref, off_ms * 1e-3)
             p, rp = state.pos_ned_m, ref.pos_ned_m
             err = math.sqrt((p[0] - rp[0]) ** 2 + (p[1] - rp[1]) ** 2 + (p[2] - rp[2]) ** 2)
-            att = quat_angle_between(state.q_wxyz, _flat_attitude(ref))
+            att = q_angle_between(state.q_wxyz, _flat_attitude(ref))
             if not err < DIVERGED_POS_ERR_M:
                 diverged = True
                 break

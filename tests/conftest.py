@@ -14,11 +14,13 @@ from typing import Callable, Iterator
 
 import pytest
 
+from helpers.process import run_client
+
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2 only
 from pymavlink import mavutil  # noqa: E402
 
 CLIENTS_DIR = Path(__file__).parent / "clients"
-PLANT_ID = (1, 1)  # sysid instance+1, compid 1 (px4-wire-contract §1)
+PLANT_ID = (1, 1)  # sysid instance+1 (PX4 init.d-posix/rcS), compid 1
 
 
 class MavPeer:
@@ -84,20 +86,6 @@ def mavlink_peer() -> Iterator[Callable[..., MavPeer]]:
     yield connect
     for peer in peers:
         peer.close()
-
-
-def run_client(args: list[str], timeout_s: float, cwd: Path | None = None,
-               stdin_text: str | None = None) -> subprocess.CompletedProcess:
-    """Run a client process to completion; fail the test (with its output) if it outlives
-    timeout_s, so that a hung client cannot hang CI."""
-    try:
-        return subprocess.run(args, capture_output=True, text=True, timeout=timeout_s,
-                              cwd=cwd, input=stdin_text)
-    except subprocess.TimeoutExpired as exc:
-        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else exc.stdout
-        err = exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr
-        pytest.fail(f"{args[:3]} did not finish within {timeout_s} s\n--- stdout ---\n{out}\n"
-                    f"--- stderr ---\n{err}", pytrace=False)
 
 
 @pytest.fixture

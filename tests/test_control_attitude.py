@@ -7,8 +7,8 @@ import math
 import pytest
 
 from sitl_plant.firmware.control.attitude import AttitudeController, AttitudeGains
-from mavcore.model.rotation import (q_canonical, q_conj, q_from_euler, q_mul,
-                                              q_normalize, rotation_angle)
+from mavcore.model.rotation import (q_angle_between, q_canonical, q_conj, q_from_euler, q_mul,
+                                    q_normalize)
 
 ANGLES = [-math.pi + 1e-3, -2.0, -math.pi / 2, -0.5, 0.0, 0.5, math.pi / 2, 2.5]
 GRID = [q_from_euler(r, p, y) for r, p, y in itertools.product(ANGLES[::2], ANGLES[1::2],
@@ -52,13 +52,13 @@ def test_rates_point_along_the_error_with_full_yaw_weight():
     for q_sp in GRID:
         for q in GRID:
             e = q_canonical(q_mul(q_conj(q), q_sp))
-            angle = rotation_angle(q, q_sp)
+            angle = q_angle_between(q, q_sp)
             if angle < 1e-6 or angle > math.pi - 1e-3:
                 continue
             r = ac.update(q_sp, q, 0.0)
             assert r[0] * e[1] + r[1] * e[2] + r[2] * e[3] > 0.0
             q_next = q_normalize(q_mul(q, _axis_angle_q(tuple(1e-3 * v for v in r))))
-            assert rotation_angle(q_next, q_sp) < angle
+            assert q_angle_between(q_next, q_sp) < angle
 
 
 @pytest.mark.parametrize("yaw_weight", [0.4, 1.0])
@@ -71,9 +71,9 @@ def test_kinematic_loop_converges_from_every_grid_point(yaw_weight):
             q = q0
             for _ in range(150):
                 q = _neg(q_normalize(q_mul(q, _axis_angle_q(ac.update(q_sp, q, 0.0)))))
-                if rotation_angle(q, q_sp) < 1e-4:
+                if q_angle_between(q, q_sp) < 1e-4:
                     break
-            assert rotation_angle(q, q_sp) < 1e-4
+            assert q_angle_between(q, q_sp) < 1e-4
 
 
 def test_tilt_is_prioritised_over_yaw():

@@ -12,7 +12,7 @@ from studies.attitude_harness import (AttitudeTest, apply_faults, axis_metrics, 
 from offboard.controllers import make_controller
 from mavcore.model.trajectories.attitude import hold
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
-from offboard.controllers.frames import q_from_euler
+from mavcore.model.rotation import q_from_euler
 from offboard.controllers.pf_estimator import ParticleDisturbanceEstimator, PfConfig
 from studies.harness import simulate
 from sitl_plant.environment.scenario import Fault

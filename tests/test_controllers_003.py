@@ -114,11 +114,11 @@ def test_command_filter_reaches_a_step_with_its_derivatives():
 def test_attitude_error_gives_restoring_torque(law):
     """A vehicle rolled right (+phi FRD), pitched up and yawed right of a level reference at
     yaw 0 gets torques that turn it back (each axis negative)."""
-    from mavcore.model.rotation import quat_from_euler
+    from mavcore.model.rotation import q_from_euler
     ctrl = make_controller(law, AF)
     ref = ReferenceSample(0.0, (0.0, 0.0, -1.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3,
                           (0.0,) * 3, 0.0, 0.0, 0.0)
-    est = VehicleEstimate(0.0, (0.0, 0.0, -1.0), (0.0,) * 3, quat_from_euler(0.1, 0.1, 0.1),
+    est = VehicleEstimate(0.0, (0.0, 0.0, -1.0), (0.0,) * 3, q_from_euler(0.1, 0.1, 0.1),
                           (0.0,) * 3)
     tau = ctrl.update(est, ref, 0.01).torque_frd_nm
     assert all(t < 0.0 for t in tau), tau

@@ -20,7 +20,7 @@ from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueC
                                        VehicleEstimate)
 from offboard.controllers.learning import IterativeLearner, LearnerReport
 from mavcore.model.airframe import load_airframe
-from mavcore.model.rotation import quat_from_euler
+from mavcore.model.rotation import q_from_euler
 from mavcore.model.trajectories.attitude import AttitudeReference
 
 AIRFRAME = load_airframe("seed000")
@@ -52,7 +52,7 @@ def _estimates() -> list[VehicleEstimate]:
             [(0.0, 0.0, -2.0), (50.0, -80.0, -300.0)], [Z3, (15.0, -20.0, 8.0)],
             [(0, 0, 0), (0.5, -0.4, 3.0), (math.pi - 0.01, 0.2, -3.1), (0.1, math.pi / 2, 0)],
             [Z3, (8.0, -9.0, 5.0)]):
-        out.append(VehicleEstimate(1.0, pos, vel, quat_from_euler(r, p, y), w))
+        out.append(VehicleEstimate(1.0, pos, vel, q_from_euler(r, p, y), w))
     out.append(VehicleEstimate(1.0, (NAN, 0.0, INF), (NAN,) * 3, (NAN,) * 4, (INF, -INF, NAN)))
     out.append(VehicleEstimate(NAN, Z3, Z3, (0.0, 0.0, 0.0, 0.0), Z3))   # zero quaternion
     return out

@@ -2,10 +2,9 @@
 hover, a 1 m step and the seed 000 lemniscate (about 2 m altitude)."""
 from __future__ import annotations
 
-import math
-
 import pytest
 
+from helpers.references import lemniscate_000
 from offboard.controllers import CONTROLLERS, make_controller
 from studies.harness import FunctionTrajectory, simulate
 from mavcore.model.airframe import load_airframe
@@ -20,16 +19,6 @@ HOLD = (0.0, 0.0, -2.0)
 LEMNISCATE_RMSE_M = {"baseline_pid": 0.55, "baseline_se3": 0.3, "se3_torque": 0.3, "smc": 0.3,
                      "smc_torque": 0.3, "sm_ailc": 0.3, "sm_ailc_torque": 0.3,
                      "ab_position": 0.3, "pd_ilc": 2.2, "spd_ilc": 2.2}
-
-
-def lemniscate_000(base_altitude_m: float = 2.0) -> FunctionTrajectory:
-    """000 sec. 5 reference, NED (north = x_d, east = -y_d, down = -(base + z_d))."""
-    w = math.pi / 5.0
-
-    def p(t: float):
-        s, c = math.sin(w * t), math.cos(w * t)
-        return (6 * s * c / (1 + s * s), -4 * c / (1 + s * s), -(base_altitude_m + s))
-    return FunctionTrajectory(p)
 
 
 def _fly(name, traj, duration_s, state0=None):

@@ -4,14 +4,15 @@ from __future__ import annotations
 import math
 
 import pytest
+from scipy import signal
 
+from helpers.references import lemniscate_000
 from offboard.controllers import make_controller
 from offboard.controllers.learning import (AdaptivePdUpdate, IterativeLearner, OnlineUpdate,
                                            moving_average, zero_phase_lowpass)
 from offboard.controllers.sm_ailc import SEED000_AILC
 from studies.harness import run_campaign
 from mavcore.model.airframe import load_airframe
-from test_controllers_flight import lemniscate_000
 
 AF = load_airframe("seed000")
 
@@ -55,7 +56,6 @@ def test_moving_average_is_centred():
 
 
 def test_zero_phase_lowpass_is_filtfilt():
-    signal = pytest.importorskip("scipy.signal")
     x = [math.sin(2 * math.pi * 0.3 * 0.01 * i) + 0.5 * math.sin(2 * math.pi * 4.0 * 0.01 * i)
          + 0.002 * i for i in range(600)]
     b, a = signal.butter(2, 1.0 / 50.0)

@@ -8,25 +8,24 @@ import pytest
 
 from offboard.controllers import make_controller
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
-from offboard.controllers.frames import matvec, rot
 from offboard.controllers.pd_ilc import desired_angles
 from mavcore.model.airframe import load_airframe
-from mavcore.model.rotation import quat_from_euler, quat_mul, quat_from_axis_angle
+from mavcore.model.rotation import dcm, matvec, q_from_axis_angle, q_from_euler, q_mul
 
 
 @pytest.mark.parametrize("phi,theta", [(0.3, -0.2), (-0.5, 0.4), (0.05, 0.6)])
 def test_eq24_inverts_the_zyx_thrust_direction(phi, theta):
     # thrust along -b3; u = a m / T in NED (psi = 0): u = -R e3 (x, y components)
-    b3 = matvec(rot(quat_from_euler(phi, theta, 0.0)), (0.0, 0.0, 1.0))
+    b3 = matvec(dcm(q_from_euler(phi, theta, 0.0)), (0.0, 0.0, 1.0))
     ux, uy = -b3[0], -b3[1]
     assert desired_angles(ux, uy, phi, theta, "eq24", 1.5) == pytest.approx((phi, theta))
 
 
 @pytest.mark.parametrize("phi,theta", [(0.3, -0.2), (-0.5, 0.4)])
 def test_zxy_variant_inverts_rz_rx_ry(phi, theta):
-    q = quat_mul(quat_from_axis_angle((1.0, 0.0, 0.0), phi),
-                 quat_from_axis_angle((0.0, 1.0, 0.0), theta))      # Rx(phi) Ry(theta)
-    b3 = matvec(rot(q), (0.0, 0.0, 1.0))
+    q = q_mul(q_from_axis_angle((1.0, 0.0, 0.0), phi),
+                 q_from_axis_angle((0.0, 1.0, 0.0), theta))      # Rx(phi) Ry(theta)
+    b3 = matvec(dcm(q), (0.0, 0.0, 1.0))
     assert desired_angles(-b3[0], -b3[1], phi, theta, "zxy", 1.5) == pytest.approx((phi, theta))
 
 
@@ -45,6 +44,6 @@ def test_ab_position_attitude_points_thrust_along_v_plus_g():
     v = [-k * e1[i] + tz(ref.acc_ned_m_s2)[i] for i in range(3)]
     want = tz((v[0], v[1], v[2] + 9.80665))
     n = math.sqrt(sum(w * w for w in want))
-    got = matvec(rot(cmd.q_sp_wxyz), (0.0, 0.0, -1.0))
+    got = matvec(dcm(cmd.q_sp_wxyz), (0.0, 0.0, -1.0))
     assert got == pytest.approx([w / n for w in want], abs=1e-9)
     assert cmd.thrust_n == pytest.approx(af.mass_kg * n)

@@ -4,9 +4,10 @@ import math
 
 import pytest
 
+from mavcore.model.airframe import load_airframe
+from mavcore.model.state import ExternalInput, VehicleState
 from sitl_plant.environment import (DEFAULT_SCENARIO, Fault, Scenario, list_scenarios,
                                     load_scenario)
-from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 0.001
 HOVER = VehicleState.at_rest((0.0, 0.0, -2.0))
@@ -158,8 +159,7 @@ def test_apply_mismatch_scales_a_frozen_dataclass():
 
 
 def test_apply_mismatch_on_the_project_airframe():
-    airframe = pytest.importorskip("mavcore.model.airframe")
-    nominal = airframe.load_airframe("seed003")
+    nominal = load_airframe("seed003")
     true = load_scenario("seed003_case2_minus30").apply_mismatch(nominal)
     assert type(true) is type(nominal)
     assert true.mass_kg == pytest.approx(0.7 * nominal.mass_kg)

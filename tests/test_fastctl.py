@@ -21,7 +21,7 @@ from sitl_plant.firmware.control.cascade import Cascade, gains_from_params
 from sitl_plant.firmware.control.params import CONTROL_PARAMS
 from sitl_plant.physics import dynamics as dyn
 from mavcore.model.airframe import load_airframe
-from mavcore.model.rotation import quat_from_euler
+from mavcore.model.rotation import q_from_euler
 from mavcore.model.state import VehicleState
 
 pytestmark = pytest.mark.skipif(
@@ -160,7 +160,7 @@ def _closed_loop(backend: str, name: str, seconds: float):
         if k == 300:
             c.set_gains(gains_from_params({**af.params, "MC_YAW_WEIGHT": 1.0,
                                            "MC_ROLLRATE_P": 0.3}))
-        q_sp = quat_from_euler(0.6 * math.sin(1.3 * t), -0.5 * math.sin(0.7 * t),
+        q_sp = q_from_euler(0.6 * math.sin(1.3 * t), -0.5 * math.sin(0.7 * t),
                                2.5 * (t > 0.8))
         thrust = hover * (1.0 + 0.6 * math.sin(2.1 * t))
         cmd = c.update_attitude(q_sp, thrust, 0.5 * math.cos(t), s, 0.004, landed=False)
@@ -190,7 +190,7 @@ def test_python_rate_update_continues_the_state_the_c_tick_left():
     py, c = _pair()
     s = VehicleState.at_rest((0.0, 0.0, -2.0), 0.3, (0.0,) * 4)._replace(
         omega_frd_rad_s=(0.4, -0.2, 0.1))
-    q_sp = quat_from_euler(0.2, -0.1, 0.5)
+    q_sp = q_from_euler(0.2, -0.1, 0.5)
     for _ in range(20):
         assert py.update_attitude(q_sp, 0.5, 0.0, s, 0.004) == c.update_attitude(
             q_sp, 0.5, 0.0, s, 0.004)

@@ -1,8 +1,8 @@
 """Unit: the commander state machine (arming, modes, auto-disarm, offboard-loss failsafe).
 
-Expected behaviour is PX4's as summarised in /work/shared/reference/px4-wire-contract.md
-sections 2-4 and 8 (Commander.cpp, UserModeIntention.cpp, mode_requirements.cpp,
-failsafe/failsafe.cpp) and docs/architecture.md "The wire contract". Time is in µs of sim time.
+Expected behaviour is PX4's (src/modules/commander/: Commander.cpp, UserModeIntention.cpp,
+ModeUtil/mode_requirements.cpp, failsafe/failsafe.cpp) and docs/architecture.md "The wire
+contract". Time is in µs of sim time.
 """
 from __future__ import annotations
 

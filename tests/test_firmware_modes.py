@@ -1,8 +1,9 @@
 """Unit: PX4 mode encoding in HEARTBEAT (custom_mode, base_mode) and decoding of mode requests.
 
-Expected values are the table of /work/shared/reference/px4-wire-contract.md section 3 (PX4
-commander/px4_custom_mode.h, streams/HEARTBEAT.hpp), written out literally so that a change in
-mavcore.px4_mode cannot move the expectation with it.
+Expected values are PX4's (src/modules/commander/px4_custom_mode.h: main mode in bits 16-23, sub
+mode in bits 24-31; src/modules/mavlink/streams/HEARTBEAT.hpp with ModeUtil/control_mode.cpp for
+base_mode), written out literally so that a change in mavcore.px4_mode cannot move the
+expectation with it.
 """
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 from mavcore.px4_mode import ARMING_BLOCKED, Mode
 
-# mode: (custom_mode, base_mode disarmed), contract §3.
+# mode: (custom_mode, base_mode disarmed), as PX4 sends them.
 CONTRACT_TABLE = {
     Mode.MANUAL: (0x00010000, 81),
     Mode.ALTCTL: (0x00020000, 81),

@@ -2,8 +2,8 @@
 
 Expected behaviour: PX4 navigator takeoff.cpp (target = current altitude + MIS_TAKEOFF_ALT, or
 the commanded altitude), land.cpp (descend at MPC_LAND_SPEED, horizontal position held),
-rtl.cpp (climb to RTL_RETURN_ALT unless higher, fly home at cruise speed, land);
-/work/shared/reference/px4-wire-contract.md section 2. The vehicle is replaced by an ideal
+rtl.cpp (climb to RTL_RETURN_ALT unless higher, fly home at cruise speed, land). The vehicle
+is replaced by an ideal
 follower that sits on each position setpoint, so only the navigator's logic is under test.
 """
 from __future__ import annotations

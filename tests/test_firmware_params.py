@@ -1,8 +1,9 @@
 """Unit: the plant's parameter table and store (mavcore.params.store, paramdefs).
 
-Wire rules from /work/shared/reference/px4-wire-contract.md section 5: INT32 travels bytewise in
-the float field (PX4 mavlink_parameters.cpp send_param), REAL32 as is, param_id at most 16
-characters, PARAM_ERROR codes 1 (unknown), 2 (out of range), 7 (type mismatch).
+Wire rules of PX4 and MAVSDK: INT32 travels bytewise in the float field (PX4
+src/modules/mavlink/mavlink_parameters.cpp send_param; MAVSDK core/mavlink_parameter_client.cpp),
+REAL32 as is, param_id at most 16 characters, PARAM_ERROR codes 1 (unknown), 2 (out of range),
+7 (type mismatch).
 """
 from __future__ import annotations
 

@@ -20,14 +20,13 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import run_client
 
+from helpers.process import GCS, gcs, run_client
 from gcs_cli.store import pid_alive
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
 from mavcore.spawn import free_udp_ports
 
-GCS = [sys.executable, "-m", "gcs_cli.cli"]
 CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
             "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible", "--spawn",
             "--no-plots"]
@@ -39,10 +38,6 @@ def demo_gains() -> list[str]:
     names = P.law_param_names("sm_ailc")
     return [a for k, v in SEED000_AILC.items() if k in names
             for a in ("--gain", f"{names[k]}={v}")]
-
-
-def gcs(*args, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
-    return run_client([*GCS, *map(str, args)], timeout_s)
 
 
 def export(store: Path, cid: int) -> dict:

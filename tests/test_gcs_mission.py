@@ -5,22 +5,16 @@ from __future__ import annotations
 
 import math
 import re
-import subprocess
-import sys
 
 import pytest
 
 from gcs_cli.mission import MISSIONS_DIR, cmd_mission
 from gcs_cli.mission_file import MissionError, load_mission
+from helpers.process import gcs
 from offboard.params import LAW_NAMES
-from test_gcs_plan import DRIVER  # same driver: gcs_cli.cli once it registers both
 
 GOOD_HEAD = '[mission]\nname = "t"\n'
-
-
-def gcs(*argv: str, timeout_s: float = 120.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", DRIVER, *argv], capture_output=True,
-                          text=True, timeout=timeout_s)
+MISSION_TIMEOUT_S = 120.0   # a failure bound for a spawned plant + offboard on a loaded machine
 
 
 @pytest.mark.parametrize("body, expected", [
@@ -90,7 +84,7 @@ def _table(stdout: str) -> dict[int, tuple[str, str, str]]:
 
 
 def test_demo_mission_flies_end_to_end():
-    proc = gcs("mission", "demo", "--spawn")
+    proc = gcs("mission", "demo", "--spawn", timeout_s=MISSION_TIMEOUT_S)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     out = proc.stdout
     assert "spawning sitl-plant + offboard in lockstep" in out
@@ -111,7 +105,7 @@ def test_unreachable_goto_fails_and_lands(tmp_path):
     path.write_text(GOOD_HEAD + '[[step]]\naction = "takeoff"\naltitude_m = 2\n'
                     '[[step]]\naction = "goto"\nnorth_m = 500\neast_m = 0\nalt_m = 2\n'
                     'timeout_s = 3\n[[step]]\naction = "hold"\nseconds = 1\n')
-    proc = gcs("mission", str(path), "--spawn")
+    proc = gcs("mission", str(path), "--spawn", timeout_s=MISSION_TIMEOUT_S)
     assert proc.returncode == 1
     err = proc.stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("gcs mission: step 2 (goto) failed: ")

@@ -1,66 +1,25 @@
 """`gcs plan`: summary and verdict per kind, exit codes 0/1/2, --csv, --plot, --help.
 
-Runs in-process through the same argparse wiring as `gcs` (gcs_cli.cli if it registers `plan`,
-else a parser built with add_plan_command), plus one run as a real process.
+Runs in-process through gcs_cli.cli (the parser and main that `gcs` runs), plus one run as a real
+process.
 """
 from __future__ import annotations
 
 import argparse
 import csv
 import math
-import subprocess
-import sys
 
 import pytest
 
-from gcs_cli.connection import DEFAULT_URL, GcsError
-from gcs_cli.plan import add_plan_command
+from gcs_cli import cli
+from helpers.process import gcs
 from mavcore.model.trajectories import (CSV_COLUMNS, KINDS, describe, make_trajectory, sample_times,
                                    summarize)
 
-# Wired by the lead into gcs_cli.cli; until then the same registration on a bare parser.
-DRIVER = """
-import argparse, sys
-from gcs_cli import cli
-from gcs_cli.connection import DEFAULT_URL
-sub = next(a for a in cli.build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-if {"plan", "mission"} <= set(sub.choices):
-    sys.exit(cli.main(sys.argv[1:]))
-from gcs_cli.plan import add_plan_command
-from gcs_cli.mission import add_mission_command
-ap = argparse.ArgumentParser(prog="gcs")
-common = argparse.ArgumentParser(add_help=False)
-common.add_argument("--connect", default=DEFAULT_URL)
-common.add_argument("--timeout", type=float, default=5.0)
-s = ap.add_subparsers(dest="command", required=True)
-add_plan_command(s, common)
-add_mission_command(s, common)
-args = ap.parse_args()
-try:
-    sys.exit(args.fn(args))
-except cli.GcsError as exc:
-    print(f"gcs {args.command}: {exc}", file=sys.stderr)
-    sys.exit(1)
-"""
-
-
-def parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="gcs")
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--connect", default=DEFAULT_URL)
-    sub = ap.add_subparsers(dest="command", required=True)
-    add_plan_command(sub, common)
-    return ap
-
 
 def plan(*argv: str, capsys) -> tuple[int, str, str]:
-    """(exit code, stdout, stderr) of `gcs plan ARGV`, GcsError mapped to 1 as cli.main does."""
-    args = parser().parse_args(["plan", *argv])
-    try:
-        code = args.fn(args)
-    except GcsError as exc:
-        print(f"gcs plan: {exc}", file=sys.stderr)
-        code = 1
+    """(exit code, stdout, stderr) of `gcs plan ARGV`, run by cli.main as the command is."""
+    code = cli.main(["plan", *argv])
     out = capsys.readouterr()
     return code, out.out, out.err
 
@@ -130,7 +89,8 @@ def test_unwritable_output_is_one_line_exit_1(tmp_path, capsys):
 
 
 def test_help_lists_every_kind_parameter_and_default():
-    sub = next(a for a in parser()._actions if isinstance(a, argparse._SubParsersAction))
+    sub = next(a for a in cli.build_parser()._actions
+               if isinstance(a, argparse._SubParsersAction))
     text = sub.choices["plan"].format_help()
     for option in ("--set", "--airframe", "--plot", "--csv", "--dt"):
         assert option in text
@@ -148,8 +108,7 @@ def test_help_lists_every_kind_parameter_and_default():
 
 
 def test_as_a_real_process_infeasible_exit_status():
-    proc = subprocess.run([sys.executable, "-c", DRIVER, "plan", "quintic", "--set",
-                           "segment=circle"], capture_output=True, text=True, timeout=60)
+    proc = gcs("plan", "quintic", "--set", "segment=circle")
     assert proc.returncode == 1, proc.stderr
     assert "exceeds the 35 deg tilt limit" in proc.stderr
     assert "Traceback" not in proc.stderr

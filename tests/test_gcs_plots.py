@@ -1,5 +1,5 @@
 """Campaign plots (gcs_cli/plots.py) from a real store and real tlogs of LOCAL_POSITION_NED
-messages following a lemniscate (test_gcs_store.build_campaign)."""
+messages following a lemniscate (tests/helpers/store.py: build_campaign)."""
 from __future__ import annotations
 
 import math
@@ -11,7 +11,7 @@ from matplotlib.image import imread
 from gcs_cli.connection import GcsError
 from gcs_cli.plots import PAPERS, iteration_track, plot_campaign, plot_compare
 from gcs_cli.store import Store
-from test_gcs_store import build_campaign, config
+from helpers.store import build_campaign, config
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

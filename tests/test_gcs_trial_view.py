@@ -7,9 +7,6 @@ import csv
 import io
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,7 +14,8 @@ import pytest
 from gcs_cli.connection import GcsError
 from gcs_cli.store import Store, add_store_argument
 from gcs_cli.trial_view import add_trial_view_commands, format_table
-from test_gcs_store import REPO, build_campaign, config
+from helpers.process import gcs
+from helpers.store import build_campaign, config
 
 
 def parser(common=None) -> argparse.ArgumentParser:
@@ -175,14 +173,8 @@ def test_common_parent_may_carry_the_store_option(root, capsys):
 
 
 def test_through_the_gcs_command_line(root):
-    from gcs_cli import cli
-    if "trial" not in cli.build_parser()._subparsers._group_actions[0].choices:
-        pytest.skip("`gcs trial` is not wired into gcs_cli/cli.py yet")
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    ok = subprocess.run([sys.executable, "-m", "gcs_cli.cli", "trial", "list", "--store",
-                         str(root)], capture_output=True, text=True, env=env, timeout=60)
-    assert ok.returncode == 0 and "pd_ilc" in ok.stdout
-    bad = subprocess.run([sys.executable, "-m", "gcs_cli.cli", "trial", "show", "9", "--store",
-                          str(root)], capture_output=True, text=True, env=env, timeout=60)
+    ok = gcs("trial", "list", "--store", root)
+    assert ok.returncode == 0 and "pd_ilc" in ok.stdout, ok.stderr
+    bad = gcs("trial", "show", "9", "--store", root)
     assert bad.returncode == 1 and "no campaign 9" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1

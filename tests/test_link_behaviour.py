@@ -1,100 +1,21 @@
 """Acceptance: the plant's PX4 behaviour on the wire, with real plant processes and pymavlink.
 
-Checked against /work/shared/reference/px4-wire-contract.md (§2 commands and requests, §5
-capabilities, §7 instance ports) and docs/architecture.md ("The wire contract", "Time",
-"Reset"). Each test starts its own plant on free ports (plugin fixture sitl_plant_factory) and
+Checked against PX4's behaviour (commands and requests: src/modules/mavlink/mavlink_receiver.cpp;
+capabilities: mavlink_main.cpp send_autopilot_capabilities; instance ports:
+ROMFS/px4fmu_common/init.d-posix/px4-rc.mavlink) and docs/architecture.md ("The wire contract",
+"Time", "Reset"). Each test starts its own plant on free ports (plugin fixture sitl_plant_factory) and
 every wait is bounded. Rates are measured in sim time (message time_boot_ms), so a loaded machine
-does not change them. The helpers at the top are shared with test_link_offboard.py.
+does not change them; nothing here measures wall time (that a speed factor leaves HEARTBEAT at
+1 Hz of wall time is StreamSet's wall cap, tests/test_telemetry_streams.py). The helpers are
+tests/helpers/link.py.
 """
 from __future__ import annotations
 
 import math
 import time
 
-import pytest
-from pymavlink import mavutil
-
-MAV = mavutil.mavlink
-NAN = math.nan
-HOLD = 0x03040000            # AUTO_LOITER custom_mode (contract §3)
-TAKEOFF_ALT_M = 2.5          # MIS_TAKEOFF_ALT default
-
-
-# ---- helpers shared with test_link_offboard.py --------------------------------------------
-def command(peer, cmd: int, *params: float, target=(1, 1), timeout_s: float = 2.0):
-    """COMMAND_LONG to target; the plant's COMMAND_ACK for it addressed to us, or None."""
-    p = (list(params) + [0.0] * 7)[:7]
-    peer.mav.command_long_send(*target, cmd, 0, *p)
-    return peer.wait("COMMAND_ACK", timeout_s, lambda m: m.command == cmd,
-                     src=(target[0], 1))
-
-
-def request(peer, cmd: int, msg_type: str, *params: float, timeout_s: float = 2.0):
-    """COMMAND_LONG to (1, 1) that should make the plant send msg_type (sent before or after
-    the ack): (ack result or None, the message or None)."""
-    p = (list(params) + [0.0] * 7)[:7]
-    peer.mav.command_long_send(1, 1, cmd, 0, *p)
-    ack = msg = None
-    deadline = time.monotonic() + timeout_s
-    while (ack is None or msg is None) and time.monotonic() < deadline:
-        m = peer.wait(None, deadline - time.monotonic())
-        if m is not None and m.get_type() == "COMMAND_ACK" and m.command == cmd:
-            ack = m
-        elif m is not None and m.get_type() == msg_type:
-            msg = m
-    return result(ack), msg
-
-
-def result(ack) -> int | None:
-    return None if ack is None else ack.result
-
-
-def set_param(peer, name: str, value: float, int32: bool = False) -> None:
-    """PARAM_SET (INT32 bytewise, as PX4) and wait for the echoed PARAM_VALUE."""
-    import struct
-    wire = struct.unpack("<f", struct.pack("<i", int(value)))[0] if int32 else float(value)
-    ptype = MAV.MAV_PARAM_TYPE_INT32 if int32 else MAV.MAV_PARAM_TYPE_REAL32
-    peer.mav.param_set_send(1, 1, name.encode(), wire, ptype)
-    echo = peer.wait("PARAM_VALUE", 3.0, lambda m: m.param_id == name)
-    assert echo is not None, f"PARAM_SET {name}: no PARAM_VALUE"
-    got = struct.unpack("<i", struct.pack("<f", echo.param_value))[0] if int32 \
-        else echo.param_value
-    assert got == (int(value) if int32 else value), (name, value, got)
-
-
-def heartbeat(peer, timeout_s: float = 2.5, predicate=lambda m: True, sysid: int = 1):
-    return peer.wait("HEARTBEAT", timeout_s, predicate, src=(sysid, 1))
-
-
-def armed(hb) -> bool:
-    return bool(hb.base_mode & MAV.MAV_MODE_FLAG_SAFETY_ARMED)
-
-
-def position(peer, predicate=lambda m: True, timeout_s: float = 2.0):
-    return peer.wait("LOCAL_POSITION_NED", timeout_s, predicate)
-
-
-def take_off(peer) -> None:
-    """Arm, NAV_TAKEOFF with NaN altitude (MIS_TAKEOFF_ALT) and wait for Hold at altitude."""
-    assert result(command(peer, MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1)) == 0, "arm"
-    assert result(command(peer, MAV.MAV_CMD_NAV_TAKEOFF, *[NAN] * 7)) == 0, "takeoff"
-    up = position(peer, lambda m: m.z < -(TAKEOFF_ALT_M - 0.3), timeout_s=15.0)
-    assert up is not None, "did not climb to the takeoff altitude"
-    assert heartbeat(peer, 5.0, lambda m: m.custom_mode == HOLD) is not None, "no Hold"
-
-
-def reposition_north(api, north_m: float, yaw_rad: float = NAN):
-    """DO_REPOSITION (COMMAND_LONG: p4 yaw, p5/p6 lat/lon deg, p7 AMSL; NaN keeps)."""
-    home = api.wait("HOME_POSITION", 3.0)
-    lat = home.latitude * 1e-7 + math.degrees(north_m / 6371000.0)
-    return result(command(api, MAV.MAV_CMD_DO_REPOSITION, -1, 1, 0, yaw_rad, lat,
-                          home.longitude * 1e-7, NAN))
-
-
-def rate_hz_sim(msgs) -> float:
-    """Rate of a list of messages in sim time, from their time_boot_ms."""
-    span_s = (msgs[-1].time_boot_ms - msgs[0].time_boot_ms) * 1e-3
-    return (len(msgs) - 1) / span_s
+from helpers.link import HOLD, MAV, NAN, armed, command, heartbeat, position, rate_hz_sim, \
+    reposition_north, request, result, take_off
 
 
 # ---- requests --------------------------------------------------------------------------------
@@ -124,7 +45,8 @@ def test_requested_messages_and_legacy_requests(sitl_plant, mavlink_peer):
     assert (home.latitude, home.longitude, home.altitude) == (473977420, 85455940, 489400)
 
     assert result(command(gcs, MAV.MAV_CMD_REQUEST_MESSAGE, 12345)) == MAV.MAV_RESULT_DENIED
-    # MAVSDK alternates to 520 for AUTOPILOT_VERSION on retries (contract §2)
+    # MAVSDK alternates to 520 for AUTOPILOT_VERSION on retries
+    # (src/mavsdk/core/mavlink_request_message.cpp)
     ack, version = request(gcs, MAV.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
                            "AUTOPILOT_VERSION", 1)
     assert ack == 0 and version is not None
@@ -189,23 +111,6 @@ def test_instance_offset_gives_sysid_and_ignores_other_systems(sitl_plant_factor
     ack = command(api, MAV.MAV_CMD_REQUEST_MESSAGE, MAV.MAVLINK_MSG_ID_HOME_POSITION,
                   target=(3, 1))
     assert result(ack) == 0 and (ack.target_system, ack.target_component) == (255, 190)
-
-
-def test_speed_factor_scales_sim_time_not_heartbeats(sitl_plant_factory, mavlink_peer):
-    plant = sitl_plant_factory(speed_factor=4.0)
-    gcs = mavlink_peer(plant.gcs_url)
-    stamps: list[tuple[float, object]] = []
-    deadline = time.monotonic() + 4.0
-    while time.monotonic() < deadline:
-        msg = gcs.conn.recv_match(type=["ATTITUDE", "HEARTBEAT"], blocking=True, timeout=0.2)
-        if msg is not None and msg.get_srcSystem() == 1:
-            stamps.append((time.monotonic(), msg))
-    att = [(t, m) for t, m in stamps if m.get_type() == "ATTITUDE"]
-    beats = [t for t, m in stamps if m.get_type() == "HEARTBEAT"]
-    ratio = (att[-1][1].time_boot_ms - att[0][1].time_boot_ms) * 1e-3 / (att[-1][0] - att[0][0])
-    assert 3.0 <= ratio <= 5.0, f"sim/wall {ratio:.2f}, want 4 +- 25 %"
-    mean_interval_s = (beats[-1] - beats[0]) / (len(beats) - 1)
-    assert 0.75 <= mean_interval_s <= 1.25, f"HEARTBEAT every {mean_interval_s:.2f} s wall"
 
 
 def test_reset_places_the_vehicle_and_keeps_it_armed(sitl_plant_factory, mavlink_peer):

@@ -2,7 +2,7 @@
 
 (1) MAVSDK 4.1.0's Failure plugin (tests/clients/mavsdk_failure.py, its own process, as a user's
 script against PX4 SITL) sends MAV_CMD_INJECT_FAILURE; checked against the plant's documented
-mapping (sitl_plant/firmware/sensors.py; px4-wire-contract.md section 6): acks as MAVSDK results
+mapping (sitl_plant/firmware/sensors.py, after PX4's): acks as MAVSDK results
 (Success, Unsupported for a unit the plant does not simulate, Disabled when SYS_FAILURE_EN = 0),
 and the vehicle's response: altitude lost with motor 1 WRONG and regained when OK, GPS OFF in
 Hold -> failsafe Land and auto-disarm, GYRO OFF -> gyro health bad in SYS_STATUS and arming
@@ -19,7 +19,8 @@ from __future__ import annotations
 import json
 
 import pytest
-from test_link_behaviour import MAV, NAN, command, result
+
+from helpers.link import MAV, NAN, command, result
 
 BIAS_RAD = 0.2        # seed002_gust.toml [[fault]] value
 FAULT_T_MS = 10_000   # and its time_s
@@ -27,7 +28,6 @@ SINK_M = 0.5          # tests/clients/mavsdk_failure.py waits for this loss befo
 
 
 def test_mavsdk_failure_plugin_on_a_flying_plant(sitl_plant_factory, python_client):
-    pytest.importorskip("mavsdk")
     plant = sitl_plant_factory(speed_factor=3.0)
     run = python_client("mavsdk_failure.py", plant.mavsdk_url, timeout_s=100.0)
     progress = "\n".join(line for line in run.stdout.splitlines() if line.startswith("-- "))

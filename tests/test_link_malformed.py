@@ -1,6 +1,6 @@
 """Acceptance: malformed and hostile input on the API link is rejected, counted and survived.
 
-Rules checked (docs/architecture.md "Bad input"; px4-wire-contract §2):
+Rules checked (docs/architecture.md "Bad input"; PX4 src/modules/mavlink/mavlink_receiver.cpp):
 - frames that fail to parse or fail the CRC are dropped (a PING with a bad CRC gets no reply)
   and increment the RX_REJECT counter (NAMED_VALUE_INT at 1 Hz on every link, and
   SYS_STATUS.errors_comm);

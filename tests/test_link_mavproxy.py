@@ -1,8 +1,10 @@
 """Acceptance: MAVProxy, as a ground station on the plant's GCS link, sees a PX4 vehicle.
 
-MAVProxy (with pymavlink) decodes mode and armed state from HEARTBEAT (px4-wire-contract §3, §8),
-arms with COMMAND_LONG 400 and changes mode with DO_SET_MODE. `mode NAME` is not used: with
-pymavlink 2.4.50 it raises before sending anything (contract §8), so `long DO_SET_MODE` is.
+MAVProxy (with pymavlink) decodes mode and armed state from HEARTBEAT (pymavlink mavutil.py
+interpret_px4_mode, bit 128), arms with COMMAND_LONG 400 and changes mode with DO_SET_MODE.
+`mode NAME` is not used: with pymavlink 2.4.50 it raises struct.error before sending anything
+(MAVProxy modules/mavproxy_mode.py hands pymavlink's px4_map tuple to set_mode_px4), so
+`long DO_SET_MODE` is (modules/mavproxy_cmdlong.py).
 MAVProxy runs interactively on a stdin pipe in a temporary directory (it writes logs and state).
 """
 from __future__ import annotations
@@ -68,8 +70,8 @@ class MavProxySession:
 
 @pytest.fixture
 def mavproxy(sitl_plant, tmp_path):
-    if MAVPROXY is None:
-        pytest.skip("mavproxy.py not installed")
+    # MAVProxy is a declared test dependency: missing, it is a broken install, not a skip.
+    assert MAVPROXY is not None, "mavproxy.py not found: pip install -e '.[test]'"
     session = MavProxySession(sitl_plant.gcs_url, tmp_path)
     yield session
     session.close()

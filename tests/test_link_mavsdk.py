@@ -1,8 +1,9 @@
 """Acceptance: MAVSDK 4.x (native binding) flies and configures the plant as it does PX4 SITL.
 
 Each client runs as its own process (tests/clients/) on the plant's API / offboard link, exactly
-as a user's script would against PX4 SITL; see /work/shared/reference/px4-wire-contract.md for
-what MAVSDK expects on the wire (health §1, commands §2, offboard §4, parameters §5).
+as a user's script would against PX4 SITL. What MAVSDK expects on the wire is in its sources
+(src/mavsdk/: core/system_impl.cpp for health and armed state, core/mavlink_command_sender.cpp
+for commands, plugins/offboard/offboard_impl.cpp, core/mavlink_parameter_client.cpp).
 """
 from __future__ import annotations
 
@@ -10,8 +11,6 @@ import json
 import math
 
 import pytest
-
-pytest.importorskip("mavsdk")
 
 EXPECTED_STEPS = ("health ok", "armed", "takeoff done", "offboard started", "rolled to",
                   "arrived at", "offboard stopped", "landed", "disarmed",

@@ -1,7 +1,9 @@
 """Acceptance: offboard control, failsafes, RTL, termination and MAVSDK offboard over the link.
 
-Checked against /work/shared/reference/px4-wire-contract.md §2-§4 (offboard proof of life,
-loss -> Hold -> NAV_RCL_ACT, MAVSDK masks, DO_FLIGHTTERMINATION) and docs/architecture.md
+Checked against PX4 (offboard proof of life: commander HealthAndArmingChecks/checks/
+offboardCheck.cpp; loss -> Hold -> NAV_RCL_ACT: failsafe/failsafe.cpp; DO_FLIGHTTERMINATION:
+Commander.cpp), MAVSDK's masks (src/mavsdk/plugins/offboard/offboard_impl.cpp) and
+docs/architecture.md
 (torque mode of SET_ACTUATOR_CONTROL_TARGET, RX_REJECT). Plants run at a speed factor (sim time
 faster than wall time) where only sim-time behaviour is checked; waits are bounded.
 """
@@ -12,16 +14,14 @@ import math
 import time
 
 import pytest
-from pymavlink import mavutil
-from test_link_behaviour import HOLD, NAN, command, heartbeat, position, reposition_north, \
-    result, set_param, take_off
 
+from helpers.link import HOLD, MAV, command, heartbeat, position, reposition_north, result, \
+    set_param, take_off
 from mavcore.model.airframe import load_airframe
 
-MAV = mavutil.mavlink
 OFFBOARD, AUTO_LAND, AUTO_RTL = 0x00060000, 0x06040000, 0x05040000
 HOVER_THRUST = load_airframe("x500").hover_throttle
-POS_ONLY = 0x9F8          # MAVSDK set_position_ned mask (contract §4)
+POS_ONLY = 0x9F8          # MAVSDK set_position_ned mask (plugins/offboard/offboard_impl.cpp)
 
 
 def stream(peer, send, until, timeout_s: float, period_s: float = 0.05):
@@ -200,7 +200,6 @@ MASK_STEPS = ("velocity ned north", "velocity ned east", "position velocity ned"
 
 
 def test_mavsdk_offboard_masks_goto_rtl_kill(sitl_plant_factory, python_client):
-    pytest.importorskip("mavsdk")
     plant = sitl_plant_factory(speed_factor=2.0)
     done = python_client("mavsdk_offboard_masks.py", plant.mavsdk_url, timeout_s=150.0)
     lines = [json.loads(x) for x in done.stdout.splitlines() if x.startswith("{")]

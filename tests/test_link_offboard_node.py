@@ -20,20 +20,15 @@ from typing import NamedTuple
 
 import pytest
 from pymavlink import mavutil
-from test_link_behaviour import take_off
 
+from helpers.link import take_off
+from helpers.trial import ABORT, ACCEPTED, CANCELLED, CMD_TRIAL, DENIED, LOAD, MAV, OFB, \
+    SIM_RESET, STABILIZE, START, STATUS, TEMP_REJECTED, UNSUPPORTED, fly, \
+    heartbeats_every_sim_50ms, ofb_active, run_heartbeats, trial
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
 from mavcore.spawn import start_offboard, start_plant, stop_plant, stop_process, tail
 
-MAV = mavutil.mavlink
-OFB = (1, 191)
-CMD_TRIAL = 31012
-LOAD, START, ABORT, RESET_LEARNER, STATUS = 1, 2, 3, 4, 5
-SIM_RESET = 2
-ACCEPTED, TEMP_REJECTED, DENIED, UNSUPPORTED, FAILED, IN_PROGRESS, CANCELLED = range(7)
-STABILIZE = MAV.MAV_MODE_FLAG_STABILIZE_ENABLED
-OFFBOARD_MAIN = 6
 SCENARIO = "seed000_lemniscate_feasible"
 RMSE_BOUND_M = 1.0   # a quarter of the lemniscate's 4 m half-width: "flies the figure"
 
@@ -51,21 +46,6 @@ class Rig(NamedTuple):
     gcs: object
 
 
-class Iteration(NamedTuple):
-    result: int | None           # final ack of the START (None: none within the timeout)
-    metrics: dict                # NAMED_VALUE_FLOAT from 191
-    texts: list                  # STATUSTEXT from 191
-    msgs: list                   # every message, in arrival order
-
-    @property
-    def rmse(self) -> float:
-        return self.metrics["RMSE_POS"]
-
-
-def _ofb_active(m) -> bool:
-    return m.get_type() == "HEARTBEAT" and m.system_status == MAV.MAV_STATE_ACTIVE
-
-
 @pytest.fixture
 def rig(sitl_plant_factory, mavlink_peer, tmp_path):
     """Factory (controller, *offboard_args, plant=None) -> Rig: a lockstep plant (seed000), an
@@ -81,7 +61,7 @@ def rig(sitl_plant_factory, mavlink_peer, tmp_path):
         procs.append(off.process)
         gcs = mavlink_peer(plant.gcs_url)
         # 191's HEARTBEAT is ACTIVE once it has the plant's ODOMETRY (lockstep running)
-        assert gcs.wait("HEARTBEAT", 10.0, _ofb_active, src=OFB) is not None, \
+        assert gcs.wait("HEARTBEAT", 10.0, ofb_active, src=OFB) is not None, \
             f"no active HEARTBEAT from 191\n{tail(off.log_file)}{tail(off.stderr_file)}"
         return Rig(plant, off, gcs)
 
@@ -90,72 +70,10 @@ def rig(sitl_plant_factory, mavlink_peer, tmp_path):
         stop_process(proc)
 
 
-def trial(gcs, action: int, *params: float, timeout_s: float = 3.0, command: int = CMD_TRIAL):
-    """COMMAND_LONG to 191; (final ack result or None, STATUSTEXTs of 191 meanwhile)."""
-    p = (list(params) + [0.0] * 6)[:6]
-    gcs.mav.command_long_send(*OFB, command, 0, action, *p)
-    texts, deadline = [], time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        m = gcs.wait(None, deadline - time.monotonic(), src=OFB)
-        if m is None:
-            break
-        if m.get_type() == "STATUSTEXT":
-            texts.append(m.text)
-        elif m.get_type() == "COMMAND_ACK" and m.command == command and m.result != IN_PROGRESS:
-            return m.result, texts
-    return None, texts
-
-
-def fly(gcs, k: int, mode: int = SIM_RESET, timeout_s: float = 30.0, on_msg=None,
-        skip=()) -> Iteration:
-    """START iteration k and follow it to its final ack (on_msg(msg) sees every message; acks
-    with a result in skip are those of other commands sent meanwhile)."""
-    gcs.mav.command_long_send(*OFB, CMD_TRIAL, 0, START, k, mode, 0, 0, 0, 0)
-    metrics, texts, msgs = {}, [], []
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        m = gcs.wait(None, deadline - time.monotonic(), src=None)
-        if m is None:
-            break
-        msgs.append(m)
-        if on_msg is not None:
-            on_msg(m)
-        if m.get_srcComponent() != 191:
-            continue
-        if m.get_type() == "NAMED_VALUE_FLOAT":
-            metrics[m.name] = m.value
-        elif m.get_type() == "STATUSTEXT":
-            texts.append(m.text)
-        elif m.get_type() == "COMMAND_ACK" and m.command == CMD_TRIAL and \
-                m.result != IN_PROGRESS and m.result not in skip:
-            return Iteration(m.result, metrics, texts, msgs)
-    return Iteration(None, metrics, texts, msgs)
-
-
 def ready_to_fly(r: Rig) -> None:
     take_off(r.gcs)
     result, texts = trial(r.gcs, LOAD)
     assert result == ACCEPTED, texts
-
-
-def run_heartbeats(it: Iteration) -> list:
-    """The plant's OFFBOARD HEARTBEATs between T_RUN0 and the results (the RUN phase)."""
-    out, running = [], False
-    for m in it.msgs:
-        if m.get_type() == "NAMED_VALUE_FLOAT" and m.get_srcComponent() == 191:
-            running = m.name == "T_RUN0"
-        elif running and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and \
-                (m.custom_mode >> 16) & 0xFF == OFFBOARD_MAIN:
-            out.append(m)
-    return out
-
-
-def heartbeats_every_sim_50ms(gcs) -> None:
-    """HEARTBEAT at 20 Hz in sim time on the GCS link (lockstep caps default streams in wall
-    time, so a 10 s run would carry almost none)."""
-    gcs.mav.command_long_send(1, 1, MAV.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 0, 50000, 0, 0, 0, 0,
-                              0)
-    assert gcs.wait("COMMAND_ACK", 3.0, lambda m: m.command == 511) is not None
 
 
 # ---- (a)-(c) flying ------------------------------------------------------------------------
@@ -301,7 +219,7 @@ def test_plant_killed_offboard_stops_sending_and_keeps_running(mavlink_peer, tmp
         off = start_offboard(tmp_path, plant, ["--lockstep", "--controller", "smc", "--traj",
                                                "lemniscate", "--airframe", "seed000"])
         gcs = mavlink_peer(plant.gcs_url)
-        assert gcs.wait("HEARTBEAT", 10.0, _ofb_active, src=OFB) is not None
+        assert gcs.wait("HEARTBEAT", 10.0, ofb_active, src=OFB) is not None
         ready_to_fly(Rig(plant, off, gcs))
 
         def kill_when_running(m):

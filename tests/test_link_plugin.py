@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from sitl_plant import pytest_plugin
+from mavcore import spawn
 from sitl_plant.pytest_plugin import PlantStartError, start_plant, stop_plant
 
 
@@ -43,8 +43,8 @@ def test_silent_plant_fails_on_missing_heartbeat(monkeypatch, tmp_path):
         "print('sitl-plant ready instance=0 gcs_bind=%s gcs_remote=%s api_bind=%s api_remote=%s'"
         " % (a['--gcs-bind'], a['--gcs-remote'], a['--api-bind'], a['--api-remote']),"
         " flush=True); time.sleep(60)"))
-    monkeypatch.setattr(pytest_plugin, "HEARTBEAT_TIMEOUT_S", 0.5)
-    with pytest.raises(PlantStartError, match="no HEARTBEAT"):
+    monkeypatch.setattr(spawn, "HEARTBEAT_TIMEOUT_S", 0.5)   # the value start_plant reads
+    with pytest.raises(PlantStartError, match=r"no HEARTBEAT within 0\.5 s"):
         start_plant(tmp_path)
 
 

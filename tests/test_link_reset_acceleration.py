@@ -6,7 +6,7 @@ import math
 
 from pymavlink.dialects.v20 import common as MAV
 
-from test_link_behaviour import command, position, result, take_off
+from helpers.link import command, position, result, take_off
 
 
 def test_reset_with_velocity_and_acceleration_starts_on_the_reference(sitl_plant_factory,

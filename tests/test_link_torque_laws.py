@@ -9,7 +9,7 @@ the link, plant and offboard in lockstep, each trial from the plant's sim reset.
   update_attitude; settling and overshoot within 002 Table 4's worst row; a law without an
   attitude entry point is refused at LOAD with the laws that can.
 
-Helpers (trial, fly, run_heartbeats, ...) are those of tests/test_link_offboard_node.py.
+Helpers (trial, fly, run_heartbeats, ...) are tests/helpers/trial.py.
 """
 from __future__ import annotations
 
@@ -17,10 +17,10 @@ import math
 import struct
 
 import pytest
-from test_link_behaviour import MAV, take_off
-from test_link_offboard_node import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, _ofb_active, fly,
-                                     heartbeats_every_sim_50ms, run_heartbeats, trial)
 
+from helpers.link import MAV, take_off
+from helpers.trial import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, fly, heartbeats_every_sim_50ms,
+                           ofb_active, run_heartbeats, trial)
 from offboard import params as P
 from mavcore.spawn import start_offboard, stop_process, tail
 
@@ -40,7 +40,7 @@ def torque_rig(sitl_plant_factory, mavlink_peer, tmp_path):
                              ["--lockstep", "--airframe", airframe, *off_args])
         procs.append(off.process)
         gcs = mavlink_peer(plant.gcs_url)
-        assert gcs.wait("HEARTBEAT", 10.0, _ofb_active, src=OFB) is not None, \
+        assert gcs.wait("HEARTBEAT", 10.0, ofb_active, src=OFB) is not None, \
             f"no active HEARTBEAT from 191\n{tail(off.log_file)}{tail(off.stderr_file)}"
         return gcs
 

@@ -13,7 +13,7 @@ import pytest
 
 from sitl_plant.physics import dynamics as dyn
 from mavcore.model.airframe import list_airframes, load_airframe
-from mavcore.model.rotation import quat_from_euler, quat_normalize
+from mavcore.model.rotation import q_from_euler, q_normalize
 from mavcore.model.state import ExternalInput, VehicleState
 
 pytestmark = pytest.mark.skipif("c" not in dyn.BACKENDS,
@@ -32,7 +32,7 @@ def test_derivative_agrees_at_random_states(name):
     c = dyn.coefficients(model)
     rng = random.Random(7)
     for _ in range(200):
-        q = quat_normalize(tuple(rng.uniform(-1, 1) for _ in range(4)))
+        q = q_normalize(tuple(rng.uniform(-1, 1) for _ in range(4)))
         x = ([rng.uniform(-50, 50) for _ in range(6)] + list(q)
              + [rng.uniform(-10, 10) for _ in range(3)]
              + [rng.uniform(0, model.rotor_max_rad_s) for _ in range(4)])
@@ -87,7 +87,7 @@ def test_c_step_n_validates_inputs():
 
 def test_tilted_start_on_ground_agrees():
     model = load_airframe("seed000")
-    s = VehicleState((0.0, 0.0, 0.0), (0.5, 0.0, 0.2), quat_from_euler(0.3, 0.2, 2.0),
+    s = VehicleState((0.0, 0.0, 0.0), (0.5, 0.0, 0.2), q_from_euler(0.3, 0.2, 2.0),
                      (1.0, 0.0, -1.0), (0.0,) * 4)
     a = dyn.py_step_n(s, (0.0,) * 4, DT, 400, model)
     b = dyn.c_step_n(s, (0.0,) * 4, DT, 400, model)

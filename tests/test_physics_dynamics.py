@@ -14,8 +14,7 @@ import pytest
 
 from sitl_plant.physics import dynamics as dyn
 from mavcore.model.airframe import GRAVITY_M_S2, list_airframes, load_airframe
-from mavcore.model.rotation import (quat_angle_between, quat_from_euler, quat_norm,
-                                           rotate_frd_to_ned)
+from mavcore.model.rotation import q_angle_between, q_from_euler, q_norm, rotate_frd_to_ned
 from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 1e-3
@@ -41,7 +40,7 @@ def test_hover_equilibrium_holds_for_each_airframe(name):
     assert max(abs(a - b) for a, b in zip(s.pos_ned_m, s0.pos_ned_m)) < 1e-9
     assert max(map(abs, s.vel_ned_m_s)) < 1e-9
     assert max(map(abs, s.omega_frd_rad_s)) < 1e-9
-    assert quat_angle_between(s.q_wxyz, s0.q_wxyz) < 1e-9
+    assert q_angle_between(s.q_wxyz, s0.q_wxyz) < 1e-9
     assert max(abs(w - model.hover_rotor_rad_s) for w in s.rotor_rad_s) < 1e-6
 
 
@@ -72,7 +71,7 @@ def test_rests_on_ground_and_cannot_sink():
 
 
 def test_dropped_vehicle_lands_levels_and_stops():
-    q_tilted = quat_from_euler(0.2, -0.1, 1.0)
+    q_tilted = q_from_euler(0.2, -0.1, 1.0)
     s = VehicleState((0.0, 0.0, -1.0), (1.0, 0.5, 0.0), q_tilted, (0.3, -0.2, 0.5), (0.0,) * 4)
     yaw_at_touchdown = None
     for _ in range(2000):
@@ -101,12 +100,12 @@ def test_quaternion_stays_unit_in_aggressive_manoeuvre():
     cmds = [(1.0, 0.1, 0.9, 0.2), (0.2, 1.0, 0.1, 0.8), (0.9, 0.9, 0.1, 0.1)]
     for k in range(3000):
         s = dyn.step(s, cmds[(k // 200) % 3], DT, X500)
-        assert abs(quat_norm(s.q_wxyz) - 1.0) < 1e-14
+        assert abs(q_norm(s.q_wxyz) - 1.0) < 1e-14
 
 
 def test_torque_free_rotation_preserves_angular_momentum_and_energy():
     model = _no_drag(load_airframe("seed001"))     # asymmetric inertia: a real tumbling test
-    s0 = VehicleState((0.0, 0.0, -1e4), (0.0,) * 3, quat_from_euler(0.3, 0.2, -0.4),
+    s0 = VehicleState((0.0, 0.0, -1e4), (0.0,) * 3, q_from_euler(0.3, 0.2, -0.4),
                       (2.0, -1.0, 3.0), (0.0,) * 4)
     inertia = model.inertia_kg_m2
 

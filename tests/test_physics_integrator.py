@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 from sitl_plant.physics import dynamics as dyn
 from mavcore.model.airframe import load_airframe
 from mavcore.model.allocation import thrusts_from_wrench
-from mavcore.model.rotation import quat_angle_between, quat_from_euler
+from mavcore.model.rotation import q_angle_between, q_from_euler
 from mavcore.model.state import ExternalInput, VehicleState
 
 DT = 1e-3
@@ -58,7 +58,7 @@ def _command(model, s, t):
 def test_rk4_matches_dop853_over_aggressive_manoeuvre(name):
     model = load_airframe(name)
     w = model.hover_rotor_rad_s
-    s0 = VehicleState((0.0, 0.0, -100.0), (1.0, 0.0, 0.0), quat_from_euler(0.1, -0.05, 0.3),
+    s0 = VehicleState((0.0, 0.0, -100.0), (1.0, 0.0, 0.0), q_from_euler(0.1, -0.05, 0.3),
                       (0.0, 0.0, 0.0), (w, w, w, w))
     steps_per_segment = round(SEGMENT_S / DT)
 
@@ -84,5 +84,5 @@ def test_rk4_matches_dop853_over_aggressive_manoeuvre(name):
     assert peak_rate > 2.0 and ref.omega_frd_rad_s[2] > 1.0
     assert max(u[0] for u in cmds) - min(u[0] for u in cmds) > 0.3
     assert math.dist(s.pos_ned_m, ref.pos_ned_m) < 1e-6
-    assert quat_angle_between(s.q_wxyz, ref.q_wxyz) < 1e-6
+    assert q_angle_between(s.q_wxyz, ref.q_wxyz) < 1e-6
     assert math.dist(s.vel_ned_m_s, ref.vel_ned_m_s) < 1e-6

@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl_plant.firmware.telemetry import DEFAULT_RATES_HZ, StreamSet
 
 ATT = mavlink.MAVLINK_MSG_ID_ATTITUDE
+HEARTBEAT = mavlink.MAVLINK_MSG_ID_HEARTBEAT
 LPOS = mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED
 
 
@@ -36,6 +37,16 @@ def test_wall_cap_holds_default_streams_to_their_wall_rate_but_not_requested_one
     # without the cap the same run sends ATTITUDE at 15 Hz of sim time
     uncapped = _run(StreamSet(api_link=False), 20.0, 1 / 40, cap=False)
     assert abs(uncapped[ATT] - 300) <= 1
+
+
+def test_speed_factor_scales_sim_time_not_heartbeats():
+    """At 4x real time (the plant caps its streams whenever speed_factor > 1), HEARTBEAT stays
+    at PX4's 1 Hz of wall time, as a peer's link timeout expects, not 1 Hz of sim time."""
+    sent = _run(StreamSet(api_link=False), 40.0, 1 / 4, cap=True)   # 40 s sim in 10 s wall
+    # one at t = 0, then one each 0.9 s of wall time (the cap lets a message go 10 % early)
+    assert sent[HEARTBEAT] == 1 + int(10.0 / 0.9), sent[HEARTBEAT]
+    uncapped = _run(StreamSet(api_link=False), 40.0, 1 / 4, cap=False)
+    assert abs(uncapped[HEARTBEAT] - 40) <= 1
 
 
 def test_interval_change_takes_effect_at_once():

@@ -1,4 +1,6 @@
-"""Contract of the trajectory family (STYLE.md 6): every kind in KINDS, discovered, is checked.
+"""Contract of the trajectory family: every kind in KINDS, discovered, is checked (a contract
+test that asserts the protocol for each implementation it finds, as RotorPy's own
+tests/test_trajectories.py does).
 
 Derivatives are checked against central finite differences of the next lower derivative:
 D_h = (f(t+h) - f(t-h)) / 2h has error h^2 f'''/6 + O(h^4) plus round-off ~eps |f| / h.

@@ -1,14 +1,16 @@
-"""Thrust-vector geometry shared by the position controller (PX4 ControlMath).
+"""Thrust-vector geometry shared by the position controllers (PX4 ControlMath).
 
 Source: PX4 `src/modules/mc_pos_control/PositionControl/ControlMath.cpp`: limitTilt,
-bodyzToAttitude, thrustToAttitude and constrainXY, rewritten for plain floats. Frames: NED for
+bodyzToAttitude, thrustToAttitude and constrainXY, rewritten for plain floats; plus
+thrust_vector_attitude, the tilt-limited attitude for a desired force that the offboard laws
+and the studies use. Frames: NED for
 world vectors; the thrust vector points along body -z (FRD), so body_z = -thrust/|thrust|.
 """
 from __future__ import annotations
 
 import math
 
-from .rotation import Quat, Vec3, q_from_dcm_columns
+from .rotation import Quat, Vec3, norm, q_from_dcm_columns, q_from_euler
 
 _FLT_EPSILON = 1.1920929e-07  # PX4 compares squared norms against float32 epsilon
 
@@ -53,6 +55,16 @@ def thrust_to_attitude(thr_sp_ned: Vec3, yaw_sp_rad: float) -> tuple[float, Quat
     tx, ty, tz = thr_sp_ned
     q = bodyz_to_attitude((-tx, -ty, -tz), yaw_sp_rad)
     return math.sqrt(tx * tx + ty * ty + tz * tz), q
+
+
+def thrust_vector_attitude(f_ned: Vec3, yaw_rad: float, max_tilt_rad: float) -> Quat:
+    """Attitude whose body -z points along the desired force f_ned (NED), tilt-limited, with
+    heading yaw_rad (PX4 bodyzToAttitude)."""
+    n = norm(f_ned)
+    if not n > 1e-9:
+        return q_from_euler(0.0, 0.0, yaw_rad)
+    bz = limit_tilt((-f_ned[0] / n, -f_ned[1] / n, -f_ned[2] / n), max_tilt_rad)
+    return bodyz_to_attitude(bz, yaw_rad)
 
 
 def constrain_xy(v0: tuple[float, float], v1: tuple[float, float],

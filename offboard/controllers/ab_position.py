@@ -39,7 +39,8 @@ from typing import Any
 
 from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
-from .frames import euler_zup_to_ned, ned_to_zup, q_from_euler
+from .frames import euler_zup_to_ned, ned_to_zup
+from mavcore.model.rotation import q_from_euler
 
 
 @dataclasses.dataclass(frozen=True)

@@ -68,7 +68,7 @@ from typing import Any
 from .ab_position import AbGains, AbPosition
 from .base import (Law, ModelParams, ReferenceSample, TorqueCommand, Vec3, VehicleEstimate,
                    clamp, clean_estimate, clean_reference, dt_or)
-from .frames import euler_rates, q_to_euler
+from mavcore.model.rotation import euler_rates, q_to_euler
 from .smc import wrap_pi
 
 V3 = tuple[float, float, float]

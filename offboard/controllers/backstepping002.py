@@ -24,7 +24,7 @@ Conventions and reconstruction notes:
   a -lambda c1 z1 term in s' (still stable: poles of [[-(lambda+c1), 1], [-lambda c1, -k2]]).
 - sign(s) is replaced by tanh(s / Phi) (boundary layer Phi, rad/s) against chattering.
 - d in 002's model is in x2' (rad/s^2); the estimator works in torque (N m), so d_hat/I here.
-- x2 = eta_dot (Euler rates from the body rates, frames.euler_rates); f_i use the body rates
+- x2 = eta_dot (Euler rates from the body rates, rotation.euler_rates); f_i use the body rates
   (002's small-angle model, in which they coincide). Rotor gyroscopic terms are left to d_hat.
 - Robust compensator: 002 writes u_R = F(s)(-a_N eta) with eta "the attitude angle". Feeding back
   the angle itself would bias every non-zero reference, so we read eta as the attitude error z1;
@@ -54,7 +54,7 @@ from mavcore.model.trajectories.attitude import AttitudeReference
 from .base import (G_M_S2, AttitudeController, Gains, Law, ModelParams, ReferenceSample,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or,
                    finite)
-from .frames import euler_rates, q_to_euler
+from mavcore.model.rotation import euler_rates, q_to_euler
 from .pf_estimator import ParticleDisturbanceEstimator, PfConfig
 from .pid import BaselinePid, PidGains
 from .smc import desired_tilt, wrap_pi

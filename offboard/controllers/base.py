@@ -28,7 +28,7 @@ from .learning import IterativeLearner, LearnerReport
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
-G_M_S2 = 9.80665   # same constant as the plant (mavcore.model.airframe.GRAVITY_M_S2)
+from mavcore.model.airframe import GRAVITY_M_S2 as G_M_S2  # noqa: E402 (one g, project-wide)
 
 
 class VehicleEstimate(NamedTuple):

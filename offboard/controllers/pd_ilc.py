@@ -61,7 +61,7 @@ from typing import Any
 
 from .base import (G_M_S2, Gains, Law, LearningController, ModelParams, ReferenceSample,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
-from .frames import euler_rates, q_to_euler
+from mavcore.model.rotation import euler_rates, q_to_euler
 from .learning import IterativeLearner, LearnerReport, OnlineUpdate
 from .smc import wrap_pi
 

@@ -20,7 +20,7 @@ from typing import Any
 
 from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    VehicleEstimate, clamp, clean_estimate, clean_reference, dt_or)
-from .frames import thrust_vector_attitude
+from mavcore.model.control_math import thrust_vector_attitude
 
 
 @dataclasses.dataclass(frozen=True)

@@ -28,7 +28,8 @@ from typing import Any
 from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
                    dt_or)
-from .frames import (Mat3, cross, matmul, matvec, norm, q_from_rot, rot, transpose, vee_skew)
+from mavcore.model.rotation import (Mat3, cross, dcm, matmul, matvec, norm, q_from_dcm, transpose,
+                                    vee_skew)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,7 +77,7 @@ class _Se3Base:
         A = tuple(m * (-g.kx_1_s2 * (est.pos_ned_m[i] - ref.pos_ned_m[i])
                        - g.kv_1_s * (est.vel_ned_m_s[i] - ref.vel_ned_m_s[i])
                        + ref.acc_ned_m_s2[i] - (G_M_S2 if i == 2 else 0.0)) for i in range(3))
-        R = rot(est.q_wxyz)
+        R = dcm(est.q_wxyz)
         Rd = desired_frame(A, ref.yaw_rad, g.tilt_max_rad)   # type: ignore[arg-type]
         f = -(A[0] * R[0][2] + A[1] * R[1][2] + A[2] * R[2][2])
         return clamp(f, 0.0, self.model.max_total_thrust_n), R, Rd
@@ -88,7 +89,7 @@ class BaselineSe3(_Se3Base):
     def update(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float) -> AttitudeCommand:
         est, ref = clean_estimate(est), clean_reference(ref)
         f, _, Rd = self._position(est, ref)
-        return AttitudeCommand(f, q_from_rot(Rd), ref.yaw_rate_rad_s)
+        return AttitudeCommand(f, q_from_dcm(Rd), ref.yaw_rate_rad_s)
 
 
 class Se3Torque(_Se3Base):

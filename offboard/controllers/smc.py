@@ -70,7 +70,8 @@ from typing import Any
 from .base import (G_M_S2, AttitudeCommand, Gains, Law, ModelParams, ReferenceSample, Vec3,
                    TorqueCommand, VehicleEstimate, clamp, clean_estimate, clean_reference,
                    dt_or, sat)
-from .frames import euler_rates, q_from_euler, q_to_euler, thrust_vector_attitude
+from mavcore.model.control_math import thrust_vector_attitude
+from mavcore.model.rotation import euler_rates, q_from_euler, q_to_euler
 
 POS_CHANNELS = ("x", "y", "z")
 ATT_CHANNELS = ("phi", "theta", "psi")

@@ -3,8 +3,7 @@
 Pure state machine: no I/O. The simulator calls it with the sim time and a VehicleView of what
 the firmware knows, and it reports user-visible events through `notify(severity, text)`.
 Sources: PX4 src/modules/commander/Commander.cpp, UserModeIntention.cpp,
-ModeUtil/mode_requirements.cpp, failsafe/failsafe.cpp; ../shared/reference/px4-wire-contract.md
-sections 2, 3 and 8.
+ModeUtil/mode_requirements.cpp, failsafe/failsafe.cpp.
 """
 from __future__ import annotations
 

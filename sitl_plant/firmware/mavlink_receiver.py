@@ -4,7 +4,7 @@ truthful acks, parameters, offboard setpoints, SET_MODE, PING, ...), as PX4's Ma
 Every rejected input (unparseable frame, unknown message, non-finite or out-of-range field,
 unknown command) is counted in plant.rx_rejected and logged; nothing here may raise into the loop.
 Sources: PX4 src/modules/mavlink/mavlink_receiver.cpp, mavlink_parameters.cpp, commander/
-Commander.cpp; ../shared/reference/px4-wire-contract.md sections 2, 4 and 5.
+Commander.cpp.
 """
 from __future__ import annotations
 

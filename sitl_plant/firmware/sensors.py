@@ -3,7 +3,7 @@
 Faults come from two places: a scenario's scheduled `[[fault]]` entries (times in scenario time,
 e.g. seed 002's 0.2 rad roll bias at t = 10 s) and MAV_CMD_INJECT_FAILURE as PX4 handles it
 (src/modules/simulation/simulator_mavlink/SimulatorMavlink.cpp, commander/failure_detector/
-FailureInjector.cpp; ../shared/reference/px4-wire-contract.md section 6). Pure: no I/O.
+FailureInjector.cpp, battery_simulator/BatterySimulator.cpp). Pure: no I/O.
 
 Each channel carries at most one fault: type "bias" (add value), "drift" (add value * time since
 onset), "scale" (multiply by value), "stuck" (hold the value at onset, or `value` when given for
@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from mavcore.model.rotation import quat_from_euler, quat_mul
+from mavcore.model.rotation import q_from_euler, q_mul
 from mavcore.model.state import VehicleState
 
 WRONG_GYRO_BIAS_RAD_S = 0.2
@@ -129,7 +129,7 @@ class SensorFaults:
         if any(v != 0.0 for v in d_att):
             # An attitude-estimate fault: the estimate is rotated by the bias in body axes.
             d = tuple(0.0 if math.isnan(v) else v for v in d_att)
-            q = quat_mul(q, quat_from_euler(*d))
+            q = q_mul(q, q_from_euler(*d))
         return VehicleState(pos, s.vel_ned_m_s, q, omega, s.rotor_rad_s)
 
     def accel(self, f_frd, t: float):

@@ -2,7 +2,7 @@
 
 Rates are PX4's defaults for the onboard (API) and normal (GCS) link modes
 (src/modules/mavlink/mavlink_main.cpp configure_streams_to_default); field conventions are PX4's
-streams/*.hpp. See ../shared/reference/px4-wire-contract.md section 1.
+streams/*.hpp.
 
 Streams are scheduled in simulated time. When the simulation runs faster than real time
 (speed factor or lockstep) each default stream is also capped at its nominal rate in wall time,

@@ -35,10 +35,10 @@ from mavcore.px4_mode import Mode
 from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, OFFBOARD_COMPID, PLANT_COMPID
 from mavcore.fastcodec import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
+from mavcore.model.airframe import GRAVITY_M_S2
 from mavcore.model.control_math import bodyz_to_attitude
 
 LOCKSTEP_CMD = CMD_LOCKSTEP     # MAV_CMD_USER_2, docs/architecture.md
-GRAVITY_M_S2 = 9.80665
 # SET_ATTITUDE_TARGET type_mask: ignore the roll, pitch and yaw body rates.
 ATT_MASK_IGNORE_RATES = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                          | mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE

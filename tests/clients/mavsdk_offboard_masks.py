@@ -3,7 +3,7 @@
     python mavsdk_offboard_masks.py udpin://0.0.0.0:14540
 
 Each MAVSDK offboard call uses its own SET_POSITION_TARGET_LOCAL_NED / SET_ATTITUDE_TARGET
-type_mask (/work/shared/reference/px4-wire-contract.md §4); every step checks that the vehicle
+type_mask (MAVSDK src/mavsdk/plugins/offboard/offboard_impl.cpp); every step checks that the vehicle
 moves the commanded way (signs in NED / FRD). Prints one JSON line per passed step
 ({"step": ..., measurements}) and exits 0 after the last, non-zero with the reason on stderr.
 """

@@ -7,7 +7,7 @@ See docs/trajectories.md for each kind, its formulas, parameters and seed source
 """
 from .base import GRAVITY_M_S2, ReferenceSample, Trajectory, TrajectoryError
 from .csv_export import CSV_COLUMNS, to_csv
-from .params import ParamInfo
+from .fields import ParamInfo
 from .registry import KINDS, describe, from_spec, make_trajectory
 from .summary import TrajectorySummary, sample_times, samples, summarize
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 from .base import ReferenceSample, TrajectoryBase, TrajectoryError, Vec3
-from .params import param, validate
+from .fields import param, validate
 from .simple import Hover, HoverParams
 
 _SRC = "002 sec. 5"

@@ -21,10 +21,10 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, ClassVar, NamedTuple, Protocol, runtime_checkable
 
+from ..airframe import GRAVITY_M_S2
 from .jets import Jet, derivatives
 
 Vec3 = tuple[float, float, float]
-GRAVITY_M_S2 = 9.80665   # same value as mavcore.model.airframe (not imported: kept pure)
 
 
 class TrajectoryError(ValueError):

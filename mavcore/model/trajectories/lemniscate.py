@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from . import jets
 from .base import ReferenceSample, TrajectoryBase, sample_from_zup
-from .params import param, validate
+from .fields import param, validate
 
 _SRC = "000 sec. 5"
 

@@ -27,7 +27,7 @@ from typing import NamedTuple
 
 from . import jets
 from .base import ReferenceSample, TrajectoryBase, sample_from_zup
-from .params import param, validate
+from .fields import param, validate
 
 _SRC = "001 eq. 27"
 _F = jets.poly_tables((0.0, 0.0, 0.0, 10.0, -15.0, 6.0))   # eq. (27)

@@ -13,7 +13,7 @@ from .attitude import AttSine, AttStep
 from .base import Trajectory, TrajectoryBase, TrajectoryError
 from .helix import Helix
 from .lemniscate import Lemniscate
-from .params import ParamInfo, convert, did_you_mean, param_table
+from .fields import ParamInfo, convert, did_you_mean, param_table
 from .quintic import Quintic
 from .simple import Circle, Hover
 from .square import Square

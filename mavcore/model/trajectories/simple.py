@@ -1,8 +1,7 @@
 """Circle and hover references, defined directly in NED (no seed frame involved).
 
-``circle`` is the side-by-side job of /work/shared/reference/peers.md and benchmarks/common.py
-(circle_ref_ned): RotorPy's ThreeDCircularTraj(center (0, 0, 1), radius 1 m, 0.2 Hz) read from
-ENU into NED,
+``circle`` is the side-by-side benchmark job of benchmarks/common.py (circle_ref_ned): RotorPy's
+ThreeDCircularTraj(center (0, 0, 1), radius 1 m, 0.2 Hz) read from ENU into NED,
     north = c_n + r sin(w t),  east = c_e + r cos(w t),  down = -h,  w = 2 pi / period_s,
 i.e. it starts at east = +r moving north (anticlockwise seen from above).  It is not at rest at
 t = 0: fly to start_sample() first.  heading = "fixed" keeps yaw_rad; "tangent" points the nose
@@ -17,9 +16,9 @@ from dataclasses import dataclass
 
 from . import jets
 from .base import ReferenceSample, TrajectoryBase, sample_from_ned
-from .params import param, validate
+from .fields import param, validate
 
-_PEERS = "peers.md circle job"
+_PEERS = "RotorPy circle job"   # benchmarks/common.py: the job flown beside RotorPy
 
 
 @dataclass(frozen=True)

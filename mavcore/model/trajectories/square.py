@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 from . import jets
 from .base import ReferenceSample, TrajectoryBase, TrajectoryError, sample_from_zup
-from .params import param, validate
+from .fields import param, validate
 
 _SRC = "003 Table 2"
 # Table 2 rows (x, y, z up, m), one every segment_s seconds from t = 0 (reconstruction above).

@@ -22,10 +22,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from mavcore.model.airframe import GRAVITY_M_S2 as G_M_S2  # PX4 CONSTANTS_ONE_G
 from mavcore.model.control_math import constrain_xy, limit_tilt, thrust_to_attitude
 from mavcore.model.rotation import Quat, Vec3
 
-G_M_S2 = 9.80665  # PX4 CONSTANTS_ONE_G
 _NAN = math.nan
 
 

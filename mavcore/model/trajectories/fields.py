@@ -1,5 +1,7 @@
-"""Parameter declarations of the trajectory kinds: one table per kind feeds validation, the CLI
-(`--set key=value`), the spec and docs/trajectories.md (STYLE.md 5).
+"""The fields of the trajectory kinds' parameter dataclasses, declared with their default, doc,
+source and bounds: one table per kind feeds validation, the CLI (`--set key=value`), the spec and
+docs/trajectories.md, as PX4 declares each parameter once in its *_params.yaml. (Not MAVLink
+parameters: offboard/params.py maps these fields onto the offboard's PARAM_* table.)
 
 Each kind's parameters are a frozen dataclass whose fields are declared with :func:`param`
 (default, description, seed source, bounds or choices).  Numbers are stored as float, choices
