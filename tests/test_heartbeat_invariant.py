@@ -84,7 +84,15 @@ def test_streams_of_one_link_do_not_leak_to_the_other():
 
 
 # ---- link: a real plant -------------------------------------------------------------------
+def _drain(peer) -> None:
+    """Read what is queued: a peer that was not read for a second holds a full UDP receive
+    buffer (the API link streams hundreds of datagrams a second), which would drop the reply."""
+    while peer.conn.recv_match(blocking=False) is not None:
+        pass
+
+
 def _command(peer, cmd: int, *params: float, timeout_s: float = 2.0):
+    _drain(peer)
     p = (list(params) + [0.0] * 7)[:7]
     peer.mav.command_long_send(1, 1, cmd, 0, *p)
     return peer.wait("COMMAND_ACK", timeout_s, lambda m: m.command == cmd)
@@ -116,6 +124,7 @@ def _random_storm(peer, rng: random.Random, count: int) -> None:
 def _heartbeat_gaps(peer, duration_s: float) -> list[float]:
     """Arrival times (monotonic s) of the vehicle's heartbeats over duration_s, as gaps,
     including the gap from the start and to the end of the window."""
+    _drain(peer)
     start = time.monotonic()
     end = start + duration_s
     times = [start]
