@@ -1,55 +1,43 @@
-"""The plant process: physics + environment + PX4-like firmware behind two MAVLink links.
+"""The plant process: the closed loop (physics + environment + PX4-like firmware) behind two
+MAVLink links.
 
-The loop advances simulated time in physics steps (1 kHz default) with the onboard controller
-running at its own rate (250 Hz default), either paced by the wall clock (times a speed factor,
-as PX4_SIM_SPEED_FACTOR) or in lockstep with an offboard peer (docs/architecture.md).
+``sitl_plant.closed_loop.ClosedLoop`` steps the vehicle without I/O; the Plant is that loop with
+its links, message handlers, telemetry streams and lockstep around it. Simulated time advances in
+physics steps (1 kHz default) with the onboard controller at its own rate (250 Hz default),
+either paced by the wall clock (times a speed factor, as PX4_SIM_SPEED_FACTOR) or in lockstep
+with an offboard peer (docs/architecture.md, docs/closed-loop.md).
 """
 from __future__ import annotations
 
 import logging
 import math
 import select
-import struct
 import time
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavcore.fastcodec import decode_set_attitude_target
+from mavcore.geo import DEFAULT_HOME, Geo
+from mavcore.link import Endpoint, Link, Router
+from mavcore.model import rotation as Q
+from mavcore.model.airframe import load_airframe
+from mavcore.model.rotation import q_to_euler, yaw_of
+from mavcore.params.protocol import ParamProtocol
+from sitl_plant.closed_loop import ClosedLoop, plant_params
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
-from sitl_plant.firmware.commander import Commander, VehicleView
-from mavcore.geo import DEFAULT_HOME, BatteryState, Geo, battery_step
 from sitl_plant.firmware.handlers import Handlers
-from mavcore.link import Endpoint, Link, Router
 from sitl_plant.firmware.lockstep import Lockstep
-from mavcore.px4_mode import Mode
-from mavcore.model.rotation import q_to_euler, yaw_of
-from sitl_plant.firmware.navigator import Navigator
-from sitl_plant.firmware.onboard import Onboard
-from mavcore.params.protocol import ParamProtocol
-from mavcore.params.store import PLANT_PARAMS, ParamStore
-from sitl_plant.firmware.sensors import SensorFaults
-from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_commands import VehicleCommands
-from mavcore.fastcodec import decode_set_attitude_target
-from mavcore.model import rotation as Q
-from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY, load_airframe
-from sitl_plant.physics.dynamics import step_n
-from mavcore.model.state import NO_EXTERNAL, VehicleState
 
 log = logging.getLogger("sitl_plant")
 
-STATE_LOG_RECORD = struct.Struct("<q17d")
 # Faster than real time, stream messages on the GCS link are sent in batches at least this
 # often (wall s): a ground station sees telemetry at 50 Hz wall, at a fraction of the wake-ups
 # (links.Link.defer). The API link keeps one message per datagram (lockstep peers, MAVSDK).
 TELEMETRY_FLUSH_S = 0.02
-
-
-def _sensor_reason(bits: int) -> str:
-    names = [n for b, n in ((1, "gyro"), (2, "accel"), (32, "GPS")) if bits & b]
-    return " and ".join(names) + " sensor failure" if names else ""
 
 
 @dataclass(frozen=True)
@@ -83,21 +71,20 @@ class PlantConfig:
         }
 
 
-class Plant(VehicleCommands):
+class Plant(VehicleCommands, ClosedLoop):
+    """The closed loop with its I/O: links and routing, handlers, telemetry, lockstep, PARAM_*."""
+
     def __init__(self, cfg: PlantConfig):
         self.cfg = cfg
         self.sysid = cfg.instance + 1
-        self.airframe = load_airframe(cfg.airframe)       # what the firmware believes
-        self.scenario = load_scenario(cfg.scenario, cfg.seed)
-        self.model = self.scenario.apply_mismatch(self.airframe)  # what the physics flies
-        self.physics_dt_us = int(round(1e6 / cfg.physics_rate_hz))
-        self.control_dt_us = max(self.physics_dt_us, int(round(1e6 / cfg.control_rate_hz)))
-        self.params = ParamStore(PLANT_PARAMS + Onboard.param_defs(), self.airframe.params)
-        self.params.set("MAV_SYS_ID", self.sysid)
+        airframe = load_airframe(cfg.airframe)              # what the firmware believes
+        scenario = load_scenario(cfg.scenario, cfg.seed)
+        params = plant_params(airframe)
+        params.set("MAV_SYS_ID", self.sysid)
+        ClosedLoop.__init__(self, airframe, scenario, seed=cfg.seed, params=params,
+                            physics_rate_hz=cfg.physics_rate_hz,
+                            control_rate_hz=cfg.control_rate_hz)
         self.geo = Geo(*cfg.home)
-        self.commander = Commander(self.params, self.notify)
-        self.navigator = Navigator(self.params)
-        self.onboard = Onboard(self.airframe, self.params)
         self.links: list[Link] = []
         self.streams: dict[str, StreamSet] = {}
         for name, (bind, remote) in cfg.endpoints().items():
@@ -110,33 +97,12 @@ class Plant(VehicleCommands):
         self.handlers = Handlers(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
-        self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None
+        self.state_log = open(cfg.state_log, "wb") if cfg.state_log else None   # the loop's sink
         self.running = True
         self._hb_state = None
         self._next_flush_s = 0.0
         self.rx_rejected = 0
         self.load_permille = 0.0
-        self._init_vehicle()
-
-    def _init_vehicle(self) -> None:
-        self.sim_us = 0
-        self.reset_us = 0
-        self.next_control_us = 0
-        self.state = VehicleState.at_rest()
-        self.est = self.state
-        self.faults = SensorFaults()
-        self.faults.schedule(self.scenario.faults, 0.0)
-        self.prev_vel = self.state.vel_ned_m_s
-        self.specific_force_frd = (0.0, 0.0, -GRAVITY)
-        self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
-        self.battery = BatteryState(4 * 4.2, 0.0, 0.0, 1.0)
-        self.offboard_sp = None
-        self.offboard_us: int | None = None
-        self.offboard_stamp_us = -1
-        self.last_thrust_norm = 0.0
-        self.manual_control_us: int | None = None
-        self.attitude_target = ((1.0, 0.0, 0.0, 0.0), 0.0)
-        self.trajectory_target = TrajectorySetpoint()
         self._euler_at = -1
         self._euler = (0.0, 0.0, 0.0)
 
@@ -154,25 +120,6 @@ class Plant(VehicleCommands):
         if self._euler_at != self.sim_us:
             self._euler, self._euler_at = q_to_euler(self.est.q_wxyz), self.sim_us
         return self._euler
-
-    @property
-    def landed(self) -> bool:
-        """Land detector: on the ground and nearly at rest (PX4 land_detector, simplified)."""
-        s = self.state
-        v = s.vel_ned_m_s
-        return s.pos_ned_m[2] > -0.05 and v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 0.09
-
-    def view(self) -> VehicleView:
-        fresh = (self.offboard_us is not None and
-                 self.sim_us - self.offboard_us <= self.params["COM_OF_LOSS_T"] * 1e6)
-        manual = (self.manual_control_us is not None and
-                  self.sim_us - self.manual_control_us < 1_000_000)
-        failed = self.faults.health_bits_failed() if self.faults.active else 0
-        gps_ok = not self.faults.gps_off if self.faults.active else True
-        return VehicleView(
-            self.landed, fresh, isinstance(self.offboard_sp, TrajectorySetpoint), manual,
-            gps_ok, gps_ok, True, self.battery.remaining > self.params["BAT_LOW_THR"],
-            failed == 0, _sensor_reason(failed) if failed else "")
 
     def body_yaw_to_ned(self, v):
         yaw = yaw_of(self.est.q_wxyz)
@@ -193,96 +140,6 @@ class Plant(VehicleCommands):
     def reject(self, reason: str) -> None:
         self.rx_rejected += 1
         log.warning("rejected input #%d: %s", self.rx_rejected, reason)
-
-    # ---- the simulation step ----------------------------------------------------------------
-    def _control(self, dt_s: float) -> None:
-        view = self.view()
-        cmdr = self.commander
-        cmdr.update(self.sim_us, view)
-        if cmdr.mode_changed:
-            cmdr.mode_changed = False
-            self.navigator.enter(cmdr.mode, self.est)
-        if not cmdr.armed or cmdr.terminated:
-            self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
-            self.onboard.reset()
-            return
-        if cmdr.mode is Mode.OFFBOARD:
-            sp = self.offboard_sp
-        else:
-            sp = self.navigator.setpoint(cmdr.mode, self.est, view.landed, dt_s)
-            if cmdr.mode is Mode.AUTO_TAKEOFF and self.navigator.takeoff_done:
-                target = self.navigator._carrot
-                cmdr.request_mode(Mode.AUTO_LOITER, view)
-                cmdr.mode_changed = False
-                self.navigator.hold_at(target, self.navigator.hold_yaw_rad)
-        if isinstance(sp, TrajectorySetpoint):
-            self.trajectory_target = sp
-        self.motor_cmd = self.onboard.update(sp, self.est, dt_s, view.landed)
-        if isinstance(sp, AttitudeSetpoint):
-            self.attitude_target = (sp.q_wxyz, sp.thrust_norm)
-        else:
-            self.attitude_target = self.onboard.attitude_target
-
-    def advance_to(self, target_us: int) -> None:
-        """Step physics (and the controller when due) until sim time reaches target_us."""
-        step_us = self.physics_dt_us
-        dt = step_us * 1e-6
-        scenario, faults, values = self.scenario, self.faults, self.params.values
-        while self.sim_us < target_us:
-            if self.sim_us >= self.next_control_us:
-                self._control(self.control_dt_us * 1e-6)
-                self.next_control_us += self.control_dt_us
-            end = min(self.next_control_us, target_us)
-            n = max(1, (end - self.sim_us) // step_us)
-            # The environment is sampled once per chunk (at most one control period) and held
-            # over it: chunk boundaries fall at fixed sim times, so runs stay deterministic.
-            ext = NO_EXTERNAL if scenario.is_empty else scenario.sample(
-                (self.sim_us - self.reset_us) * 1e-6, n * dt, self.state)
-            if self.state_log is None:   # one accelerated call integrates the whole chunk
-                self.state = step_n(self.state, self._actuated(), dt, n, self.model, ext)
-                self.sim_us += n * step_us
-            else:
-                self._steps(n, dt, ext)
-            self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
-                                        int(values["BAT1_N_CELLS"]), values["BAT1_CAPACITY"],
-                                        faults.battery_empty)
-            self._update_imu(n * dt)
-            self._update_estimate()
-
-    def _steps(self, n: int, dt: float, ext) -> None:
-        """n single physics steps with one state-log record each; the same floats as one
-        n-step call (the accelerator loops the same RK4 step)."""
-        log_file, cmd = self.state_log, self._actuated()
-        for _ in range(n):
-            self.state = s = step_n(self.state, cmd, dt, 1, self.model, ext)
-            self.sim_us += self.physics_dt_us
-            log_file.write(STATE_LOG_RECORD.pack(
-                self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,
-                *s.rotor_rad_s))
-
-    def _actuated(self):
-        """Motor commands as the motors execute them (injected motor faults applied)."""
-        if not self.faults.active:
-            return self.motor_cmd
-        return self.faults.motors(self.motor_cmd, self.sim_us * 1e-6)
-
-    def _update_estimate(self) -> None:
-        """The firmware's estimate: truth, or truth with the active sensor faults."""
-        f = self.faults
-        if not (f.scheduled or f.active):   # the common case, three times a period
-            self.est = self.state
-            return
-        if f.scheduled and f.scheduled[0][0] <= self.sim_us * 1e-6:
-            for text in f.update(self.sim_us * 1e-6, self.state):
-                self.notify(C.SEVERITY_WARNING, f"Scenario fault: {text}")
-        self.est = f.measure(self.state, self.sim_us * 1e-6) if f.active else self.state
-
-    def _update_imu(self, dt_s: float) -> None:
-        v, pv = self.state.vel_ned_m_s, self.prev_vel
-        a = ((v[0] - pv[0]) / dt_s, (v[1] - pv[1]) / dt_s, (v[2] - pv[2]) / dt_s - GRAVITY)
-        self.specific_force_frd = self.faults.accel(Q.rotate_ned_to_frd(self.state.q_wxyz, a),
-                                                    self.sim_us * 1e-6)
-        self.prev_vel = v
 
     # ---- I/O --------------------------------------------------------------------------------
     def poll(self, timeout_s: float) -> None:

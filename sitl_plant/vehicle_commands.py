@@ -1,21 +1,20 @@
 """What the plant's command handlers ask of the vehicle: mode requests, offboard setpoints,
 reposition, failure injection and the trial resets (31010, 31013).
 
-A mixin of sitl_plant.simulator.Plant (it uses the Plant's state, commander, navigator,
-onboard cascade, faults and scenario); kept apart so that simulator.py is the simulation loop
-and its I/O. Semantics: docs/architecture.md ("The wire contract", "Reset").
+A mixin of sitl_plant.simulator.Plant over its sitl_plant.closed_loop.ClosedLoop (it uses the
+loop's state, commander, navigator, onboard cascade, faults and scenario, and the Plant's
+lockstep and STATUSTEXT); kept apart so that simulator.py is the loop's I/O. Semantics:
+docs/architecture.md ("The wire contract", "Reset").
 """
 from __future__ import annotations
 
 import logging
 import math
 
-from sitl_plant.firmware import commander as C
-from mavcore.model.control_math import bodyz_to_attitude
 from mavcore.model.rotation import yaw_of
 from mavcore.px4_mode import Mode
-from mavcore.model.airframe import GRAVITY_M_S2 as GRAVITY
-from mavcore.model.state import VehicleState
+from sitl_plant.closed_loop import ClosedLoop, accelerating, start_state
+from sitl_plant.firmware import commander as C
 
 log = logging.getLogger("sitl_plant")
 
@@ -31,11 +30,7 @@ class VehicleCommands:
         return result
 
     def offboard_setpoint(self, sp, stamp_us: int) -> None:
-        self.offboard_sp = sp
-        self.offboard_us = self.sim_us
-        self.offboard_stamp_us = stamp_us
-        if hasattr(sp, "thrust_norm"):
-            self.last_thrust_norm = sp.thrust_norm
+        ClosedLoop.offboard_setpoint(self, sp, stamp_us)
         self.lockstep.setpoint_arrived(stamp_us)
 
     def reposition(self, lat: float, lon: float, alt: float, yaw_rad: float,
@@ -80,22 +75,9 @@ class VehicleCommands:
 
     def reset(self, pos_ned_m, yaw_rad: float, vel_ned_m_s=(0.0, 0.0, 0.0)) -> int:
         """Place the vehicle level at pos_ned_m with heading yaw_rad and velocity vel_ned_m_s
-        (rotors at hover speed above ground; on the ground at rest)."""
-        airborne = pos_ned_m[2] < -0.05
-        rotor = self.model.hover_rotor_rad_s if airborne else 0.0
-        self.state = VehicleState.at_rest(pos_ned_m, yaw_rad, (rotor,) * 4)
-        if airborne:
-            self.state = self.state._replace(vel_ned_m_s=tuple(vel_ned_m_s))
-        self.est = self.state
-        self.faults.channels.clear()   # a trial starts healthy; the scenario's faults re-arm
-        self.faults.schedule(self.scenario.faults, self.sim_us * 1e-6)
-        self.prev_vel = self.state.vel_ned_m_s
-        self.reset_us = self.sim_us
-        # The controller's grid restarts at the reset, so every trial sees the same phase of
-        # control ticks (and so the same integration chunks) relative to its start.
-        self.next_control_us = self.sim_us
-        self.scenario.reset(self.cfg.seed)
-        self.onboard.reset()
+        (rotors at hover speed above ground; on the ground at rest): a trial starts
+        (ClosedLoop.restart: healthy, the scenario's faults re-armed, its clock at 0)."""
+        self.restart(start_state(self.model, pos_ned_m, yaw_rad, vel_ned_m_s))
         self.navigator.hold_at(pos_ned_m, yaw_rad)
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
                     f" D{pos_ned_m[2]:.2f}")
@@ -105,17 +87,10 @@ class VehicleCommands:
         """After a reset in the air: tilt the vehicle and set its rotors so that it is already
         accelerating at acc_ned_m_s2 (the reference's flat-output attitude and thrust), as if
         it had been flying the reference (MAV_CMD_USER_4, docs/architecture.md "Reset")."""
-        s = self.state
-        if s.pos_ned_m[2] >= -0.05:
-            return C.MAV_RESULT_DENIED   # on the ground there is nothing to tilt into
-        m = self.model
-        gx, gy, gz = -acc_ned_m_s2[0], -acc_ned_m_s2[1], GRAVITY - acc_ned_m_s2[2]
-        thrust_n = m.mass_kg * math.sqrt(gx * gx + gy * gy + gz * gz)
-        if gz <= 0.0 or thrust_n > m.max_total_thrust_n:
-            return C.MAV_RESULT_DENIED   # needs more than the motors give, or upside down
-        q = bodyz_to_attitude((gx, gy, gz), yaw_of(s.q_wxyz))
-        w = min(m.rotor_max_rad_s, math.sqrt(thrust_n / 4.0 / m.k_thrust_n_s2))
-        self.state = s._replace(q_wxyz=q, rotor_rad_s=(w, w, w, w))
+        state = accelerating(self.model, self.state, acc_ned_m_s2)
+        if state is None:   # on the ground, upside down or beyond the motors' thrust
+            return C.MAV_RESULT_DENIED
+        self.state = state
         self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
         self.onboard.reset()
         return C.MAV_RESULT_ACCEPTED
