@@ -68,10 +68,9 @@ class SensorFaults:
         self.scheduled: list = []     # scenario faults, applied as scenario time passes
 
     def schedule(self, faults, t0_s: float) -> None:
-        """Scenario faults (sitl_plant.environment.Fault) relative to scenario start t0_s."""
-        for key in [k for k, f in self.channels.items() if f.since_s >= 0 and
-                    getattr(f, "_scenario", False)]:
-            del self.channels[key]
+        """Scenario faults (sitl_plant.environment.Fault) relative to scenario start t0_s (s):
+        replaces the pending schedule. Faults already started are not touched: a trial restart
+        (ClosedLoop.restart) clears every channel first, injected and scheduled alike."""
         self.scheduled = [(t0_s + f.time_s, f) for f in faults]
 
     def update(self, t_s: float, truth: VehicleState) -> list[str]:
