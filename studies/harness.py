@@ -1,23 +1,26 @@
-"""Pure simulation harness: an offboard law flying the plant's physics through its firmware.
+"""Pure simulation harness: an offboard law flying the plant's closed loop, without a link.
 
-Reproduces what the plant process does in lockstep with an offboard peer
-(docs/architecture.md, "One simulation step"), without sockets:
+The loop is the plant's own (sitl_plant.closed_loop.ClosedLoop, docs/closed-loop.md): physics at
+1 kHz (RK4, C accelerator) on ``scenario.apply_mismatch(airframe)`` with the scenario sampled once
+per chunk and its clock at 0 at the start of each run (``ClosedLoop.restart``, as after the
+plant's reset), and the firmware every 4 ms (250 Hz: commander, onboard cascade, sensor faults,
+battery, IMU) holding the last offboard setpoint. The harness plays the offboard node in
+lockstep, without the link:
 
-- physics: sitl_plant.physics.dynamics.step_n at 1 kHz (RK4, C accelerator) on
-  ``scenario.apply_mismatch(airframe)``; the scenario is sampled once per integrated chunk and
-  held over it, with the scenario clock at 0 at the start of each run (as after a reset);
-- firmware: sitl_plant.firmware.control.cascade.Cascade.for_airframe(airframe) every 4 ms
-  (250 Hz), holding the last offboard setpoint: attitude mode -> cascade.update_attitude(q_sp,
-  thrust_norm, yaw_rate_ff, state, 0.004); torque mode -> cascade.update_torque(torque_norm,
-  thrust_norm); the motor command is held between firmware ticks;
-- offboard: controller.update(estimate, reference, dt) every 1 / control_rate_hz s; the estimate
-  is the true state (ODOMETRY without noise), normalised with the *model* airframe as the offboard
-  node does: thrust_norm = F / max_total_thrust_n, torque_norm_i = tau_i / max_torque_frd_nm[i].
+- the vehicle is armed and switched to OFFBOARD at the start (``ClosedLoop.fly_offboard``);
+- every 1 / control_rate_hz s: controller.update(estimate, reference, dt) on the firmware's
+  estimate (what ODOMETRY carries: the true state unless a sensor fault is active, in float64
+  instead of the wire's float32), then its command as the setpoint the node would send,
+  normalised with the *model* airframe: thrust_norm = F / max_total_thrust_n, attitude mode ->
+  AttitudeSetpoint(q_sp, thrust_norm, yaw_rate_ff), torque mode -> TorqueSetpoint(tau_i /
+  max_torque_frd_nm[i], thrust_norm); then ``advance_to`` the next offboard tick.
+
+The law starts at the restart itself; over the link it starts one control period later
+(docs/closed-loop.md, "Harness and link"). Metrics use the true state.
 
 Cost: plain floats in the loop (no numpy); a 10 s run at 100 Hz control is about 3 500 physics
-chunks (C RK4), 2 500 cascade ticks and 1 000 law updates: 0.1-0.2 s of one core here, i.e.
-~50-100x real time (``python -m studies.report_seed000`` prints the wall time of its 104 trials:
-12.5 s).
+chunks (C RK4), 2 500 firmware ticks and 1 000 law updates: 0.1-0.2 s of one core here, i.e.
+~50-100x real time (``python -m studies.report_seed000`` prints the wall time of its trials).
 
 ``run_campaign`` repeats a run for ILC: the same initial state and a freshly loaded scenario
 (same seed) every iteration, one controller whose learner persists between iterations.
@@ -27,19 +30,19 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, NamedTuple, Sequence
 
-from sitl_plant.environment import load_scenario
-from sitl_plant.firmware.control.cascade import Cascade
 from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
-from sitl_plant.physics.dynamics import step_n
 from mavcore.model.rotation import quat_angle_between
 from mavcore.model.state import VehicleState
+from sitl_plant.closed_loop import ClosedLoop
+from sitl_plant.environment import load_scenario
+from sitl_plant.firmware.setpoints import AttitudeSetpoint, TorqueSetpoint
 
 from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
                                        VehicleEstimate)
 from offboard.controllers.frames import thrust_vector_attitude
 
-PHYSICS_DT_MS = 1
-FIRMWARE_PERIOD_MS = 4          # 250 Hz, the plant's --control-rate-hz default
+PHYSICS_RATE_HZ = 1000.0        # the plant's --physics-rate-hz default
+FIRMWARE_RATE_HZ = 250.0        # the plant's --control-rate-hz default
 DIVERGED_POS_ERR_M = 50.0       # a run is stopped (and marked diverged) beyond this error
 
 
@@ -118,6 +121,23 @@ def _flat_attitude(ref: ReferenceSample):
     return thrust_vector_attitude((a[0], a[1], a[2] - GRAVITY_M_S2), ref.yaw_rad, math.pi / 2)
 
 
+def firmware_setpoint(cmd: AttitudeCommand | TorqueCommand, max_thrust_n: float,
+                      max_torque_frd_nm) -> AttitudeSetpoint | TorqueSetpoint:
+    """The setpoint the offboard node sends for a law's command, normalised with its model:
+    thrust by max_thrust_n (N), torques per axis by max_torque_frd_nm (N m, FRD)."""
+    thrust_norm = cmd.thrust_n / max_thrust_n
+    if isinstance(cmd, TorqueCommand):
+        tn, tm = cmd.torque_frd_nm, max_torque_frd_nm
+        return TorqueSetpoint((tn[0] / tm[0], tn[1] / tm[1], tn[2] / tm[2]), thrust_norm)
+    return AttitudeSetpoint(cmd.q_sp_wxyz, thrust_norm, cmd.yaw_rate_ff_rad_s)
+
+
+def closed_loop(airframe: Any, scenario: Any, seed: int) -> ClosedLoop:
+    """The plant's loop at its default rates for airframe (an Airframe) and scenario."""
+    return ClosedLoop(airframe, scenario, seed=seed, physics_rate_hz=PHYSICS_RATE_HZ,
+                      control_rate_hz=FIRMWARE_RATE_HZ)
+
+
 def simulate(controller: Any, trajectory: Any, airframe_name: str, scenario_name: str,
              seed: int, duration_s: float, control_rate_hz: float = 100.0,
              model_airframe: Any = None, start_at_reference: bool = True,
@@ -126,65 +146,52 @@ def simulate(controller: Any, trajectory: Any, airframe_name: str, scenario_name
 
     trajectory: an object with sample(t_s) -> ReferenceSample, or such a callable.
     model_airframe: the offboard's model (normalisation); default the unscaled airframe file.
+    state0: the state at t = 0 (default initial_state(reference at 0, start_at_reference)).
     """
     airframe = load_airframe(airframe_name)
     model = model_airframe if model_airframe is not None else airframe
-    scenario = load_scenario(scenario_name, seed)
-    plant = scenario.apply_mismatch(airframe)
-    cascade = Cascade.for_airframe(airframe)
+    loop = closed_loop(airframe, load_scenario(scenario_name, seed), seed)
+    cascade = loop.onboard.cascade
     ref_at = _sampler(trajectory)
-    state = state0 if state0 is not None else initial_state(ref_at(0.0), airframe,
-                                                            start_at_reference)
+    loop.restart(state0 if state0 is not None else initial_state(ref_at(0.0), airframe,
+                                                                 start_at_reference))
     f_max, tau_max = model.max_total_thrust_n, model.max_torque_frd_nm
     weight = model.mass_kg * GRAVITY_M_S2
     off_ms = max(1, int(round(1000.0 / control_rate_hz)))
     total_ms = int(round(duration_s * 1000.0))
-    dt = PHYSICS_DT_MS * 1e-3
     rec: dict[str, list] = {k: [] for k in ("t", "p", "r", "q", "a", "f", "tau")}
     sq_pos = sq_att = sq_f = sq_tau = 0.0
     max_err, diverged = 0.0, False
-    cmd: AttitudeCommand | TorqueCommand | None = None
-    motor = (0.0, 0.0, 0.0, 0.0)
     ms = 0
     while ms < total_ms:
-        if ms % off_ms == 0:
-            t = ms * 1e-3
-            ref = ref_at(t)
-            est = VehicleEstimate(t, state.pos_ned_m, state.vel_ned_m_s, state.q_wxyz,
-                                  state.omega_frd_rad_s)
-            cmd = controller.update(est, ref, off_ms * 1e-3)
-            p, rp = state.pos_ned_m, ref.pos_ned_m
-            err = math.sqrt((p[0] - rp[0]) ** 2 + (p[1] - rp[1]) ** 2 + (p[2] - rp[2]) ** 2)
-            att = quat_angle_between(state.q_wxyz, _flat_attitude(ref))
-            if not err < DIVERGED_POS_ERR_M:
-                diverged = True
-                break
-            tau = cascade.status.torque_norm_frd if ms else (0.0, 0.0, 0.0)
-            tau = tuple(tau[i] * tau_max[i] for i in range(3))
-            rec["t"].append(t), rec["p"].append(p), rec["r"].append(tuple(rp))
-            rec["q"].append(state.q_wxyz), rec["a"].append(att), rec["f"].append(cmd.thrust_n)
-            rec["tau"].append(tau)
-            sq_pos += err * err
-            sq_att += att * att
-            sq_f += (cmd.thrust_n - weight) ** 2
-            sq_tau += tau[0] ** 2 + tau[1] ** 2 + tau[2] ** 2
-            max_err = max(max_err, err)
-        if ms % FIRMWARE_PERIOD_MS == 0:
-            thrust_norm = cmd.thrust_n / f_max
-            if isinstance(cmd, TorqueCommand):
-                tn = cmd.torque_frd_nm
-                motor = cascade.update_torque((tn[0] / tau_max[0], tn[1] / tau_max[1],
-                                               tn[2] / tau_max[2]), thrust_norm)
-            else:
-                motor = cascade.update_attitude(cmd.q_sp_wxyz, thrust_norm,
-                                                cmd.yaw_rate_ff_rad_s, state,
-                                                FIRMWARE_PERIOD_MS * 1e-3)
-        nxt = min(total_ms, (ms // off_ms + 1) * off_ms,
-                  (ms // FIRMWARE_PERIOD_MS + 1) * FIRMWARE_PERIOD_MS)
-        n = nxt - ms
-        ext = scenario.sample(ms * 1e-3, n * dt, state)
-        state = step_n(state, motor, dt, n, plant, ext)
-        ms = nxt
+        t = ms * 1e-3
+        ref = ref_at(t)
+        s, e = loop.state, loop.est
+        cmd = controller.update(VehicleEstimate(t, e.pos_ned_m, e.vel_ned_m_s, e.q_wxyz,
+                                                e.omega_frd_rad_s), ref, off_ms * 1e-3)
+        p, rp = s.pos_ned_m, ref.pos_ned_m
+        err = math.sqrt((p[0] - rp[0]) ** 2 + (p[1] - rp[1]) ** 2 + (p[2] - rp[2]) ** 2)
+        att = quat_angle_between(s.q_wxyz, _flat_attitude(ref))
+        if not err < DIVERGED_POS_ERR_M:
+            diverged = True
+            break
+        tau = cascade.status.torque_norm_frd if ms else (0.0, 0.0, 0.0)
+        tau = tuple(tau[i] * tau_max[i] for i in range(3))
+        rec["t"].append(t), rec["p"].append(p), rec["r"].append(tuple(rp))
+        rec["q"].append(s.q_wxyz), rec["a"].append(att), rec["f"].append(cmd.thrust_n)
+        rec["tau"].append(tau)
+        sq_pos += err * err
+        sq_att += att * att
+        sq_f += (cmd.thrust_n - weight) ** 2
+        sq_tau += tau[0] ** 2 + tau[1] ** 2 + tau[2] ** 2
+        max_err = max(max_err, err)
+        sp = firmware_setpoint(cmd, f_max, tau_max)
+        if ms:
+            loop.offboard_setpoint(sp)
+        else:
+            loop.fly_offboard(sp)
+        ms = min(total_ms, ms + off_ms)
+        loop.advance_to(loop.reset_us + ms * 1000)
     k = max(1, len(rec["t"]))
     inf = math.inf
     return SimResult(
@@ -221,4 +228,4 @@ def run_campaign(controller_factory: Callable[[], Any], trajectory: Any, airfram
 
 
 __all__ = ["simulate", "run_campaign", "SimResult", "CampaignResult", "FunctionTrajectory",
-           "initial_state"]
+           "initial_state", "firmware_setpoint", "closed_loop"]
