@@ -7,15 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from studies.attitude_harness import (AttitudeTest, apply_faults, axis_metrics, recovery_time_s,
-                                   simulate_attitude)
+from studies.attitude_harness import (AttitudeTest, axis_metrics, recovery_time_s,
+                                      simulate_attitude)
 from offboard.controllers import make_controller
 from mavcore.model.trajectories.attitude import hold
 from offboard.controllers.base import ReferenceSample, VehicleEstimate
 from offboard.controllers.frames import q_from_euler
 from offboard.controllers.pf_estimator import ParticleDisturbanceEstimator, PfConfig
 from studies.harness import simulate
-from sitl_plant.environment.scenario import Fault
 from mavcore.model.airframe import load_airframe
 
 AF = load_airframe("seed002")
@@ -143,12 +142,23 @@ def test_position_outer_loop_holds_a_hover_setpoint(law):
     assert math.dist(p, ref.pos_ned_m) < 0.1
 
 
-def test_apply_faults_and_metrics_helpers():
-    f = (Fault(10.0, "roll", "bias", 0.2, "rad"),)
-    assert apply_faults((0.1, 0.0, 0.0), 9.99, f) == (0.1, 0.0, 0.0)
-    assert apply_faults((0.1, 0.0, 0.0), 10.0, f)[0] == pytest.approx(0.3)
-    with pytest.raises(ValueError):
-        apply_faults((0.0, 0.0, 0.0), 11.0, (Fault(0.0, "altitude", "bias", 1.0, "m"),))
+def test_roll_bias_fault_is_the_plants():
+    """The "fault" condition's 0.2 rad roll bias (seed002_gust [[fault]] at 10 s) is the plant's
+    fault model (firmware/sensors.py): the estimate the law flies on is the true attitude until
+    10 s, from then on rotated by 0.2 rad about body x (roll + 0.2, pitch and yaw kept)."""
+    res = simulate_attitude(make_controller("backstepping_002", AF), ROLL_STEP, "fault", 10.5)
+    before = [(m, a) for t, m, a in zip(res.t_s, res.euler_meas_rad, res.euler_true_rad)
+              if t < FAULT_T_S]
+    after = [(m, a) for t, m, a in zip(res.t_s, res.euler_meas_rad, res.euler_true_rad)
+             if t >= FAULT_T_S]
+    assert len(before) == 2500 and len(after) == 125
+    assert all(m == a for m, a in before)
+    for m, a in after:
+        assert m[0] - a[0] == pytest.approx(BIAS_RAD, abs=1e-12)
+        assert m[1:] == pytest.approx(a[1:], abs=1e-12)
+
+
+def test_metrics_helpers():
     # error of a step response: overshoot to +10 % at t = 1, settles (2 % band) after t = 2
     t = [0.01 * k for k in range(400)]
     err = [-0.2 * math.exp(-3 * x) if x < 0.5 else (0.02 if x < 2.0 else 0.001) for x in t]
