@@ -1,15 +1,15 @@
-"""Ours on the side-by-side circle job: our physics + the onboard cascade, no link in the loop.
+"""Ours on the side-by-side circle job: the plant's closed loop, no link in the loop.
 
-Same job as benchmarks/rotorpy_circle.py (/work/shared/reference/peers.md): a horizontal circle of
+Same job as benchmarks/rotorpy_circle.py (../shared/reference/peers.md): a horizontal circle of
 radius 1 m at 0.2 Hz, 1 m above ground, 20 simulated seconds, starting at rest on the circle with
 rotors at hover speed, no wind.  The vehicle is ours (x500 by default; RotorPy flies its
-crazyflie), the controller is the plant's onboard PX4-style cascade
-(sitl_plant.firmware.control.cascade.Cascade: position 50 Hz -> attitude -> rate -> mixer, called
-at 250 Hz as the firmware does) fed with the circle's position, velocity and acceleration
-(feed-forward, as RotorPy's SE3Control gets its flat outputs).  Physics: RK4 at 1 kHz
-(dynamics.step_n, 4 steps per control tick).  Prints one JSON line: rtf, us_per_step (per control
-tick), rmse_m (position error norm at the control ticks) and rmse_after_5s_m (without
-the start transient).
+crazyflie) in the plant's own loop (sitl_plant.closed_loop.ClosedLoop: physics RK4 at 1 kHz,
+dynamics.step_n over each control period, and the firmware at 250 Hz: commander, the onboard
+PX4-style cascade position 50 Hz -> attitude -> rate -> mixer, battery, IMU), flying the circle
+as an OFFBOARD position setpoint (TrajectorySetpoint) renewed every control tick with the
+circle's position, velocity and acceleration (feed-forward, as RotorPy's SE3Control gets its
+flat outputs).  Prints one JSON line: rtf, us_per_step (per control tick), rmse_m (position
+error norm at the control ticks) and rmse_after_5s_m (without the start transient).
 """
 from __future__ import annotations
 
@@ -24,27 +24,29 @@ PHYSICS_DT_S = 1e-3
 
 def run(duration_s: float = CIRCLE_DURATION_S, control_hz: int = 250,
         airframe: str = "x500") -> dict:
-    from sitl_plant.firmware.control.cascade import Cascade
-    from sitl_plant.physics import dynamics
     from mavcore.model.airframe import load_airframe
+    from sitl_plant.closed_loop import ClosedLoop
+    from sitl_plant.environment import load_scenario
+    from sitl_plant.firmware.setpoints import TrajectorySetpoint
+    from sitl_plant.physics import dynamics
 
     model = load_airframe(airframe)
-    cascade = Cascade.for_airframe(model)
-    sub = int(round(1.0 / (control_hz * PHYSICS_DT_S)))
-    ctrl_dt = sub * PHYSICS_DT_S
+    loop = ClosedLoop(model, load_scenario("calm"), physics_rate_hz=1.0 / PHYSICS_DT_S,
+                      control_rate_hz=control_hz)
+    ctrl_dt = loop.control_dt_us * 1e-6
     ticks = int(round(duration_s / ctrl_dt))
-    state = dynamics.hover_state(model, circle_ref_ned(0.0).pos_ned_m)
-    step_n, update = dynamics.step_n, cascade.update_position
+    loop.restart(dynamics.hover_state(model, circle_ref_ned(0.0).pos_ned_m))
     errors = []
-    t = 0.0
     wall0 = time.perf_counter()
     for k in range(ticks):
-        t = k * ctrl_dt
-        ref = circle_ref_ned(t)
-        p = state.pos_ned_m
-        errors.append(math.dist(p, ref.pos_ned_m))
-        cmd = update(ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, 0.0, 0.0, state, ctrl_dt)
-        state = step_n(state, cmd, PHYSICS_DT_S, sub, model)
+        ref = circle_ref_ned(k * ctrl_dt)
+        errors.append(math.dist(loop.state.pos_ned_m, ref.pos_ned_m))
+        sp = TrajectorySetpoint(ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, 0.0, 0.0)
+        if k:
+            loop.offboard_setpoint(sp)
+        else:
+            loop.fly_offboard(sp)
+        loop.advance_to((k + 1) * loop.control_dt_us)
     wall = time.perf_counter() - wall0
     sim_s = ticks * ctrl_dt
     return {"rtf": sim_s / wall, "us_per_step": wall / ticks * 1e6, "sim_s": sim_s,

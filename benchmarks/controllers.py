@@ -1,8 +1,9 @@
 """Cost of one control step per offboard law (µs), on a representative state and reference.
 
-Each law is updated along a seed 000 lemniscate flown on the pure physics (studies.harness), so
-its branches see realistic errors; the timed loop replays the recorded (estimate, reference)
-pairs through a fresh instance of the law. Results: µs per update for every discovered law,
+Each law is updated along a seed 000 lemniscate with the estimate 5 cm off the reference and a
+slightly tilted, rotating attitude, so its branches see errors of a realistic size (no physics:
+the law alone is timed); the timed loop replays these (estimate, reference) pairs through a fresh
+instance of the law. Results: µs per update for every discovered law,
 against the 10 ms (100 Hz) control period it must fit.
 """
 from __future__ import annotations

@@ -1,10 +1,12 @@
 """Physics alone: simulated seconds per wall second at 1 kHz, x500, wind sampled every step.
 
-The loop is the plant's physics loop without I/O: each 1 ms step samples the scenario
-(``Scenario.sample``: constant mean wind + Dryden turbulence for 'dryden_light') and advances
-``sitl_plant.physics.dynamics.step`` (RK4 with first-order rotor lag, linear drag on the
-air-relative velocity, ground contact).  Motors are held at hover throttle from a hover state at
-50 m, so the vehicle drifts with the wind but stays in the air (no controller is in the loop).
+The parts alone, not the closed loop (sitl_plant.closed_loop.ClosedLoop adds the firmware and
+samples the environment once per control period; benchmarks/circle.py measures it): each 1 ms
+step samples the scenario (``Scenario.sample``: constant mean wind + Dryden turbulence for
+'dryden_light') and advances ``sitl_plant.physics.dynamics.step`` (RK4 with first-order rotor
+lag, linear drag on the air-relative velocity, ground contact).  Motors are held at hover
+throttle from a hover state at 50 m, so the vehicle drifts with the wind but stays in the air
+(no controller is in the loop).
 
 The backend is whatever ``dynamics.BACKEND`` picks at import: run with SITL_PURE_PYTHON=1 for the
 pure-Python one (``python -m benchmarks`` does both, each in a fresh process).  Prints one JSON
