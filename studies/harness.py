@@ -33,7 +33,7 @@ from typing import Any, Callable, NamedTuple, Sequence
 from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 from mavcore.model.rotation import quat_angle_between
 from mavcore.model.state import VehicleState
-from sitl_plant.closed_loop import ClosedLoop
+from sitl_plant.closed_loop import ClosedLoop, accelerating, start_state
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TorqueSetpoint
 
@@ -114,6 +114,16 @@ def initial_state(ref0: ReferenceSample, airframe: Any, start_at_reference: bool
     w = airframe.hover_rotor_rad_s
     s = VehicleState.at_rest(tuple(ref0.pos_ned_m), ref0.yaw_rad, (w, w, w, w))
     return s._replace(vel_ned_m_s=tuple(ref0.vel_ned_m_s)) if start_at_reference else s
+
+
+def plant_reset_state(ref0: ReferenceSample, model: Any) -> VehicleState:
+    """The state a trial starts from over the link (the offboard node's "sim" reset): the
+    plant's reset (31010) to the reference's position, heading and velocity, then, if the
+    reference accelerates at t = 0, its tilt into that acceleration (31013; kept level where
+    the plant denies it). model: the physics airframe (scenario.apply_mismatch(airframe))."""
+    state = start_state(model, tuple(ref0.pos_ned_m), ref0.yaw_rad, tuple(ref0.vel_ned_m_s))
+    tilted = accelerating(model, state, ref0.acc_ned_m_s2) if any(ref0.acc_ned_m_s2) else None
+    return tilted if tilted is not None else state
 
 
 def _flat_attitude(ref: ReferenceSample):
@@ -205,17 +215,20 @@ def simulate(controller: Any, trajectory: Any, airframe_name: str, scenario_name
 def run_campaign(controller_factory: Callable[[], Any], trajectory: Any, airframe_name: str,
                  scenario_name: str, seed: int, duration_s: float, iterations: int,
                  control_rate_hz: float = 100.0, model_airframe: Any = None,
-                 start_at_reference: bool = True) -> CampaignResult:
+                 start_at_reference: bool = True,
+                 state0: VehicleState | None = None) -> CampaignResult:
     """iterations runs of one controller (built once by controller_factory()).
 
     Before each run: controller.reset() (feedback state), controller.begin_iteration(k) if it
     learns; after it: controller.end_iteration() -> LearnerReport. Every run starts from the
-    same state and re-seeds the scenario, so the disturbance repeats exactly.
+    same state (state0, default initial_state(reference at 0, start_at_reference)) and
+    re-seeds the scenario, so the disturbance repeats exactly.
     """
     ctrl = controller_factory()
     learns = hasattr(ctrl, "begin_iteration")
-    state0 = initial_state(_sampler(trajectory)(0.0), load_airframe(airframe_name),
-                           start_at_reference)
+    if state0 is None:
+        state0 = initial_state(_sampler(trajectory)(0.0), load_airframe(airframe_name),
+                               start_at_reference)
     runs, reports = [], []
     for k in range(iterations):
         ctrl.reset()
@@ -228,4 +241,4 @@ def run_campaign(controller_factory: Callable[[], Any], trajectory: Any, airfram
 
 
 __all__ = ["simulate", "run_campaign", "SimResult", "CampaignResult", "FunctionTrajectory",
-           "initial_state", "firmware_setpoint", "closed_loop"]
+           "initial_state", "plant_reset_state", "firmware_setpoint", "closed_loop"]

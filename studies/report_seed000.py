@@ -30,7 +30,7 @@ from offboard.controllers.sm_ailc import (IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED0
                                           TORQUE_RATE_HZ)
 from offboard.controllers.smc import DISTURBED_TORQUE_GAINS, PAPER_GAINS, SMC_V1_GAINS
 from studies.feasibility import required_rotor_speed_rad_s, rotor_demand
-from studies.harness import _flat_attitude, initial_state, run_campaign, simulate
+from studies.harness import _flat_attitude, initial_state, run_campaign
 from mavcore.model.trajectories import make_trajectory
 from sitl_plant.environment import load_scenario
 from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
@@ -102,15 +102,9 @@ def flat_output_state(trajectory: Any, af):
 
 def campaign_from(state0, factory, trajectory, scenario: str, airframe: str = "seed000",
                   iterations: int = ITERATIONS, rate_hz: float = 100.0) -> list:
-    """run_campaign's loop with a given initial state (run_campaign has no state0 argument)."""
-    ctrl, runs = factory(), []
-    for k in range(iterations):
-        ctrl.reset()
-        ctrl.begin_iteration(k)
-        runs.append(simulate(ctrl, trajectory, airframe, scenario, 0, DURATION_S, rate_hz, None,
-                             True, state0))
-        ctrl.end_iteration()
-    return runs
+    """The runs of a learning campaign from a given initial state."""
+    return list(run_campaign(factory, trajectory, airframe, scenario, 0, DURATION_S, iterations,
+                             rate_hz, state0=state0).runs)
 
 
 def _gains(g: dict) -> str:
