@@ -15,7 +15,7 @@ from benchmarks.common import emit
 
 
 def run(samples: int = 2000, repeats: int = 3) -> dict:
-    from offboard.controllers import CONTROLLERS, VehicleEstimate, make_controller
+    from offboard.controllers import CONTROLLERS, REGISTRY, VehicleEstimate, make_controller
     from mavcore.model.trajectories import make_trajectory
     from mavcore.model.airframe import load_airframe
 
@@ -34,7 +34,7 @@ def run(samples: int = 2000, repeats: int = 3) -> dict:
         best = float("inf")
         for _ in range(repeats):
             ctrl = make_controller(name, airframe)
-            if hasattr(ctrl, "begin_iteration"):
+            if REGISTRY[name].learning:
                 ctrl.begin_iteration(0)
             t0 = time.perf_counter()
             for est, ref in pairs:

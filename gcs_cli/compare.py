@@ -9,7 +9,7 @@ CHAT; EMAX_POS, RMSE_POS) and one PNG of the responses from the tlogs (ATTITUDE 
 time for the attitude tests, LOCAL_POSITION_NED for the square).
 
 Tests: att-step / att-sine (002 sec. 5, seed002 airframe, kinds of
-offboard/trajectories/attitude.py) and square (003 Table 2, seed003 airframe, case 1). Beside
+mavcore/model/trajectories/attitude.py) and square (003 Table 2, seed003 airframe, case 1). Beside
 ours, 002 Table 4 (settling 2.5 / 1.8 / 1.2 s, overshoot 15 / 8 / 3 %, IAE 0.45 / 0.30 / 0.15
 for standard / sliding-mode backstepping / hybrid); 002 takes those three from different
 channels (results-seed002.md), we measure all three on the stepped axis. 003 prints no numbers.

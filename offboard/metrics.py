@@ -190,7 +190,7 @@ class AttitudeAccumulator:
 
     @classmethod
     def for_trajectory(cls, traj) -> "AttitudeAccumulator":
-        """Window and step of an attitude test kind (offboard/trajectories/attitude.py); a
+        """Window and step of an attitude test kind (mavcore/model/trajectories/attitude.py); a
         position trajectory: the whole run, no step."""
         if not hasattr(traj, "attitude"):
             return cls()

@@ -37,8 +37,8 @@ from sitl_plant.closed_loop import ClosedLoop, accelerating, start_state
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TorqueSetpoint
 
-from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
-                                       VehicleEstimate)
+from offboard.controllers.base import (AttitudeCommand, LearningController, ReferenceSample,
+                                       TorqueCommand, VehicleEstimate)
 from mavcore.model.control_math import thrust_vector_attitude
 
 PHYSICS_RATE_HZ = 1000.0        # the plant's --physics-rate-hz default
@@ -225,7 +225,7 @@ def run_campaign(controller_factory: Callable[[], Any], trajectory: Any, airfram
     re-seeds the scenario, so the disturbance repeats exactly.
     """
     ctrl = controller_factory()
-    learns = hasattr(ctrl, "begin_iteration")
+    learns = isinstance(ctrl, LearningController)   # any object: tests pass their own
     if state0 is None:
         state0 = initial_state(_sampler(trajectory)(0.0), load_airframe(airframe_name),
                                start_at_reference)

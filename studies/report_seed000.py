@@ -24,7 +24,7 @@ import sys
 import time
 from typing import Any
 
-from offboard.controllers import CONTROLLERS, make_controller
+from offboard.controllers import CONTROLLERS, REGISTRY, make_controller
 from studies.reporting import write_generated
 from offboard.controllers.sm_ailc import (IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC,
                                           TORQUE_RATE_HZ)
@@ -85,8 +85,7 @@ def _factory(law: str, af, gains: dict, rate_hz: float):
 
 
 def _feedback_only(af) -> list[str]:
-    return [n for n in sorted(CONTROLLERS)
-            if not hasattr(make_controller(n, af), "begin_iteration")]
+    return [n for n in sorted(CONTROLLERS) if not REGISTRY[n].learning]
 
 
 def flat_output_state(trajectory: Any, af):

@@ -5,7 +5,7 @@ the link, plant and offboard in lockstep, each trial from the plant's sim reset.
   case 1 (docs/controllers/results-seed003.md): bounded RMSE over one lap, torque setpoints
   (the plant's OFFBOARD HEARTBEAT without the STABILIZE flag, docs/architecture.md), the effort
   and chattering results of docs/protocol.md.
-- smb_pf_002 (002's hybrid) on an att_step (offboard/trajectories/attitude.py): the node calls
+- smb_pf_002 (002's hybrid) on an att_step (mavcore/model/trajectories/attitude.py): the node calls
   update_attitude; settling and overshoot within 002 Table 4's worst row; a law without an
   attitude entry point is refused at LOAD with the laws that can.
 

@@ -76,7 +76,7 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
 
     pos_ned_m, vel_ned_m_s, pos_ref_ned_m: NED (m, m/s); yaw_ref_rad from north.
     hover_throttle: normalised thrust that balances gravity (thrust is linear in the command,
-    sitl_plant/physics/state.py), so thrust = hover_throttle * |a_thrust| / g.
+    mavcore/model/state.py), so thrust = hover_throttle * |a_thrust| / g.
     """
     g = gains
     ax = g.kp_xy_1_s2 * (pos_ref_ned_m[0] - pos_ned_m[0]) - g.kd_xy_1_s * vel_ned_m_s[0]
@@ -98,7 +98,7 @@ def hover_attitude_setpoint(pos_ned_m, vel_ned_m_s, pos_ref_ned_m, yaw_ref_rad: 
     return AttitudeSetpoint(q, thrust)
 
 
-# The fast ODOMETRY decode is shared with the offboard node (sitl_plant/mavfast.py).
+# The fast ODOMETRY decode is shared with the offboard node (mavcore/fastcodec.py).
 OdometrySample = OdometryFrame
 
 

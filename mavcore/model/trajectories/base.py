@@ -1,7 +1,7 @@
 """Reference samples, the Trajectory protocol, the seed-frame conversion and the boundary hold.
 
 Frames: every ReferenceSample is in world **NED** (metres, seconds), yaw about the down axis
-(rad, 0 = north, positive towards east), as the rest of the project (sitl_plant/physics/state.py).
+(rad, 0 = north, positive towards east), as the rest of the project (mavcore/model/state.py).
 The seed papers write their references z up (000 sec. 5, 001 eqs. 30-33, 003 Table 2, 004's
 simulation section).  As the environment loader does for disturbances (docs/scenarios.md,
 "Frames"), we read a seed's x, y, z as north, west, up and convert with the rotation by pi about x::
