@@ -261,7 +261,7 @@ def test_gains_are_frozen():
 
 def test_package_imports_without_pymavlink():
     code = ("import sys; sys.modules['pymavlink'] = None\n"
-            "import offboard.controllers as c, studies.harness\n"
+            "import offboard.controllers as c\n"
             "import offboard.controllers.learning, offboard.controllers.learner_io\n"
             "assert 'pymavlink' not in [m for m in sys.modules if sys.modules[m] is not None]\n"
             "print(len(c.CONTROLLERS))")

@@ -24,7 +24,7 @@ from pymavlink import mavutil
 from helpers.link import take_off
 from helpers.trial import ABORT, ACCEPTED, CANCELLED, CMD_TRIAL, DENIED, LOAD, MAV, OFB, \
     SIM_RESET, STABILIZE, START, STATUS, TEMP_REJECTED, UNSUPPORTED, fly, \
-    heartbeats_every_sim_50ms, ofb_active, run_heartbeats, trial
+    ofb_active, run_heartbeats, trial
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
 from mavcore.spawn import start_offboard, start_plant, stop_plant, stop_process, tail
@@ -80,7 +80,6 @@ def ready_to_fly(r: Rig) -> None:
 def test_smc_attitude_mode_flies_the_seed000_lemniscate(rig, record_property):
     r = rig("smc")
     ready_to_fly(r)
-    heartbeats_every_sim_50ms(r.gcs)
     t0 = time.monotonic()
     it = fly(r.gcs, 0)
     record_property("wall_s", time.monotonic() - t0)
@@ -92,7 +91,7 @@ def test_smc_attitude_mode_flies_the_seed000_lemniscate(rig, record_property):
     assert it.metrics["EMAX_POS"] >= it.rmse
     assert any(t.startswith("iter 0: rmse") for t in it.texts), it.texts
     hbs = run_heartbeats(it)
-    assert len(hbs) >= 10 and all(h.base_mode & STABILIZE for h in hbs), \
+    assert len(hbs) >= int(it.metrics["DUR"]) - 1 and all(h.base_mode & STABILIZE for h in hbs), \
         [h.base_mode for h in hbs]   # attitude setpoints: attitude is controlled
 
 
@@ -113,7 +112,6 @@ def test_sm_ailc_rmse_falls_over_five_iterations(rig, record_property):
 def test_torque_mode_law_uses_actuator_control_target(rig, record_property):
     r = rig("smc_torque")
     ready_to_fly(r)
-    heartbeats_every_sim_50ms(r.gcs)
     it = fly(r.gcs, 0)
     assert it.result == ACCEPTED, it.texts
     record_property("rmse_m", it.rmse)
@@ -121,7 +119,7 @@ def test_torque_mode_law_uses_actuator_control_target(rig, record_property):
     assert 0.0 < it.rmse < RMSE_BOUND_M, it.metrics
     hbs = run_heartbeats(it)
     # the first heartbeat of RUN may still report the hold law's attitude setpoint
-    assert len(hbs) >= 10 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
+    assert len(hbs) >= int(it.metrics["DUR"]) - 1 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
         [h.base_mode for h in hbs]
 
 

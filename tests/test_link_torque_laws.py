@@ -19,8 +19,8 @@ import struct
 import pytest
 
 from helpers.link import MAV, take_off
-from helpers.trial import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, fly, heartbeats_every_sim_50ms,
-                           ofb_active, run_heartbeats, trial)
+from helpers.trial import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, fly, ofb_active,
+                           run_heartbeats, trial)
 from offboard import params as P
 from mavcore.spawn import start_offboard, stop_process, tail
 
@@ -58,7 +58,6 @@ def test_ab_abftsmc_flies_the_003_square_in_torque_mode(torque_rig, record_prope
     result, texts = trial(gcs, LOAD)
     assert result == ACCEPTED and any("ab_abftsmc (torque mode) on square" in t
                                       for t in texts), texts
-    heartbeats_every_sim_50ms(gcs)
     it = fly(gcs, 0, timeout_s=60.0)
     assert it.result == ACCEPTED, it.texts
     m = it.metrics
@@ -72,7 +71,7 @@ def test_ab_abftsmc_flies_the_003_square_in_torque_mode(torque_rig, record_prope
     assert "SET_R" not in m          # no attitude reference: no attitude-axis metrics
     hbs = run_heartbeats(it)
     # the first heartbeat of RUN may still report the hold law's attitude setpoint
-    assert len(hbs) >= 10 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
+    assert len(hbs) >= int(it.metrics["DUR"]) - 1 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
         [h.base_mode for h in hbs]
 
 
@@ -90,7 +89,6 @@ def test_smb_pf_002_flies_an_attitude_step_over_the_link(torque_rig, record_prop
     result, texts = trial(gcs, LOAD)
     assert result == ACCEPTED and any("smb_pf_002 (torque mode) on att_step" in t
                                       for t in texts), texts
-    heartbeats_every_sim_50ms(gcs)
     it = fly(gcs, 0)
     assert it.result == ACCEPTED, it.texts
     m = it.metrics
@@ -102,7 +100,7 @@ def test_smb_pf_002_flies_an_attitude_step_over_the_link(torque_rig, record_prop
     assert 0.0 < m["IAE_R"] and math.isnan(m["SET_P"]) and math.isnan(m["OVS_Y"])
     assert m["IAE_P"] < m["IAE_R"] and m["IAE_Y"] < m["IAE_R"]   # the step is on roll
     hbs = run_heartbeats(it)
-    assert len(hbs) >= 10 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
+    assert len(hbs) >= int(it.metrics["DUR"]) - 1 and not any(h.base_mode & STABILIZE for h in hbs[1:]), \
         [h.base_mode for h in hbs]
 
 

@@ -39,14 +39,17 @@ def test_wall_cap_holds_default_streams_to_their_wall_rate_but_not_requested_one
     assert abs(uncapped[ATT] - 300) <= 1
 
 
-def test_speed_factor_scales_sim_time_not_heartbeats():
-    """At 4x real time (the plant caps its streams whenever speed_factor > 1), HEARTBEAT stays
-    at PX4's 1 Hz of wall time, as a peer's link timeout expects, not 1 Hz of sim time."""
+def test_heartbeat_follows_sim_time_even_when_capped():
+    """At 4x real time (the plant caps its streams whenever speed_factor > 1) HEARTBEAT keeps
+    PX4's 1 Hz of the vehicle's own clock, sim time, as PX4 at PX4_SIM_SPEED_FACTOR 4 does: 4 Hz
+    of wall time, so a peer's link timeout (1 Hz of wall time at least) is met too; the other
+    default streams are held to their wall rate."""
     sent = _run(StreamSet(api_link=False), 40.0, 1 / 4, cap=True)   # 40 s sim in 10 s wall
-    # one at t = 0, then one each 0.9 s of wall time (the cap lets a message go 10 % early)
-    assert sent[HEARTBEAT] == 1 + int(10.0 / 0.9), sent[HEARTBEAT]
+    assert abs(sent[HEARTBEAT] - 40) <= 1, sent[HEARTBEAT]
+    assert sent[ATT] < 0.5 * 600                  # ATTITUDE held below its 15 Hz of sim time
     uncapped = _run(StreamSet(api_link=False), 40.0, 1 / 4, cap=False)
     assert abs(uncapped[HEARTBEAT] - 40) <= 1
+    assert abs(uncapped[ATT] - 600) <= 1                            # 15 Hz of sim time
 
 
 def test_interval_change_takes_effect_at_once():

@@ -77,7 +77,9 @@ def fly(gcs, k: int, mode: int = SIM_RESET, timeout_s: float = 30.0, on_msg=None
 
 
 def run_heartbeats(it: Iteration) -> list:
-    """The plant's OFFBOARD HEARTBEATs between T_RUN0 and the results (the RUN phase)."""
+    """The plant's OFFBOARD HEARTBEATs between T_RUN0 and the results (the RUN phase). The
+    plant sends one per second of sim time in lockstep, as PX4 (and refuses a request to
+    change that rate): a d-second run carries at least d - 1 of them."""
     out, running = [], False
     for m in it.msgs:
         if m.get_type() == "NAMED_VALUE_FLOAT" and m.get_srcComponent() == 191:
@@ -86,11 +88,3 @@ def run_heartbeats(it: Iteration) -> list:
                 (m.custom_mode >> 16) & 0xFF == OFFBOARD_MAIN:
             out.append(m)
     return out
-
-
-def heartbeats_every_sim_50ms(gcs) -> None:
-    """HEARTBEAT at 20 Hz in sim time on the GCS link (lockstep caps default streams in wall
-    time, so a 10 s run would carry almost none)."""
-    gcs.mav.command_long_send(1, 1, MAV.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 0, 50000, 0, 0, 0, 0,
-                              0)
-    assert gcs.wait("COMMAND_ACK", 3.0, lambda m: m.command == 511) is not None
