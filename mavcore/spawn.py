@@ -72,7 +72,13 @@ class SitlPlant:
 
 
 class PlantStartError(RuntimeError):
-    """The plant did not print its ready line or send a HEARTBEAT in time."""
+    """The plant did not print its ready line or send a HEARTBEAT in time. The first line of
+    the message says why, with the process's own one-line reason when it exited (the last line
+    of its stderr); returncode is its exit code (None: it did not exit by itself)."""
+
+    def __init__(self, message: str, returncode: int | None = None):
+        super().__init__(message)
+        self.returncode = returncode
 
 
 def free_udp_ports(count: int) -> list[int]:
@@ -97,18 +103,32 @@ def tail(path: Path, max_chars: int = 4000) -> str:
         return ""
 
 
+def last_line(path: Path, prefix: str = "") -> str:
+    """The last non-blank line of a text file without a leading prefix ('' if none): a process's
+    one-line reason for exiting (argparse's error, a CLI's message, a traceback's last line)."""
+    lines = [ln.strip() for ln in tail(path).splitlines() if ln.strip()]
+    return lines[-1].removeprefix(prefix) if lines else ""
+
+
+def _exited(what: str, code: int, stderr_file: Path) -> str:
+    reason = last_line(stderr_file, f"{what}: ")
+    return f"{what} exited with code {code} before ready" + (f": {reason}" if reason else "")
+
+
 def _plant_command() -> list[str]:
     override = os.environ.get("SITL_PLANT_CMD")
     return shlex.split(override) if override else [sys.executable, "-m", "sitl_plant.cli"]
 
 
-def _wait_ready(proc: subprocess.Popen, stdout_file: Path, deadline: float) -> re.Match:
+def _wait_ready(proc: subprocess.Popen, stdout_file: Path, stderr_file: Path,
+                deadline: float) -> re.Match:
     while time.monotonic() < deadline:
         match = _READY_RE.search(tail(stdout_file))
         if match:
             return match
         if proc.poll() is not None:
-            raise PlantStartError(f"sitl-plant exited with code {proc.returncode} before ready")
+            raise PlantStartError(_exited("sitl-plant", proc.returncode, stderr_file),
+                                  proc.returncode)
         time.sleep(READY_POLL_S)
     raise PlantStartError(f"no ready line within {READY_TIMEOUT_S} s")
 
@@ -179,7 +199,7 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
         start = time.monotonic()
         if on_launched is not None:
             on_launched(plant)
-        match = _wait_ready(proc, stdout_file, start + READY_TIMEOUT_S)
+        match = _wait_ready(proc, stdout_file, stderr_file, start + READY_TIMEOUT_S)
         announced = tuple(int(g) for g in match.groups())
         expected = (instance, gcs_bind, gcs_remote, api_bind, api_remote)
         if announced != expected:
@@ -188,7 +208,8 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
     except PlantStartError as exc:
         _kill(proc)
         raise PlantStartError(f"{exc}\ncommand: {shlex.join(args)}\n"
-                              f"--- stderr tail ---\n{tail(stderr_file)}") from None
+                              f"--- stderr tail ---\n{tail(stderr_file)}",
+                              exc.returncode) from None
     finally:
         for s in listeners:
             s.close()
@@ -259,9 +280,12 @@ def _wait_offboard(proc: subprocess.Popen, args: list[str], log: Path, out: Path
         if proc.poll() is not None:
             break
         time.sleep(READY_POLL_S)
+    code = proc.returncode
     _kill(proc)
-    raise PlantStartError(f"offboard did not start (exit {proc.returncode}): "
-                          f"{shlex.join(args)}\n--- stderr tail ---\n{tail(err)}")
+    first = _exited("offboard", code, err) if code is not None else \
+        "offboard printed no ready line in time"
+    raise PlantStartError(f"{first}\ncommand: {shlex.join(args)}\n--- stderr tail ---\n"
+                          f"{tail(err)}", code)
 
 
 def stop_all(procs: Sequence[subprocess.Popen], timeout_s: float = STOP_TIMEOUT_S) -> None:
