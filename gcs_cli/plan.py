@@ -52,22 +52,35 @@ def kinds_help() -> str:
 
 
 def summary_lines(s, airframe: str) -> list[str]:
-    """Human-readable peaks of a TrajectorySummary (SI units, times from the reference's t=0)."""
+    """Human-readable peaks of a TrajectorySummary (SI units, times from the reference's t=0);
+    a reference with steps (s.jumps_t_s) has its peaks marked unbounded / not computable."""
     n = int(math.floor(s.duration_s / s.dt_s + 1e-9)) + 1
     out = [f"trajectory  {s.kind}: duration {s.duration_s:.2f} s, sampled every {s.dt_s:g} s "
            f"({n} samples)",
            f"start speed {s.start_speed_m_s:7.2f} m/s" + (
                "   (moves at t=0: the offboard flies to the start point first)"
-               if s.start_speed_m_s > 1e-6 else ""),
-           f"peak speed  {s.peak_speed_m_s:7.2f} m/s    at t={s.peak_speed_t_s:.2f} s",
-           f"peak accel  {s.peak_acc_m_s2:7.2f} m/s^2  at t={s.peak_acc_t_s:.2f} s",
-           f"peak tilt   {math.degrees(s.peak_tilt_rad):7.1f} deg    at "
-           f"t={s.peak_tilt_t_s:.2f} s (limit {TILT_LIMIT_DEG:g} deg)"]
-    if s.peak_thrust_n is not None:
-        out.append(f"peak thrust {s.peak_thrust_n:7.1f} N      at t={s.peak_specific_thrust_t_s:.2f}"
-                   f" s ({100 * s.peak_thrust_n / s.available_thrust_n:.0f} % of "
-                   f"{s.available_thrust_n:.1f} N on {airframe}, limit "
-                   f"{100 * THRUST_MARGIN:.0f} %)")
+               if s.start_speed_m_s > 1e-6 else "")]
+    if s.jumps_t_s:
+        at = ", ".join(f"{t:.2f}" for t in s.jumps_t_s)
+        out += [f"steps       at t={at} s (the reference jumps there)",
+                "peak speed  unbounded          (infinite at each step)",
+                "peak accel  unbounded          (infinite at each step)",
+                f"peak tilt   not computable     (the step's direction decides it; limit "
+                f"{TILT_LIMIT_DEG:g} deg)"]
+        if s.peak_thrust_n is not None:
+            out.append(f"peak thrust unbounded          (infinite at each step; "
+                       f"{s.available_thrust_n:.1f} N on {airframe})")
+    else:
+        out += [f"peak speed  {s.peak_speed_m_s:7.2f} m/s    at t={s.peak_speed_t_s:.2f} s",
+                f"peak accel  {s.peak_acc_m_s2:7.2f} m/s^2  at t={s.peak_acc_t_s:.2f} s",
+                f"peak tilt   {math.degrees(s.peak_tilt_rad):7.1f} deg    at "
+                f"t={s.peak_tilt_t_s:.2f} s (limit {TILT_LIMIT_DEG:g} deg)"]
+        if s.peak_thrust_n is not None:
+            out.append(f"peak thrust {s.peak_thrust_n:7.1f} N      at "
+                       f"t={s.peak_specific_thrust_t_s:.2f} s "
+                       f"({100 * s.peak_thrust_n / s.available_thrust_n:.0f} % of "
+                       f"{s.available_thrust_n:.1f} N on {airframe}, limit "
+                       f"{100 * THRUST_MARGIN:.0f} %)")
     out.append(f"verdict     {s.verdict}")
     return out
 
@@ -78,6 +91,13 @@ def _label(traj) -> str:
         for i in describe(traj.name) if i.default != getattr(traj.params, i.name)
         and i.default is not None]
     return traj.name + (f" ({', '.join(changed)})" if changed else " (defaults)")
+
+
+def _mark_steps(ax, jumps_t_s) -> None:
+    """Vertical lines at the reference's steps, where the derivatives are unbounded."""
+    for i, t in enumerate(jumps_t_s):
+        ax.axvline(t, color="tab:red", ls=":", lw=1.2,
+                   label="step: unbounded" if i == 0 else None)
 
 
 def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
@@ -123,9 +143,12 @@ def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{title} ({unit})")
         ax.grid(alpha=0.3)
+        if field != "pos_ned_m":
+            _mark_steps(ax, summary.jumps_t_s)
         ax.legend(fontsize=8)
 
     ax = fig.add_subplot(grid[1, 2])
+    _mark_steps(ax, summary.jumps_t_s)
     needs = [_needs(p.acc_ned_m_s2) for p in pts]
     ax.plot(t, [math.degrees(n[1]) for n in needs], color="tab:purple", label="tilt needed")
     ax.axhline(TILT_LIMIT_DEG, color="tab:purple", ls="--", lw=1,
@@ -148,7 +171,8 @@ def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
               ncol=2)
     ax.set_title(f"tilt and thrust needed on {airframe.name}")
 
-    verdict = "feasible" if summary.feasible else "INFEASIBLE"
+    verdict = "feasible" if summary.feasible else \
+        "UNBOUNDED (steps)" if summary.jumps_t_s else "INFEASIBLE"
     fig.suptitle(f"{_label(traj)}: {traj.duration_s:g} s, {verdict} on {airframe.name}",
                  fontsize=13)
     fig.savefig(path, dpi=90)

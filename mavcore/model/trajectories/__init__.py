@@ -8,9 +8,9 @@ See docs/trajectories.md for each kind, its formulas, parameters and seed source
 from .base import GRAVITY_M_S2, ReferenceSample, Trajectory, TrajectoryError
 from .csv_export import CSV_COLUMNS, to_csv
 from .fields import ParamInfo
-from .registry import KINDS, describe, from_spec, make_trajectory
+from .registry import KINDS, describe, from_spec, make_trajectory, typed_overrides
 from .summary import TrajectorySummary, sample_times, samples, summarize
 
 __all__ = ["CSV_COLUMNS", "GRAVITY_M_S2", "KINDS", "ParamInfo", "ReferenceSample", "Trajectory",
            "TrajectoryError", "TrajectorySummary", "describe", "from_spec", "make_trajectory",
-           "sample_times", "samples", "summarize", "to_csv"]
+           "sample_times", "samples", "summarize", "to_csv", "typed_overrides"]

@@ -144,6 +144,12 @@ class TrajectoryBase:
         """Position and yaw at t = 0 with zero derivatives (fly here first)."""
         return self._boundary()[0]
 
+    def jumps_s(self) -> tuple[float, ...]:
+        """Times (s) in (0, duration_s] where the position or yaw jumps (a step: infinite speed
+        and acceleration there, which sample() cannot report); () for a continuous reference.
+        summarize() calls the peaks unbounded when there are any."""
+        return ()
+
     def to_spec(self) -> dict[str, Any]:
         """JSON-able {"kind": ..., "params": {...}} (floats and strings only)."""
         return {"kind": self.name, "params": dataclasses.asdict(self.params)}

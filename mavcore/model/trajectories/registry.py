@@ -34,6 +34,26 @@ def describe(kind: str) -> tuple[ParamInfo, ...]:
     return param_table(_kind_class(kind).Params)
 
 
+def typed_overrides(kind: str, overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """overrides with each value in its field's type, as make_trajectory reads them: numbers as
+    float, choices as str (``{"radius_m": "1.5"}`` -> ``{"radius_m": 1.5}``). What a store or a
+    configuration should record of ``--set key=value``. Raises TrajectoryError as
+    make_trajectory does for an unknown kind or key or a value of the wrong type."""
+    cls = _kind_class(kind)
+    fields = {f.name: f for f in dataclasses.fields(cls.Params)}
+    out: dict[str, Any] = {}
+    for key, raw in overrides.items():
+        if key not in fields:
+            raise TrajectoryError(f"{kind}: unknown parameter {key!r}{did_you_mean(key, fields)}"
+                                  f"; valid keys: {', '.join(fields)}")
+        value = convert(kind, fields[key], raw)
+        if fields[key].metadata["choices"] is None and isinstance(value, int) and \
+                not isinstance(value, bool):
+            value = float(value)   # validate() keeps numbers as float
+        out[key] = value
+    return out
+
+
 def make_trajectory(kind: str, overrides: Mapping[str, str | float] | None = None,
                     base_altitude_m: float | None = None) -> Trajectory:
     """Build a trajectory of ``kind`` from its defaults, overridden by ``overrides``.
@@ -50,11 +70,7 @@ def make_trajectory(kind: str, overrides: Mapping[str, str | float] | None = Non
         if "base_altitude_m" not in fields:
             raise TrajectoryError(f"{kind}: has no base altitude; valid keys: {', '.join(fields)}")
         values["base_altitude_m"] = base_altitude_m
-    for key, raw in (overrides or {}).items():
-        if key not in fields:
-            raise TrajectoryError(f"{kind}: unknown parameter {key!r}{did_you_mean(key, fields)}"
-                                  f"; valid keys: {', '.join(fields)}")
-        values[key] = convert(kind, fields[key], raw)
+    values.update(typed_overrides(kind, overrides or {}))
     return cls(cls.Params(**values))
 
 

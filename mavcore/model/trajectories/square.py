@@ -18,7 +18,8 @@ commands these values as steps (Fig. 4).  Its run length is not stated (we hold 
 Profiles:
 - ``profile = "step"``: the table as given, piecewise constant, every derivative reported 0
   (the jumps are not differentiable: this profile is for comparison with the paper, not for
-  feed-forward).
+  feed-forward).  ``jumps_s()`` gives the row times, so summarize() reports the speed,
+  acceleration, tilt and thrust there as unbounded instead of the samples' zeros.
 - ``profile = "smooth"`` (default): at each row time t_i the reference moves from the previous
   row to row i in blend_s seconds along p(tau) = 126 tau^5 - 420 tau^6 + 540 tau^7 - 315 tau^8
   + 70 tau^9 (tau = (t - t_i) / blend_s), then rests there until t_(i+1).  This polynomial is
@@ -77,6 +78,14 @@ class Square(TrajectoryBase):
         self._yaws = tuple(p.final_yaw_zup_rad if i == last else p.yaw_zup_rad
                            for i in range(last + 1))
         self._smooth = p.profile == "smooth"
+
+    def jumps_s(self) -> tuple[float, ...]:
+        """Step profile: the times of rows 1.. within the duration (each a jump); smooth: ()."""
+        if self._smooth:
+            return ()
+        p = self.params
+        return tuple(i * p.segment_s for i in range(1, len(WAYPOINTS_ZUP_M))
+                     if i * p.segment_s <= p.duration_s)
 
     def _evaluate(self, t_s: float) -> ReferenceSample:
         p = self.params

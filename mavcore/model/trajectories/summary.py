@@ -8,6 +8,13 @@ the reference accelerates down faster than gravity).  Drag, rotor dynamics and t
 loop's own demands are ignored: a verdict of "feasible" is necessary, not sufficient.  The
 limits are PX4's: MPC_TILTMAX_AIR (default 35 deg) and a thrust margin (default 90 % of the
 airframe's max_total_thrust_n, keeping some authority for attitude control).
+
+A reference that jumps (``traj.jumps_s()``: square's step profile) asks for infinite speed,
+acceleration and thrust at each jump, and a tilt whose direction the jump alone decides; its
+samples cannot show that (they report the rests between the steps).  The summary then gives
+speed, acceleration and thrust as inf and tilt as nan ("not computable") at the first jump, the
+jump times in jumps_t_s, and a verdict that says so and quotes the peaks between the steps:
+not feasible with an airframe, as no airframe flies a step exactly.
 """
 from __future__ import annotations
 
@@ -36,6 +43,7 @@ class TrajectorySummary(NamedTuple):
     available_thrust_n: float | None  # airframe max_total_thrust_n
     feasible: bool | None             # None: no airframe given
     verdict: str
+    jumps_t_s: tuple[float, ...] = ()  # steps of the reference: the peaks above are unbounded
 
 
 def sample_times(duration_s: float, dt_s: float) -> list[float]:
@@ -134,6 +142,29 @@ def summarize(traj: Trajectory, airframe: Any = None, dt_s: float = 0.01,
         verdict = (f"infeasible on {name}: " + "; ".join(problems) if problems else
                    f"feasible on {name}: peak {thrust_txt} ({100 * thrust_n / available:.0f} % "
                    f"of {available:.1f} N), peak {tilt_txt} (limit {tilt_limit_deg:g} deg)")
+    jumps_s = getattr(traj, "jumps_s", None)
+    jumps = tuple(jumps_s()) if jumps_s is not None else ()
+    if jumps:
+        verdict, feasible = _unbounded(jumps, verdict, airframe is not None, feasible)
+        inf, first = math.inf, jumps[0]
+        speed = acc = spec = (inf, first)
+        tilt = (math.nan, first)
+        thrust_n = None if thrust_n is None else inf
     return TrajectorySummary(traj.name, traj.duration_s, dt_s, _norm(pts[0].vel_ned_m_s),
                              speed[0], speed[1], acc[0], acc[1], tilt[0], tilt[1],
-                             spec[0], spec[1], thrust_n, available, feasible, verdict)
+                             spec[0], spec[1], thrust_n, available, feasible, verdict, jumps)
+
+
+def _unbounded(jumps: tuple[float, ...], sampled: str, with_airframe: bool,
+               feasible: bool | None) -> tuple[str, bool | None]:
+    """(verdict, feasible) of a reference that jumps at the times jumps (s); sampled is the
+    verdict over its samples, i.e. between the jumps."""
+    at = ", ".join(f"{t:.2f}" for t in jumps)
+    head, _, between = sampled.partition(": ")
+    text = (f"the reference steps (jumps in position or yaw) at t={at} s, where the speed, "
+            "acceleration and thrust it asks for are infinite and the tilt is not computable: "
+            f"the planner cannot bound them; between the steps ({head}): {between}")
+    if not with_airframe:
+        return f"no airframe given: {text}", None
+    name = head.split(" on ", 1)[-1]
+    return f"not feasible on {name} as given: {text}", False
