@@ -2,9 +2,10 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 
-from gcs_cli.args import parse_pairs
+from gcs_cli.args import UsageError, check_airframe, parse_pairs
 from gcs_cli.connection import DEFAULT_URL, GcsError
 
 # seed 000 Table 4 (position RMSE, m) at iterations 0, 3, 7
@@ -47,18 +48,49 @@ def result_table(store, cid: int, paper: dict[int, float] | None = None) -> str:
 
 
 def _spec_from_args(args):
+    """The campaign the options ask for, checked (UsageError, exit 2, before anything starts);
+    trajectory overrides in their fields' types, as the store records them."""
     from gcs_cli.campaign import CampaignSpec
+    from mavcore.model.trajectories import TrajectoryError, typed_overrides
     gains = {}
     for k, v in parse_pairs(args.gain, "--gain", example="SMC_LAM_POS=3").items():
         try:
             gains[k.upper()] = float(v)
         except ValueError:
-            raise GcsError(f"--gain {k}={v}: {v!r} is not a number, e.g. --gain "
-                           f"{k.upper()}=3") from None
-    return CampaignSpec(traj=args.traj, traj_set=parse_pairs(args.set, "--set"),
+            raise UsageError(f"--gain {k}={v}: {v!r} is not a number, e.g. --gain "
+                             f"{k.upper()}=3") from None
+    try:
+        traj_set = typed_overrides(args.traj, parse_pairs(args.set, "--set"))
+    except TrajectoryError as exc:
+        raise UsageError(str(exc)) from None
+    spec = CampaignSpec(traj=args.traj, traj_set=traj_set,
                         controller=args.controller, gains=gains, iterations=args.iterations,
                         scenario=args.scenario, seed=args.seed, airframe=args.airframe,
                         reset=args.reset, rate_hz=args.rate_hz, name=args.name or "")
+    try:
+        spec.validate()
+    except GcsError as exc:   # every check of validate() is about the options
+        raise UsageError(str(exc)) from None
+    return spec
+
+
+def check_feasible(spec, fly_anyway: bool = False) -> str:
+    """The planner's check (`gcs plan`: mavcore.model.trajectories.summarize) of the reference
+    on the campaign's airframe, before anything is spawned or flown. Feasible: ''. Otherwise
+    GcsError with the planner's reason (exit 1), or with fly_anyway a warning on stderr, which
+    is returned for the campaign's note."""
+    from mavcore.model.trajectories import summarize
+    summary = summarize(spec.trajectory(), check_airframe(spec.airframe))
+    if summary.feasible:
+        return ""
+    if not fly_anyway:
+        sets = "".join(f" --set {k}={v:g}" if isinstance(v, float) else f" --set {k}={v}"
+                       for k, v in spec.traj_set.items())
+        raise GcsError(f"refusing to fly: {summary.verdict}. Fix: a slower reference (--set; "
+                       f"`gcs plan {spec.traj}{sets} --airframe {spec.airframe}` shows its "
+                       "peaks), or --fly-infeasible to fly it anyway")
+    print(f"warning: flying anyway (--fly-infeasible): {summary.verdict}", file=sys.stderr)
+    return f"flown although the planner said: {summary.verdict}"
 
 
 def run_and_report(spec, args, paper=None) -> int:

@@ -8,9 +8,9 @@ import argparse
 import sys
 import time
 
+from gcs_cli.args import EXIT_FILES, EXIT_INTERRUPTED, exit_code, exit_codes_text, mode_name
 from gcs_cli.connection import DEFAULT_URL, GcsError, mavlink
-
-EXIT_FAILURE, EXIT_USAGE = 1, 2
+from mavcore.process import output_closed
 
 
 def _connect(args):
@@ -85,7 +85,8 @@ def cmd_param(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="gcs", description=__doc__.split("\n\n")[0].replace("\n", " "),
-        epilog="Start with `gcs demo`; docs/user-guide.md walks through the rest.")
+        epilog="Start with `gcs demo`; docs/user-guide.md walks through the rest.\n\n"
+               + exit_codes_text(), formatter_class=argparse.RawDescriptionHelpFormatter)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                         help=f"MAVLink URL of the vehicle's GCS link (default {DEFAULT_URL}, "
@@ -117,8 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, parents=[common], help=text)
         p.set_defaults(fn=cmd_action)
     p = sub.add_parser("mode", parents=[common], help="switch flight mode")
-    p.add_argument("name", help="hold, offboard, land, rtl, takeoff, position, altitude, "
-                                "manual, acro, stabilized, ...")
+    p.add_argument("name", type=mode_name, help="hold, offboard, land, rtl, takeoff, position, "
+                                                "altitude, manual, acro, stabilized, ...")
     p.set_defaults(fn=cmd_action)
 
     p = sub.add_parser("param", help="get, set or list parameters of the plant or the offboard")
@@ -154,13 +155,23 @@ def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     try:
-        return args.fn(args)
+        code = args.fn(args)
+        sys.stdout.flush()   # a reader gone (`| head`) shows here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:
+        return output_closed()
+    except OSError as exc:   # a file the command writes, not handled where it is written
+        if exc.filename is None:
+            raise
+        print(f"gcs {args.command}: {exc.filename}: {exc.strerror}; fix: check the path and "
+              "its permissions", file=sys.stderr)
+        return EXIT_FILES
     except GcsError as exc:
         print(f"gcs {args.command}: {exc}", file=sys.stderr)
-        return EXIT_FAILURE
+        return exit_code(exc)   # gcs_cli/args.py: the one table of exit codes
     except KeyboardInterrupt:
         print(f"gcs {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import NamedTuple
 
+from gcs_cli.args import EXIT_USAGE, UsageError, check_airframe, exit_code
 from gcs_cli.connection import DEFAULT_URL, OFFBOARD_COMPID, PLANT_COMPID, GcsError
 
 AXES = ("roll", "pitch", "yaw")
@@ -70,14 +71,14 @@ def check_controllers(test: CompareTest, names: list[str]) -> None:
     from offboard.params import LAW_NAMES
     for n in names:
         if n not in LAW_NAMES:
-            raise GcsError(f"unknown controller {n!r}; known: {', '.join(LAW_NAMES)}")
+            raise UsageError(f"unknown controller {n!r}; known: {', '.join(LAW_NAMES)}")
     if test.attitude:
         from offboard.controllers import attitude_laws
         able = attitude_laws()
         bad = [n for n in names if n not in able]
         if bad:
-            raise GcsError(f"{', '.join(bad)} cannot fly {test.kind} (no attitude entry point); "
-                           f"laws that can: {', '.join(able)}")
+            raise UsageError(f"{', '.join(bad)} cannot fly {test.kind} (no attitude entry "
+                             f"point); laws that can: {', '.join(able)}")
 
 
 def _response(store, cid: int, test: CompareTest, axis: int) -> tuple[list, list, dict]:
@@ -113,6 +114,8 @@ def fly_all(test: CompareTest, controllers: list[str], axis: int, scenario: str,
         try:
             cid = campaign.run(spec, store, connect_url, spawn, out=sys.stderr)
         except GcsError as exc:
+            if exit_code(exc) == EXIT_USAGE:   # a bad name: the same for every law
+                raise
             out.append(LawResult(law, {}, [], [], str(exc)))
             continue
         t_s, response, metrics = _response(store, cid, test, axis)
@@ -203,7 +206,7 @@ def _with_overrides(test: CompareTest, items: list[str], axis: int) -> CompareTe
     try:
         make_trajectory(test.kind, traj_set)
     except TrajectoryError as exc:
-        raise GcsError(str(exc)) from None
+        raise UsageError(str(exc)) from None
     return test._replace(traj_set=traj_set)
 
 
@@ -212,20 +215,21 @@ def cmd_compare(args) -> int:
     from gcs_cli.store import Store
     test = TESTS.get(args.test)
     if test is None:
-        raise GcsError(f"unknown test {args.test!r}; tests: {', '.join(TESTS)}")
+        raise UsageError(f"unknown test {args.test!r}; tests: {', '.join(TESTS)}")
     if args.axis not in AXES:
-        raise GcsError(f"--axis {args.axis!r}: one of {', '.join(AXES)}")
+        raise UsageError(f"--axis {args.axis!r}: one of {', '.join(AXES)}")
     axis = AXES.index(args.axis)
     names = [n.strip() for n in (args.controllers or ",".join(test.controllers)).split(",")
              if n.strip()]
     if not names:
-        raise GcsError("--controllers: give at least one law, e.g. smb_002,smb_pf_002")
+        raise UsageError("--controllers: give at least one law, e.g. smb_002,smb_pf_002")
     check_controllers(test, names)
+    scenario, airframe = args.scenario or test.scenario, args.airframe or test.airframe
+    check_airframe(airframe)   # before anything is spawned
     explicit = args.connect != DEFAULT_URL
     if args.spawn and explicit:
-        raise GcsError("--spawn and --connect exclude each other")
+        raise UsageError("--spawn and --connect exclude each other")
     spawn = args.spawn or (not explicit and _nothing_answers(DEFAULT_URL))
-    scenario, airframe = args.scenario or test.scenario, args.airframe or test.airframe
     test = _with_overrides(test, args.set, axis)
     store = Store.open(args.store)
     print(f"compare {args.test}{' ' + args.axis if test.attitude else ''}: "

@@ -12,8 +12,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from gcs_cli.args import check_airframe
 from gcs_cli.connection import GcsError, Vehicle, connect
-from gcs_cli.mission_file import Mission, MissionError, TrajectoryStep, load_mission
+from gcs_cli.mission_file import InfeasibleStepError, Mission, TrajectoryStep, load_mission
 from gcs_cli.mission_flight import Flight, StepResult
 
 MISSIONS_DIR = Path(__file__).with_name("missions")
@@ -40,17 +41,17 @@ def resolve_path(text: str) -> Path:
 
 
 def check_feasible(mission: Mission, airframe: str) -> None:
-    """Refuse a trajectory step the airframe cannot fly (mavcore.model.trajectories.summarize)."""
+    """Refuse a trajectory step the airframe cannot fly (mavcore.model.trajectories.summarize);
+    an unknown airframe is a UsageError (gcs_cli.args.check_airframe)."""
     from mavcore.model.trajectories import make_trajectory, summarize
+    frame = check_airframe(airframe)
     for n, step in enumerate(mission.steps, 1):
         if isinstance(step, TrajectoryStep):
-            try:
-                verdict = summarize(make_trajectory(step.kind, dict(step.set)), airframe)
-            except ValueError as exc:   # AirframeError
-                raise GcsError(str(exc)) from None
+            verdict = summarize(make_trajectory(step.kind, dict(step.set)), frame)
             if not verdict.feasible:
-                raise MissionError(f"{mission.path}: step {n} (trajectory): {verdict.verdict}; "
-                               "fix: slow the reference down (set = {...}) before flying")
+                raise InfeasibleStepError(
+                    f"{mission.path}: step {n} (trajectory): {verdict.verdict}; fix: slow the "
+                    "reference down (set = {...}) before flying")
 
 
 def cmd_mission(args) -> int:
@@ -107,7 +108,9 @@ def add_mission_command(subparsers, common_parent) -> argparse.ArgumentParser:
                     "feasibility) before anything flies. Waits are in the vehicle's sim time.",
         epilog=f"shipped missions (pass the name): {shipped or '-'}. Step keys: see "
                "gcs_cli/mission_file.py. Exit 0 when every step is ok, 1 when one fails (the "
-               "vehicle then lands in place).")
+               "vehicle then lands in place) or a trajectory is infeasible, 2 for a wrong file "
+               "content or name (a param step's name is checked against the vehicle before "
+               "anything arms), 3 when the file cannot be read (`gcs --help`).")
     p.add_argument("file", metavar="FILE.toml", help="mission file, or a shipped mission name")
     p.add_argument("--spawn", action="store_true",
                    help="start sitl-plant + offboard in lockstep on free ports and fly there "

@@ -28,13 +28,26 @@ from collections import abc
 from pathlib import Path
 from typing import Any, Mapping
 
-from gcs_cli.connection import GcsError
+from gcs_cli.args import EXIT_FILES, EXIT_REFUSED, UsageError
 from mavcore.model.trajectories import TrajectoryError, make_trajectory
 from mavcore.model.trajectories.fields import did_you_mean
 
 
-class MissionError(GcsError):
-    """A mission file that cannot be flown as written; the message says where and the fix."""
+class MissionError(UsageError):
+    """A mission file that cannot be flown as written; the message says where and the fix
+    (exit 2: its content is wrong)."""
+
+
+class MissionFileError(MissionError):
+    """The mission file cannot be read (exit 3)."""
+
+    exit_code = EXIT_FILES
+
+
+class InfeasibleStepError(MissionError):
+    """A trajectory step the planner finds the airframe cannot fly (exit 1, as `gcs plan`)."""
+
+    exit_code = EXIT_REFUSED
 
 
 def _opt(default: Any = None, *, low: float | None = None, strict: bool = False,
@@ -236,9 +249,10 @@ def load_mission(path: str | Path, laws: tuple[str, ...]) -> Mission:
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except FileNotFoundError:
-        raise MissionError(f"{path}: no such mission file") from None
+        raise MissionFileError(f"{path}: no such mission file (nor a shipped mission of that "
+                               "name: `gcs mission --help` lists them)") from None
     except OSError as exc:
-        raise MissionError(f"{path}: cannot read: {exc.strerror}") from None
+        raise MissionFileError(f"{path}: cannot read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise MissionError(f"{path}: invalid TOML: {exc}; fix the syntax") from None
     return parse_mission(data, path, laws)

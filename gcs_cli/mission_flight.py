@@ -25,7 +25,8 @@ from gcs_cli import action, param
 from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, mavlink,
                                 result_name)
 from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
-                                  ParamStep, TakeoffStep, TrajectoryStep, action_of)
+                                  MissionError, ParamStep, TakeoffStep, TrajectoryStep,
+                                  action_of)
 from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 from mavcore.px4_mode import Mode
 
@@ -145,6 +146,24 @@ class Flight:
         self.vehicle.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
         self.mon.position()
         self.mon.wait(lambda: self.mon.home is not None, 5.0, "HOME_POSITION")
+
+    def check_params(self) -> None:
+        """Before anything arms: every param step names a parameter its component has
+        (asked of the vehicle: PARAM_REQUEST_READ, the list for a did-you-mean), with a value
+        of its type. A wrong one is a MissionError (exit 2) and nothing flies."""
+        for n, step in enumerate(self.mission.steps, 1):
+            if not isinstance(step, ParamStep):
+                continue
+            where = f"{self.mission.path}: step {n} (param)"
+            try:
+                current = param.check_name(self.vehicle, step.name,
+                                           param.COMPONENTS[step.component])
+            except param.UnknownParamError as exc:
+                raise MissionError(f"{where}: {exc}; fix the name (nothing has flown)") \
+                    from None
+            if isinstance(current, int) and not float(step.value).is_integer():
+                raise MissionError(f"{where}: {step.name} is an integer parameter, value = "
+                                   f"{step.value!r} is not; fix the value (nothing has flown)")
 
     def takeoff(self, s: TakeoffStep) -> str:
         target = s.altitude_m if s.altitude_m is not None else float(
@@ -335,6 +354,7 @@ class Flight:
         results: list[StepResult] = []
         steps = self.mission.steps
         self.setup()
+        self.check_params()
         for n, step in enumerate(steps, 1):
             name = action_of(step)
             self.say(f"[{n}/{len(steps)}] {name}: {_describe(step)}")

@@ -4,7 +4,8 @@ from __future__ import annotations
 import struct
 import time
 
-from gcs_cli.connection import OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle
+from gcs_cli.args import EXIT_USAGE
+from gcs_cli.connection import OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, mavlink
 
 COMPONENTS = {"plant": PLANT_COMPID, "offboard": OFFBOARD_COMPID}
 INT32, REAL32 = 6, 9
@@ -13,7 +14,19 @@ PARAM_ERRORS = {1: "does not exist", 2: "value out of range", 3: "permission den
 
 
 class ParamError(GcsError):
-    pass
+    """The vehicle did not answer, or refused a value (exit 1)."""
+
+
+class UnknownParamError(ParamError):
+    """The component has no parameter of that name (exit 2: a bad name)."""
+
+    exit_code = EXIT_USAGE
+
+
+class BadValueError(ParamError):
+    """A value of the wrong type for the parameter (exit 2: a bad value)."""
+
+    exit_code = EXIT_USAGE
 
 
 def _value(msg) -> float | int:
@@ -36,32 +49,75 @@ def _wait_value_or_error(vehicle: Vehicle, name: str, compid: int, timeout_s: fl
         if m is None:
             break
         if m.get_type() == "PARAM_ERROR":
-            raise ParamError(f"{name}: {PARAM_ERRORS.get(m.error, f'error {m.error}')}")
+            error = UnknownParamError if m.error == mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST \
+                else ParamError
+            raise error(f"{name}: {PARAM_ERRORS.get(m.error, f'error {m.error}')}")
         return m
     return None
+
+
+def _unknown(vehicle: Vehicle, name: str, compid: int) -> UnknownParamError:
+    """UnknownParamError for name, with a did-you-mean from the component's own list."""
+    from mavcore.model.trajectories.fields import did_you_mean
+    try:
+        known = sorted(list_all(vehicle, compid, timeout_s=5.0))
+    except ParamError:
+        known = []
+    label = {v: k for k, v in COMPONENTS.items()}.get(compid, "component")
+    return UnknownParamError(f"{name}: no such parameter on the {label} (compid {compid})"
+                             f"{did_you_mean(name, known)}")
 
 
 def get(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
     for _ in range(3):
         vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
-        m = _wait_value_or_error(vehicle, name, compid, 1.0)
+        try:
+            m = _wait_value_or_error(vehicle, name, compid, 1.0)
+        except UnknownParamError:
+            raise _unknown(vehicle, name, compid) from None
         if m is not None:
             return _value(m)
     raise ParamError(f"no answer for parameter {name} from component {compid}")
 
 
+def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
+    """The current value of parameter name, asked of the component (PARAM_REQUEST_READ), to
+    check a name before it is needed. UnknownParamError with a did-you-mean for a name the
+    component does not have: it says so (PARAM_ERROR), or, as PX4, stays silent and lists its
+    parameters (PARAM_REQUEST_LIST) without it. ParamError when nothing answers at all."""
+    try:
+        return get(vehicle, name, compid)
+    except UnknownParamError:
+        raise
+    except ParamError as silent:
+        try:
+            known = list_all(vehicle, compid)
+        except ParamError:
+            raise silent from None      # nobody there
+        if name in known:
+            raise silent from None      # it exists, its value did not come
+        raise _unknown(vehicle, name, compid) from None
+
+
 def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_COMPID):
     """Set by name; the type comes from the vehicle's current value (as MAVProxy does)."""
     vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
-    current = _wait_value_or_error(vehicle, name, compid, 1.5)
+    try:
+        current = _wait_value_or_error(vehicle, name, compid, 1.5)
+    except UnknownParamError:
+        raise _unknown(vehicle, name, compid) from None
     if current is None:
         raise ParamError(f"no answer for parameter {name} from component {compid}")
     ptype = current.param_type
     try:
-        number = int(value) if ptype == INT32 else float(value)
-    except ValueError:
-        raise ParamError(f"{name} is {'an integer' if ptype == INT32 else 'a number'}; "
-                         f"got {value!r}") from None
+        number = float(value)
+        if ptype == INT32:   # "3" or "3.0"; not 2.5
+            if not number.is_integer():
+                raise ValueError(value)
+            number = int(number)
+    except (TypeError, ValueError):
+        raise BadValueError(f"{name} is {'an integer' if ptype == INT32 else 'a number'}; "
+                            f"got {value!r}") from None
     wire = struct.unpack("<f", struct.pack("<i", number))[0] if ptype == INT32 else number
     vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)
     last = None

@@ -3,25 +3,24 @@
 Offline (no vehicle): the trajectory comes from `mavcore.model.trajectories.make_trajectory` with the
 `--set key=value` overrides, the verdict from `summarize(traj, airframe)` (docs/trajectories.md,
 "Feasibility": thrust needed = mass * |acc - g|, tilt needed = atan2(|acc_horizontal|,
-g - acc_down), both world NED). Exit 0 feasible, 1 infeasible (the verdict names the quantity
-and its time), 2 for an unknown kind or key or a bad value.
+g - acc_down), both world NED). Exit codes as every gcs command (gcs_cli/args.py): 0 feasible,
+1 infeasible or unbounded (the verdict names the quantity and its time), 2 for an unknown kind,
+key or airframe or a bad value, 3 when the CSV or PNG cannot be written.
 """
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 import textwrap
 from typing import Sequence
 
-from gcs_cli.args import parse_pairs
+from gcs_cli.args import FilesError, UsageError, check_airframe, parse_pairs
 from gcs_cli.connection import GcsError
 from mavcore.model.trajectories import (KINDS, TrajectoryError, describe, make_trajectory, samples,
                                    summarize, to_csv)
 # The per-sample needs use the summary's own formula, so the plot and the verdict agree.
 from mavcore.model.trajectories.summary import _needs
 
-EXIT_USAGE = 2
 DEFAULT_AIRFRAME = "x500"
 TILT_LIMIT_DEG, THRUST_MARGIN = 35.0, 0.9   # summarize's defaults (PX4 MPC_TILTMAX_AIR)
 
@@ -47,7 +46,8 @@ def kinds_help() -> str:
             extra = f" (one of: {', '.join(info.choices)})" if info.choices else ""
             lines.append(f"    {info.name:<18} default {_default_text(info, resolved):<9}"
                          f" {info.doc}{extra} [{info.source}]")
-    lines.append("\nexit status: 0 feasible, 1 infeasible on the airframe, 2 bad kind/key/value")
+    lines.append("\nexit status: 0 feasible, 1 infeasible or unbounded on the airframe, 2 bad "
+                 "kind/key/value/airframe, 3 CSV or PNG not written (`gcs --help`)")
     return "\n".join(lines)
 
 
@@ -180,14 +180,12 @@ def plot(traj, summary, airframe, path: str, dt_s: float) -> None:
 
 
 def cmd_plan(args) -> int:
-    from mavcore.model.airframe import load_airframe
     try:
         traj = make_trajectory(args.kind, parse_sets(args.set))
-        airframe = load_airframe(args.airframe)
+        airframe = check_airframe(args.airframe)
         summary = summarize(traj, airframe, dt_s=args.dt)
-    except (TrajectoryError, ValueError) as exc:   # AirframeError is a ValueError
-        print(f"gcs plan: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    except TrajectoryError as exc:
+        raise UsageError(str(exc)) from None
     print("\n".join(summary_lines(summary, airframe.name)))
     try:
         if args.csv:
@@ -197,7 +195,7 @@ def cmd_plan(args) -> int:
             plot(traj, summary, airframe, args.plot, args.dt)
             print(f"plot        {args.plot}")
     except OSError as exc:
-        raise GcsError(f"cannot write {exc.filename}: {exc.strerror}; fix: check the path") \
+        raise FilesError(f"cannot write {exc.filename}: {exc.strerror}; fix: check the path") \
             from None
     if not summary.feasible:
         raise GcsError(summary.verdict)   # cli prints it as one line and exits 1

@@ -24,6 +24,7 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
+from gcs_cli.args import FilesError, writing
 from gcs_cli.connection import GcsError
 from gcs_cli.store import CampaignRecord, IterationRecord, Store
 from gcs_cli.tlog import read_tlog
@@ -211,21 +212,22 @@ def plot_campaign(store: Store, campaign_id: int, out_dir: str | Path | None = N
         raise GcsError(f"campaign {campaign_id} has no done iteration to plot (statuses: "
                        f"{', '.join(it.status for it in iterations) or 'none'}); fly one with "
                        "`gcs trial run`")
-    out = Path(out_dir) if out_dir is not None else store.plot_dir(campaign_id)
-    out.mkdir(parents=True, exist_ok=True)
     missing = [it for it in done if it.tlog_path is None or not it.tlog_path.is_file()]
     if missing and not skip_missing:
-        raise GcsError(f"campaign {campaign_id}: tlog missing for k="
-                       f"{', '.join(str(it.k) for it in missing)} ({missing[0].tlog_path}); "
-                       "restore the files or pass --skip-missing")
+        raise FilesError(f"campaign {campaign_id}: tlog missing for k="
+                         f"{', '.join(str(it.k) for it in missing)} ({missing[0].tlog_path}); "
+                         "restore the files or pass --skip-missing")
     traj = _reference(campaign)
     present = [it for it in done if it.k not in {m.k for m in missing}]
     tracks = [iteration_track(campaign, it, traj) for it in present]
-    paths = [plot_path3d(campaign, tr, it.metrics.get("RMSE_POS"), out / f"path3d_k{tr.k}.png")
-             for tr, it in zip(tracks, present)]
-    if tracks:
-        paths.append(plot_error(campaign, tracks, out / "error.png"))
-    paths.append(plot_rmse(campaign, iterations, out / "rmse.png", _resolve_paper(paper)))
+    with writing(out_dir or "the plot directory"):
+        out = Path(out_dir) if out_dir is not None else store.plot_dir(campaign_id)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = [plot_path3d(campaign, tr, it.metrics.get("RMSE_POS"),
+                             out / f"path3d_k{tr.k}.png") for tr, it in zip(tracks, present)]
+        if tracks:
+            paths.append(plot_error(campaign, tracks, out / "error.png"))
+        paths.append(plot_rmse(campaign, iterations, out / "rmse.png", _resolve_paper(paper)))
     return paths
 
 
@@ -233,7 +235,8 @@ def plot_compare(store: Store, ids: Sequence[int], out_path: str | Path,
                  metric: str = "RMSE_POS", paper: PaperValues | str | None = None) -> Path:
     """metric against iteration k (log scale) for several campaigns in one figure."""
     out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with writing(out_path):
+        out_path.parent.mkdir(parents=True, exist_ok=True)
     fig = _figure(7.5, 4.8)
     ax = fig.add_subplot()
     plotted = 0
@@ -255,5 +258,6 @@ def plot_compare(store: Store, ids: Sequence[int], out_path: str | Path,
     ax.set_title(f"{metric} against iteration: campaigns {', '.join(f'#{i}' for i in ids)}",
                  fontsize=9)
     ax.legend(fontsize=8)
-    fig.savefig(out_path)
+    with writing(out_path):
+        fig.savefig(out_path)
     return out_path

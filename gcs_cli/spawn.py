@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
+from gcs_cli.args import EXIT_USAGE, UsageError
 from gcs_cli.connection import GcsError
 from mavcore.spawn import (OffboardProcess, PlantStartError, SitlPlant,
                                        start_with_offboard, stop_all)
@@ -47,9 +48,10 @@ def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = N
             log_dir, [*cpu, "--airframe", airframe, *(["--lockstep"] if lockstep else []),
                       *offboard_args],
             airframe=airframe, scenario=scenario, seed=seed, extra_args=plant_args)
-    except PlantStartError as exc:
-        raise GcsError(f"could not start sitl-plant + offboard: {str(exc).splitlines()[0]} "
-                       f"(logs in {log_dir})") from None
+    except PlantStartError as exc:   # exit code 2: the process refused its arguments (a name)
+        error = UsageError if exc.returncode == EXIT_USAGE else GcsError
+        raise error(f"could not start sitl-plant + offboard: {str(exc).splitlines()[0]} "
+                    f"(logs in {log_dir})") from None
     try:
         yield Spawned(plant, off, log_dir)
     finally:

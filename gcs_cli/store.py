@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping, NamedTuple
 
-from gcs_cli.connection import GcsError
+from gcs_cli.args import EXIT_USAGE, FilesError
 
 SCHEMA_VERSION = 1
 DEFAULT_STORE_DIR = "gcs-trials"
@@ -75,8 +75,31 @@ CREATE TABLE IF NOT EXISTS metrics (
 """
 
 
-class StoreError(GcsError):
-    """A trial-store failure, with the fix."""
+class StoreError(FilesError):
+    """A trial-store failure, with the fix (exit 3: the store cannot be read or written)."""
+
+
+class UnknownCampaignError(StoreError):
+    """No campaign with that id (exit 2: a bad argument)."""
+
+    exit_code = EXIT_USAGE
+
+
+def typed_trajectory(spec: Mapping[str, Any], config: Mapping[str, Any]) -> tuple[dict, dict]:
+    """(spec, config) with the trajectory parameters in their fields' types: the spec's params
+    and config["traj_set"] (mavcore.model.trajectories.typed_overrides). A kind or key this
+    version does not know is left as stored."""
+    from mavcore.model.trajectories import TrajectoryError, typed_overrides
+    spec, config = dict(spec), dict(config)
+    kind = spec.get("kind")
+    for holder, key in ((spec, "params"), (config, "traj_set")):
+        values = holder.get(key)
+        if isinstance(values, Mapping) and values:
+            try:
+                holder[key] = typed_overrides(kind, values)
+            except TrajectoryError:
+                pass
+    return spec, config
 
 
 @dataclass(frozen=True)
@@ -402,8 +425,8 @@ class Store:
         row = self._db.execute(f"SELECT {self._CAMPAIGN_COLS} FROM campaigns WHERE id = ?",
                                (int(campaign_id),)).fetchone()
         if row is None:
-            raise StoreError(f"no campaign {campaign_id} in the store {self.root}: "
-                             f"`gcs trial list --store {self.root}` shows the ids")
+            raise UnknownCampaignError(f"no campaign {campaign_id} in the store {self.root}: "
+                                       f"`gcs trial list --store {self.root}` shows the ids")
         return self._campaign(row)
 
     def iterations(self, campaign_id: int) -> list[IterationRecord]:

@@ -18,7 +18,8 @@ import time
 from pathlib import Path
 from typing import Iterable, NamedTuple
 
-from gcs_cli.connection import GcsError, mavutil
+from gcs_cli.args import FilesError
+from gcs_cli.connection import mavutil
 
 _STAMP = struct.Struct(">Q")
 
@@ -78,11 +79,11 @@ class TlogWriter:
 def read_tlog(path: str | os.PathLike, types: Iterable[str] | str | None = None
               ) -> list[TlogMessage]:
     """Every message of the given type(s) (None: all but BAD_DATA) in the tlog, in order.
-    Raises GcsError naming the file when it is missing."""
+    Raises FilesError (a GcsError) naming the file when it is missing."""
     p = Path(path)
     if not p.is_file():
-        raise GcsError(f"tlog {p} not found: it was moved or deleted (the metrics are still in "
-                       "`gcs trial show`); restore it to plot this iteration")
+        raise FilesError(f"tlog {p} not found: it was moved or deleted (the metrics are still in "
+                         "`gcs trial show`); restore it to plot this iteration")
     if p.stat().st_size == 0:   # pymavlink's mmap reader cannot map an empty file
         return []
     wanted = [types] if isinstance(types, str) else (list(types) if types is not None else None)

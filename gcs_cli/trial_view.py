@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from gcs_cli.args import FilesError
 from gcs_cli.connection import GcsError
 from gcs_cli.store import CampaignRecord, IterationRecord, Store, add_store_argument
 
@@ -211,7 +212,8 @@ def cmd_export(args) -> int:
     try:
         Path(args.out).write_text(text, encoding="utf-8")
     except OSError as exc:
-        raise GcsError(f"cannot write {args.out}: {exc.strerror}; pick a writable --out FILE")
+        raise FilesError(f"cannot write {args.out}: {exc.strerror}; pick a writable --out FILE") \
+            from None
     print(f"wrote {args.out} ({fmt}, {len(iterations)} iterations)")
     return 0
 

@@ -1,5 +1,5 @@
-"""What the `sitl-plant` and `offboard` processes share at start-up: endpoint arguments, CPU
-pinning and a clean stop on SIGINT/SIGTERM."""
+"""What the `sitl-plant`, `offboard` and `gcs` processes share: endpoint arguments, CPU
+pinning, a clean stop on SIGINT/SIGTERM, and a quiet exit when stdout's reader goes away."""
 from __future__ import annotations
 
 import argparse
@@ -60,3 +60,19 @@ def run_loop(prog: str, loop) -> None:
     finally:
         os.makedirs(out_dir, exist_ok=True)
         prof.dump_stats(os.path.join(out_dir, f"{prog}-{os.getpid()}.prof"))
+
+
+EXIT_OUTPUT_CLOSED = 141   # 128 + SIGPIPE: a shell's status for a tool that SIGPIPE ended
+
+
+def output_closed() -> int:
+    """After a BrokenPipeError on stdout (its reader is gone, e.g. `| head`): point stdout at
+    os.devnull, so that the interpreter's final flush does not raise again, and return 141, the
+    status a shell reports for a Unix tool that SIGPIPE ended (Python's documentation of the
+    signal module, "Note on SIGPIPE"). The caller exits with it, without a traceback."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):   # stdout without a file descriptor: nothing more to do
+        pass
+    return EXIT_OUTPUT_CLOSED

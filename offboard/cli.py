@@ -5,7 +5,7 @@ import argparse
 import logging
 import sys
 
-from mavcore.process import endpoint_arg, pin_to_cpu, run_loop, stop_on_signals
+from mavcore.process import endpoint_arg, output_closed, pin_to_cpu, run_loop, stop_on_signals
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,8 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.list_params:
         from offboard.params import OFFBOARD_PARAMS
-        for p in OFFBOARD_PARAMS:
-            print(f"{p.name:<16} {p.type:<6} {p.default:<12g} {p.unit:<7} {p.description}")
+        try:   # `offboard --list-params | head` closes the pipe early: stop quietly
+            for p in OFFBOARD_PARAMS:
+                print(f"{p.name:<16} {p.type:<6} {p.default:<12g} {p.unit:<7} {p.description}")
+            sys.stdout.flush()
+        except BrokenPipeError:
+            return output_closed()
         return 0
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         filename=args.log_file,

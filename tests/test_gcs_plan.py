@@ -1,4 +1,4 @@
-"""`gcs plan`: summary and verdict per kind, exit codes 0/1/2, --csv, --plot, --help.
+"""`gcs plan`: summary and verdict per kind, exit codes 0/1/2/3, --csv, --plot, --help.
 
 Runs in-process through gcs_cli.cli (the parser and main that `gcs` runs), plus one run as a real
 process.
@@ -82,9 +82,9 @@ def test_csv_and_plot_are_written(tmp_path, capsys):
     assert f"plot        {png}" in out and f"csv         {table}" in out
 
 
-def test_unwritable_output_is_one_line_exit_1(tmp_path, capsys):
+def test_unwritable_output_is_one_line_exit_3(tmp_path, capsys):
     code, _, err = plan("hover", "--csv", str(tmp_path / "no" / "dir.csv"), capsys=capsys)
-    assert code == 1
+    assert code == 3   # files, not "infeasible" (gcs_cli/args.py EXIT_CODES)
     assert "cannot write" in err and "fix: check the path" in err
 
 
