@@ -18,7 +18,11 @@ Schema (version 1, created on open; table ``schema_version`` holds the version):
     metrics(iteration_id -> iterations, name, value REAL, PRIMARY KEY(iteration_id, name))
 
 Metric names are those of docs/protocol.md ("Results of an iteration": RMSE_POS, RMSE_ATT,
-EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. File paths inside the store
+EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. Trajectory parameters (the
+spec's ``params`` and the configuration's ``traj_set``, the ``--set`` overrides) are stored in
+their fields' types (numbers as JSON numbers, choices as strings); stores written before that
+hold the command line's strings (``"radius_m": "1.5"``), which are read back typed (the file is
+not rewritten). File paths inside the store
 are kept relative to it (the store can be moved) and returned absolute.
 
 Every write is one ``BEGIN IMMEDIATE ... COMMIT`` with ``journal_mode=WAL`` and
@@ -288,10 +292,11 @@ class Store:
         """Record a new running campaign of this process; returns its id."""
         if config.iterations_planned < 0:
             raise StoreError(f"iterations_planned={config.iterations_planned} must be >= 0")
+        spec, full = typed_trajectory(config.trajectory_spec, config.config)
         row = (utc_now(), config.name, "running", os.getpid(), socket.gethostname(),
-               json.dumps(dict(config.trajectory_spec)), config.controller,
+               json.dumps(spec), config.controller,
                json.dumps(dict(config.gains)), config.scenario, config.seed, config.airframe,
-               config.reset_mode, int(config.iterations_planned), json.dumps(dict(config.config)),
+               config.reset_mode, int(config.iterations_planned), json.dumps(full),
                config.note)
         with self._write() as db:
             cur = db.execute(
@@ -413,6 +418,7 @@ class Store:
         r = list(row)
         for i in (6, 8, 14):
             r[i] = json.loads(r[i])
+        r[6], r[14] = typed_trajectory(r[6], r[14])   # older stores: strings of --set
         return CampaignRecord(*r)
 
     def campaigns(self) -> list[CampaignRecord]:
