@@ -3,7 +3,9 @@
 ``add_trial_view_commands(trial_subparsers, common_parent)`` registers the four subcommands on
 the ``gcs trial`` subparser (gcs_cli/cli.py wires it beside ``gcs trial run``); each sets
 ``fn(args) -> int``. Failures a person can fix (no store, no campaign, unknown id, missing
-files) raise GcsError with the fix. Tables are aligned plain text.
+files) raise GcsError with the fix. Tables are aligned plain text, each number column at
+fixed decimals: a metric's own (DECIMALS), otherwise enough for four significant digits of the
+column's largest value.
 """
 from __future__ import annotations
 
@@ -25,9 +27,30 @@ METRIC_ORDER = ("ITER", "RMSE_POS", "RMSE_ATT", "EMAX_POS", "ISE", "IAE", "T_SET
                 "SAT", "DUR", "LRN_DU")
 
 
-def format_table(headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    """Columns padded to their widest cell; numbers (and '-') right-aligned, text left."""
-    cells = [[str(h) for h in headers]] + [[_cell(v) for v in r] for r in rows]
+# Fixed decimals of the metrics (their units' useful resolution: mm, mrad, 10 ms, counts).
+DECIMALS = {"ITER": 0, "RMSE_POS": 3, "RMSE_ATT": 3, "EMAX_POS": 3, "ISE": 4, "IAE": 3,
+            "T_SETTLE": 2, "VIOL": 0, "SAT": 0, "DUR": 2, "LRN_DU": 4}
+SIGNIFICANT, MAX_DECIMALS = 4, 6
+
+
+def column_decimals(values: Sequence[object]) -> int:
+    """Decimals that give the largest finite float of a column four significant digits (0-6)."""
+    floats = [abs(v) for v in values if isinstance(v, float) and math.isfinite(v)]
+    top = max(floats, default=0.0)
+    if top == 0.0:
+        return 3 if floats else 0
+    return max(0, min(MAX_DECIMALS, SIGNIFICANT - 1 - math.floor(math.log10(top))))
+
+
+def format_table(headers: Sequence[str], rows: Sequence[Sequence[object]],
+                 decimals: Sequence[int | None] | None = None) -> str:
+    """Columns padded to their widest cell; numbers (and '-') right-aligned, text left. Floats
+    of a column share its decimals (decimals[i], None or absent: column_decimals)."""
+    given = list(decimals or [])
+    places = [given[i] if i < len(given) and given[i] is not None else
+              column_decimals([r[i] for r in rows]) for i in range(len(headers))]
+    cells = [[str(h) for h in headers]] + [[_cell(v, d) for v, d in zip(r, places)]
+                                           for r in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
     numeric = [all(_is_number(r[i]) for r in cells[1:]) for i in range(len(headers))]
     lines = ["  ".join(c.rjust(w) if num else c.ljust(w)
@@ -44,11 +67,11 @@ def _is_number(text: str) -> bool:
         return text == "-"
 
 
-def _cell(v: object) -> str:
+def _cell(v: object, decimals: int = 3) -> str:
     if v is None:
         return "-"
     if isinstance(v, float):
-        return "nan" if math.isnan(v) else f"{v:.4g}"
+        return "nan" if math.isnan(v) else f"{v:.{decimals}f}"
     return str(v)
 
 
@@ -83,8 +106,10 @@ def cmd_list(args) -> int:
                          c.trajectory_kind, c.controller, c.scenario,
                          f"{len(done)}/{c.iterations_planned}",
                          _rmse(done[0] if done else None), _rmse(done[-1] if done else None)))
+    rmse = DECIMALS["RMSE_POS"]
     print(format_table(("id", "created (UTC)", "name", "status", "trajectory", "controller",
-                        "scenario", "iters", "first RMSE m", "last RMSE m"), rows))
+                        "scenario", "iters", "first RMSE m", "last RMSE m"), rows,
+                       [None] * 8 + [rmse, rmse]))
     return 0
 
 
@@ -122,7 +147,8 @@ def cmd_show(args) -> int:
             names = metric_names(iterations)
             rows = [(it.k, it.status, it.sim_start_s, *(it.metrics.get(n) for n in names),
                      it.reason or "") for it in iterations]
-            print(format_table(("k", "status", "sim start s", *names, "reason"), rows))
+            print(format_table(("k", "status", "sim start s", *names, "reason"), rows,
+                               [None, None, 2, *(DECIMALS.get(n) for n in names)]))
             print("\nfiles:")
             for it in iterations:
                 print(f"  k={it.k}  tlog {_file_cell(it.tlog_path)}")
@@ -148,7 +174,8 @@ def cmd_compare(args) -> int:
             raise GcsError(f"campaigns {', '.join(map(str, ids))} have no done iteration: "
                            "`gcs trial show ID` tells why")
         print(format_table(["k"] + [f"#{c.id} {c.name}" for c in campaigns],
-                           [[k] + [per[c.id].get(k) for c in campaigns] for k in ks]))
+                           [[k] + [per[c.id].get(k) for c in campaigns] for k in ks],
+                           [None] + [DECIMALS.get(args.metric)] * len(campaigns)))
         print(f"({args.metric}; controllers: "
               + ", ".join(f"#{c.id} {c.controller}/{c.scenario}" for c in campaigns) + ")")
         if not args.no_plot:

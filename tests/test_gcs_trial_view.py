@@ -43,10 +43,19 @@ def root(tmp_path) -> Path:
 
 def test_format_table_aligns():
     text = format_table(("k", "name", "v"), [(1, "a", 0.5), (10, "long name", None)])
-    assert text.splitlines() == [" k  name         v",
-                                 "--  ---------  ---",
-                                 " 1  a          0.5",
-                                 "10  long name    -"]
+    assert text.splitlines() == [" k  name            v",
+                                 "--  ---------  ------",
+                                 " 1  a          0.5000",
+                                 "10  long name       -"]
+
+
+def test_format_table_keeps_one_number_of_decimals_per_column():
+    """The issue's `0.211` beside `0.07313`: a column shares its decimals, given or chosen for
+    four significant digits of its largest value."""
+    rows = [(0.211, 0.211, 12.5), (0.07313, 0.07313, 0.0093)]
+    lines = format_table(("auto", "given", "wide"), rows, [None, 3]).splitlines()
+    assert [ln.split() for ln in lines[2:]] == [["0.2110", "0.211", "12.50"],
+                                                ["0.0731", "0.073", "0.01"]]
 
 
 def test_list(root, capsys):
@@ -62,9 +71,11 @@ def test_list(root, capsys):
     assert rows[2][3:] == ["half", "running", "lemniscate", "sm_ailc", "seed000", "0/4", "-", "-"]
     with Store.open(root) as s:
         its = s.iterations(1)
-    assert float(rows[0][9]) == pytest.approx(its[0].metrics["RMSE_POS"], rel=1e-3)
-    assert float(rows[0][10]) == pytest.approx(its[2].metrics["RMSE_POS"], rel=1e-3)
+    assert float(rows[0][9]) == pytest.approx(its[0].metrics["RMSE_POS"], abs=5e-4)
+    assert float(rows[0][10]) == pytest.approx(its[2].metrics["RMSE_POS"], abs=5e-4)
     assert float(rows[0][9]) > float(rows[0][10])
+    # fixed decimals (mm) in both RMSE columns, whatever the magnitude
+    assert all(len(r[c].split(".")[1]) == 3 for r in rows[:2] for c in (9, 10)), rows
 
 
 def test_empty_or_absent_store(tmp_path, capsys):
@@ -88,8 +99,8 @@ def test_show(root, capsys):
     table = out.split("\n\n")[1].splitlines()
     assert table[0].split() == ["k", "status", "sim", "start", "s", "ITER", "RMSE_POS",
                                 "RMSE_ATT", "EMAX_POS", "T_SETTLE", "reason"]
-    assert [r.split()[:3] for r in table[2:]] == [["0", "done", "10"], ["1", "done", "30"],
-                                                  ["2", "done", "50"]]
+    assert [r.split()[:3] for r in table[2:]] == [["0", "done", "10.00"], ["1", "done", "30.00"],
+                                                  ["2", "done", "50.00"]]
     assert table[2].split()[-1] == "nan"   # T_SETTLE never reached
     tlog = root.absolute() / "tlogs" / "1" / "iter_0.tlog"
     assert f"  k=0  tlog {tlog}\n" in out
@@ -176,5 +187,5 @@ def test_through_the_gcs_command_line(root):
     ok = gcs("trial", "list", "--store", root)
     assert ok.returncode == 0 and "pd_ilc" in ok.stdout, ok.stderr
     bad = gcs("trial", "show", "9", "--store", root)
-    assert bad.returncode == 1 and "no campaign 9" in bad.stderr
+    assert bad.returncode == 2 and "no campaign 9" in bad.stderr   # a bad argument
     assert len(bad.stderr.strip().splitlines()) == 1
