@@ -44,6 +44,7 @@ class CampaignSpec:
     reset: str = "sim"
     rate_hz: float = 100.0
     name: str = ""
+    note: str = ""      # for a person, kept with the campaign (e.g. flown although infeasible)
 
     def validate(self) -> None:
         if self.controller not in P.LAW_NAMES:
@@ -68,25 +69,35 @@ class CampaignSpec:
 
 
 class Progress:
-    """One progress line per iteration on a terminal (a plain line per 25 % otherwise)."""
+    """Iterations numbered k = 0 .. N-1, as every table, with the count beside: "k = 0 (1/8)".
+
+    On a terminal, one line per iteration rewritten in place (carriage return) while it flies,
+    then its result; otherwise (a pipe, a file, a log) only the result line of each iteration."""
+
+    BAR = 20
 
     def __init__(self, total: int, out=sys.stderr):
         self.total, self.out, self.tty = total, out, out.isatty()
-        self._last = -1
+        self._shown = 0    # length of the progress line on the terminal now
+
+    def label(self, k: int) -> str:
+        return f"k = {k} ({k + 1}/{self.total})"
 
     def update(self, k: int, percent: int) -> None:
-        if self.tty:
-            bar = "#" * (percent // 5) + "." * (20 - percent // 5)
-            self.out.write(f"\r  iteration {k + 1}/{self.total} [{bar}] {percent:3d} %")
-            self.out.flush()
-        elif percent // 25 != self._last:
-            self._last = percent // 25
-            self.out.write(f"  iteration {k + 1}/{self.total}: {percent} %\n")
+        if not self.tty:
+            return
+        filled = max(0, min(self.BAR, percent * self.BAR // 100))
+        line = f"  {self.label(k)} [{'#' * filled}{'.' * (self.BAR - filled)}] {percent:3d} %"
+        self.out.write("\r" + line)
+        self.out.flush()
+        self._shown = len(line)
 
     def done(self, k: int, text: str) -> None:
-        self._last = -1
-        self.out.write(("\r" if self.tty else "") + f"  iteration {k + 1}/{self.total}: "
-                       f"{text}\n")
+        line = f"  {self.label(k)}: {text}"
+        if self.tty:   # over the progress line, blanking what is left of it
+            line = "\r" + line.ljust(self._shown)
+            self._shown = 0
+        self.out.write(line + "\n")
         self.out.flush()
 
 
@@ -248,4 +259,4 @@ def _campaign_config(spec: CampaignSpec, spawn: bool) -> dict:
         name=spec.name or f"{spec.controller} on {spec.traj}", trajectory_spec=traj.to_spec(),
         controller=spec.controller, gains=spec.gains, scenario=spec.scenario, seed=spec.seed,
         airframe=spec.airframe, reset_mode=spec.reset, iterations_planned=spec.iterations,
-        config={**asdict(spec), "spawn": spawn})
+        config={**asdict(spec), "spawn": spawn}, note=spec.note)

@@ -117,7 +117,9 @@ def run_and_report(spec, args, paper=None) -> int:
 
 
 def cmd_trial_run(args) -> int:
-    return run_and_report(_spec_from_args(args), args)
+    spec = _spec_from_args(args)
+    spec.note = check_feasible(spec, args.fly_infeasible)
+    return run_and_report(spec, args)
 
 
 def cmd_demo(args) -> int:
@@ -129,6 +131,7 @@ def cmd_demo(args) -> int:
     spec = CampaignSpec(traj="lemniscate", controller="sm_ailc", gains=gains, iterations=8,
                         scenario="seed000_lemniscate_feasible", seed=0, airframe="seed000",
                         reset="sim", rate_hz=100.0, name="demo: seed 000 SM-AILC")
+    check_feasible(spec)
     print("gcs demo: seed 000 lemniscate (about a 2 m base altitude) with SM-AILC, 8 iterations,"
           "\n  plant + offboard spawned in lockstep. Scenario seed000_lemniscate_feasible: the "
           "paper's\n  disturbance torques exceed this airframe's actuators 9-18x, so they are "
@@ -174,6 +177,10 @@ def add_campaign_commands(sub, trial_sub, common) -> None:
                         "plant's reset command (default sim)")
     p.add_argument("--rate-hz", type=float, default=100.0, help="control rate (100)")
     p.add_argument("--name", help="a name for the campaign")
+    p.add_argument("--fly-infeasible", action="store_true",
+                   help="fly a reference the planner finds infeasible on the airframe (`gcs "
+                        "plan`), with a warning kept in the campaign's note; without it such "
+                        "a campaign is refused before anything starts")
     p.add_argument("--spawn", action="store_true",
                    help="start plant + offboard in lockstep on free ports (default when "
                         f"nothing answers on {DEFAULT_URL})")
