@@ -20,16 +20,18 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 EXIT_OUTPUT_CLOSED = 141  # 128 + SIGPIPE (mavcore.process.output_closed)
 
 EXIT_CODES = (
-    (EXIT_OK, "done"),
+    (EXIT_OK, "done (a plan: feasible)"),
     (EXIT_REFUSED, "the vehicle, the flight or the plan said no: a refused command, a failed "
-                   "step or iteration, an infeasible trajectory, no vehicle answering"),
+                   "step or iteration, an infeasible or unbounded trajectory, no vehicle "
+                   "answering, nothing to show"),
     (EXIT_USAGE, "usage: a bad option, value or name (kind, key, airframe, scenario, "
-                 "parameter, controller, campaign id, mission file content); nothing flew"),
+                 "parameter, controller, mode, campaign id, mission file content); nothing "
+                 "flew"),
     (EXIT_FILES, "files: a file or the trial store cannot be read or written (missing, "
                  "permissions, a full disk)"),
     (EXIT_INTERRUPTED, "interrupted (Ctrl-C); the store keeps every finished iteration"),
-    (EXIT_OUTPUT_CLOSED, "the reader of the output went away (`gcs trial list | head`), as "
-                         "for any Unix tool"),
+    (EXIT_OUTPUT_CLOSED, "the reader of the output went away (`gcs trial list | head`): a "
+                         "quiet stop, as for a Unix tool ended by SIGPIPE"),
 )
 
 

@@ -152,14 +152,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = build_parser()
+    try:
+        return _run(build_parser(), argv)
+    except BrokenPipeError:   # stdout's reader went away (`gcs trial list | head`, or --help)
+        return output_closed()
+
+
+def _run(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
     args = ap.parse_args(argv)
     try:
         code = args.fn(args)
-        sys.stdout.flush()   # a reader gone (`| head`) shows here, not at the interpreter's exit
+        sys.stdout.flush()   # a reader gone shows here, not at the interpreter's exit
         return code
-    except BrokenPipeError:
-        return output_closed()
     except OSError as exc:   # a file the command writes, not handled where it is written
         if exc.filename is None:
             raise

@@ -259,7 +259,7 @@ def add_trial_view_commands(trial_subparsers, common_parent: argparse.ArgumentPa
             add_store_argument(p)
         except argparse.ArgumentError:
             pass   # the common parent has it
-        p.set_defaults(fn=fn)
+        p.set_defaults(fn=fn, command=f"trial {name}")   # errors read "gcs trial show: ..."
         return p
 
     def paper_option(p):

@@ -75,16 +75,16 @@ def _overrides(args, ap) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
-    args = ap.parse_args(argv)
-    if args.list_params:
-        from offboard.params import OFFBOARD_PARAMS
-        try:   # `offboard --list-params | head` closes the pipe early: stop quietly
+    try:   # `offboard --list-params | head` (or --help) closes the pipe early: stop quietly
+        args = ap.parse_args(argv)
+        if args.list_params:
+            from offboard.params import OFFBOARD_PARAMS
             for p in OFFBOARD_PARAMS:
                 print(f"{p.name:<16} {p.type:<6} {p.default:<12g} {p.unit:<7} {p.description}")
             sys.stdout.flush()
-        except BrokenPipeError:
-            return output_closed()
-        return 0
+            return 0
+    except BrokenPipeError:
+        return output_closed()
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         filename=args.log_file,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
