@@ -98,7 +98,8 @@ class AttStepParams:
     east_m: float = param(0.0, "hover point, east", "chosen")
     base_altitude_m: float = param(5.0, "hover height above the NED origin (up)", "chosen")
     duration_s: float = param(6.0, "length (5 s after the step: > 4x the slowest settling of "
-                              "results-seed002.md; short because a tilt drifts)", "chosen",
+                              "docs/controllers/results-seed002.md; short because a tilt "
+                              "drifts)", "chosen",
                               low=0.0, strict=True)
 
     def __post_init__(self) -> None:
