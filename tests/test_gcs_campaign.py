@@ -8,6 +8,7 @@ failure is one readable line naming the fix, and a non-zero exit").
 """
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
@@ -114,11 +115,20 @@ def test_trial_show_and_list_read_it_back(campaign):
     show = gcs("trial", "show", cid, "--store", store)
     assert show.returncode == 0, show.stderr
     assert f"campaign #{cid}" in show.stdout and "3 done of 3 planned" in show.stdout
-    for it in doc["iterations"]:
-        assert f"{it['metrics']['RMSE_POS']:.4g}" in show.stdout
+    for it in doc["iterations"]:   # fixed decimals per metric: RMSE in mm
+        assert f"{it['metrics']['RMSE_POS']:.3f}" in show.stdout
     listing = gcs("trial", "list", "--store", store)
     assert listing.returncode == 0, listing.stderr
     assert re.search(rf"^\s*{cid}\s.*sm_ailc.*3/3", listing.stdout, re.M), listing.stdout
+
+
+def test_progress_uses_the_tables_k_and_no_percent_lines_off_a_terminal(campaign):
+    """One numbering (k = 0 .. N-1, the tables'), and off a terminal only the result lines: no
+    '0 %' line before each result (gcs_cli/campaign.py Progress)."""
+    err = campaign[2].stderr
+    lines = [ln.strip() for ln in err.splitlines() if ln.strip().startswith("k = ")]
+    assert [ln.split(":")[0] for ln in lines] == ["k = 0 (1/3)", "k = 1 (2/3)", "k = 2 (3/3)"], err
+    assert all("RMSE" in ln for ln in lines) and "%" not in err and "iteration" not in err, err
 
 
 def test_every_tlog_reads_with_mavlogdump(campaign):
@@ -222,6 +232,52 @@ def _one_line_failure(out: subprocess.CompletedProcess, *words: str) -> str:
     for w in words:
         assert w in lines[0], lines[0]
     return lines[0]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_on_a_terminal_is_one_line_that_moves():
+    """On a terminal each iteration is one line, rewritten in place as it flies (carriage
+    returns, no newline until its result), then its result over it."""
+    from gcs_cli.campaign import Progress
+    term = _Terminal()
+    progress = Progress(8, out=term)
+    for percent in (0, 40, 95):
+        progress.update(0, percent)
+    progress.done(0, "RMSE 0.1 m")
+    text = term.getvalue()
+    assert text.count("\n") == 1 and text.endswith("\n")
+    frames = text.rstrip("\n").split("\r")[1:]
+    assert [f.split("]")[-1].strip() for f in frames[:3]] == ["0 %", "40 %", "95 %"]
+    assert frames[0].startswith("  k = 0 (1/8) [....") and "########" in frames[1]
+    assert frames[3].rstrip() == "  k = 0 (1/8): RMSE 0.1 m"
+    assert len(frames[3]) >= len(frames[2])     # blanks what is left of the progress line
+
+
+def test_infeasible_reference_is_refused_before_anything_starts(tmp_path):
+    """The planner's verdict (`gcs plan`) before the flight: refused with its reason and
+    nothing spawned; --fly-infeasible flies it with a warning kept in the campaign's note. The
+    store records the --set values typed."""
+    store = tmp_path / "store"
+    args = ("trial", "run", "--traj", "circle", "--set", "radius_m=2", "--set", "period_s=3",
+            "--set", "duration_s=3", "--controller", "sm_ailc", "--airframe", "seed000",
+            "--iterations", 1, "--spawn", "--no-plots", "--store", store)
+    refused = gcs(*args)
+    line = _one_line_failure(refused, "refusing to fly: infeasible on seed000: tilt 41.8 deg",
+                             "--fly-infeasible", "gcs plan circle --set radius_m=2")
+    assert refused.returncode == 1, line
+    assert not store.exists()          # neither the store nor a plant's log directory
+    flown = gcs(*args, "--fly-infeasible")
+    assert flown.returncode == 0, flown.stdout + flown.stderr
+    assert "warning: flying anyway (--fly-infeasible): infeasible on seed000" in flown.stderr
+    doc = export(store, campaign_id(flown.stdout))
+    assert doc["campaign"]["note"].startswith("flown although the planner said: infeasible")
+    assert doc["campaign"]["config"]["traj_set"] == \
+        {"radius_m": 2.0, "period_s": 3.0, "duration_s": 3.0}
+    assert doc["campaign"]["trajectory_spec"]["params"]["radius_m"] == 2.0
 
 
 def test_readable_failures(tmp_path):

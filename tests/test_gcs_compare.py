@@ -49,7 +49,7 @@ def test_compare_att_step_two_laws_spawned(tmp_path):
 ])
 def test_compare_wrong_input_is_one_line(tmp_path, args, words):
     run = gcs("compare", *args, "--spawn", "--store", str(tmp_path), timeout_s=60)
-    assert run.returncode != 0 and run.stdout == ""
+    assert run.returncode == 2 and run.stdout == ""   # usage (gcs_cli/args.py EXIT_CODES)
     err = run.stderr.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("gcs compare: "), run.stderr
     assert all(w in err[0] for w in words), err

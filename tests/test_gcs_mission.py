@@ -114,3 +114,28 @@ def test_unreachable_goto_fails_and_lands(tmp_path):
     assert [rows[n][1] for n in sorted(rows)] == ["ok", "failed", "skipped"]
     assert "safety: landing in place" in proc.stdout
     assert "safety: landed and disarmed" in proc.stdout
+
+
+def test_param_step_names_are_checked_against_the_vehicle_before_arming(
+        tmp_path, sitl_plant, mavlink_peer):
+    """A param step's name fails before anything arms (the issue: after take-off): the GCS asks
+    the vehicle (PARAM_REQUEST_READ, its list for a did-you-mean); exit 2, nothing flown."""
+    from pymavlink.dialects.v20 import common as mavlink
+    path = tmp_path / "typo.toml"
+    path.write_text(GOOD_HEAD + '[[step]]\naction = "takeoff"\naltitude_m = 2\n'
+                    '[[step]]\naction = "param"\nname = "MPC_XY_CRUIS"\nvalue = 3\n'
+                    '[[step]]\naction = "land"\n')
+    proc = gcs("mission", str(path), "--connect", sitl_plant.gcs_url, timeout_s=60.0)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0] == (
+        f"gcs mission: {path}: step 2 (param): MPC_XY_CRUIS: no such parameter on the plant "
+        "(compid 1) (did you mean 'MPC_XY_CRUISE'?); fix the name (nothing has flown)"), err
+    assert "[1/3] takeoff" not in proc.stdout
+    path.write_text(GOOD_HEAD + '[[step]]\naction = "takeoff"\naltitude_m = 2\n'
+                    '[[step]]\naction = "param"\nname = "NAV_RCL_ACT"\nvalue = 2.5\n')
+    proc = gcs("mission", str(path), "--connect", sitl_plant.gcs_url, timeout_s=60.0)
+    assert proc.returncode == 2 and "NAV_RCL_ACT is an integer parameter, value = 2.5 is " \
+        "not" in proc.stderr, proc.stdout + proc.stderr
+    hb = mavlink_peer(sitl_plant.gcs_url).wait("HEARTBEAT", 3.0)
+    assert hb is not None and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED

@@ -112,3 +112,18 @@ def test_as_a_real_process_infeasible_exit_status():
     assert proc.returncode == 1, proc.stderr
     assert "exceeds the 35 deg tilt limit" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_step_profile_is_shown_unbounded_and_exits_1(tmp_path, capsys):
+    code, out, err = plan("square", "--set", "profile=step", "--csv", str(tmp_path / "s.csv"),
+                          capsys=capsys)
+    assert code == 1
+    lines = out.splitlines()
+    assert "steps       at t=10.00, 20.00, 30.00, 40.00, 50.00 s (the reference jumps there)" \
+        in lines
+    for quantity in ("peak speed  unbounded", "peak accel  unbounded", "peak thrust unbounded",
+                     "peak tilt   not computable"):
+        assert any(ln.startswith(quantity) for ln in lines), out
+    assert "feasible on x500:" not in lines[-2] and "0.00 m/s" not in out.split("steps")[1]
+    assert err.startswith("gcs plan: not feasible on x500 as given: the reference steps")
+    assert (tmp_path / "s.csv").is_file()      # the samples are still written

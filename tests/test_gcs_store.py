@@ -209,3 +209,44 @@ def test_tlog_read_by_mavlogdump(tmp_path):
     assert len(lines) == n
     assert "time_boot_ms : 2000," in lines[0] and "time_boot_ms : 3000," in lines[50]
     assert "y : -3.9" in lines[50]
+
+
+def test_trajectory_parameters_are_typed_written_and_read(tmp_path):
+    """Stores recorded `--set radius_m=1.5` as the string "1.5": a campaign is written with
+    the fields' types, and an older store's strings read back typed without a rewrite."""
+    import dataclasses
+    import json
+    traj = make_trajectory("circle", {"radius_m": 1.5})
+    cfg = dataclasses.replace(config(), trajectory_spec=traj.to_spec(),
+                              config={"traj": "circle", "traj_set": {"radius_m": "1.5"}})
+    with Store.open(tmp_path / "s") as store:
+        new = store.create_campaign(cfg)
+        old = store.create_campaign(cfg)
+    db = sqlite3.connect(tmp_path / "s" / "trials.db")
+    stored = json.loads(db.execute("SELECT config_json FROM campaigns WHERE id = ?",
+                                   (new,)).fetchone()[0])
+    assert stored["traj_set"] == {"radius_m": 1.5}          # written typed
+    legacy = {"traj": "circle", "traj_set": {"radius_m": "1.5", "heading": "tangent"}}
+    spec = {"kind": "circle", "params": {**traj.to_spec()["params"], "period_s": "5"}}
+    with db:   # as a store of the earlier version holds it
+        db.execute("UPDATE campaigns SET config_json = ?, trajectory_json = ? WHERE id = ?",
+                   (json.dumps(legacy), json.dumps(spec), old))
+    db.close()
+    with Store.open(tmp_path / "s") as store:
+        c = store.campaign(old)
+        assert c.config["traj_set"] == {"radius_m": 1.5, "heading": "tangent"}
+        assert c.trajectory_spec["params"]["period_s"] == 5.0
+        assert c.config["traj"] == "circle"
+    db = sqlite3.connect(tmp_path / "s" / "trials.db")   # read typed, not rewritten
+    assert json.loads(db.execute("SELECT config_json FROM campaigns WHERE id = ?",
+                                 (old,)).fetchone()[0]) == legacy
+    assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+def test_a_kind_this_version_does_not_know_reads_as_stored(tmp_path):
+    import dataclasses
+    cfg = dataclasses.replace(config(), trajectory_spec={"kind": "spiral", "params": {"r": "2"}},
+                              config={"traj_set": {"r": "2"}})
+    with Store.open(tmp_path / "s") as store:
+        c = store.campaign(store.create_campaign(cfg))
+    assert c.trajectory_spec["params"] == {"r": "2"} and c.config["traj_set"] == {"r": "2"}

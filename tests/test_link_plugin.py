@@ -31,9 +31,14 @@ def _fake_plant(monkeypatch, code: str) -> None:
 
 
 def test_start_failure_reports_exit_code_and_stderr(monkeypatch, tmp_path):
-    _fake_plant(monkeypatch, "import sys; sys.stderr.write('boom: no airframe'); sys.exit(3)")
-    with pytest.raises(PlantStartError, match=r"(?s)code 3 before ready.*boom: no airframe"):
+    _fake_plant(monkeypatch, "import sys; sys.stderr.write('noise\\nsitl-plant: boom: no "
+                "airframe\\n\\n'); sys.exit(3)")
+    with pytest.raises(PlantStartError, match=r"(?s)code 3 before ready.*boom: no airframe") as err:
         start_plant(tmp_path)
+    # the first line, which a ground station shows, carries the plant's own one-line reason
+    assert str(err.value).splitlines()[0] == \
+        "sitl-plant exited with code 3 before ready: boom: no airframe"
+    assert err.value.returncode == 3
 
 
 def test_silent_plant_fails_on_missing_heartbeat(monkeypatch, tmp_path):

@@ -143,3 +143,40 @@ def test_doc_tables_list_every_parameter_with_its_default(kind):
         default = resolved[row.name]
         shown = default if isinstance(default, str) else f"{default:g}"
         assert f"| `{row.name}` | {shown} |" in section, (kind, row.name, shown)
+
+
+# -- references that step ------------------------------------------------------------------------
+def test_square_step_profile_is_unbounded_not_feasible():
+    """The issue: `square --set profile=step` reported peaks 0 and "feasible". Its rows are
+    steps (infinite speed and acceleration); the summary says so and what it can bound."""
+    step = make_trajectory("square", {"profile": "step"})
+    assert step.jumps_s() == (10.0, 20.0, 30.0, 40.0, 50.0)
+    s = summarize(step, "x500")
+    assert s.jumps_t_s == step.jumps_s() and s.feasible is False
+    assert s.peak_speed_m_s == s.peak_acc_m_s2 == s.peak_thrust_n == math.inf
+    assert math.isnan(s.peak_tilt_rad) and s.peak_speed_t_s == 10.0
+    assert s.verdict.startswith("not feasible on x500 as given: the reference steps (jumps in "
+                                "position or yaw) at t=10.00, 20.00, 30.00, 40.00, 50.00 s")
+    assert "the planner cannot bound them" in s.verdict
+    assert "between the steps (feasible on x500): peak thrust 19.6 N" in s.verdict
+    none = summarize(step)
+    assert none.feasible is None and none.verdict.startswith("no airframe given: the reference")
+
+
+def test_jumps_are_only_those_within_the_duration_and_smooth_kinds_have_none():
+    assert make_trajectory("square", {"profile": "step", "duration_s": 25}).jumps_s() == \
+        (10.0, 20.0)
+    for kind in KINDS:
+        traj = make_trajectory(kind)
+        assert traj.jumps_s() == () and summarize(traj, "x500").jumps_t_s == ()
+
+
+def test_typed_overrides_are_the_fields_types():
+    from mavcore.model.trajectories import typed_overrides
+    assert typed_overrides("circle", {"radius_m": "1.5", "period_s": 3, "heading": "tangent"}) \
+        == {"radius_m": 1.5, "period_s": 3.0, "heading": "tangent"}
+    assert isinstance(typed_overrides("circle", {"period_s": 3})["period_s"], float)
+    with pytest.raises(TrajectoryError, match="did you mean 'radius_m'"):
+        typed_overrides("circle", {"radus_m": "1"})
+    with pytest.raises(TrajectoryError, match="not a number"):
+        typed_overrides("circle", {"radius_m": "big"})
