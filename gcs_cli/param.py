@@ -8,6 +8,7 @@ from gcs_cli.args import EXIT_USAGE
 from gcs_cli.connection import OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, mavlink
 
 COMPONENTS = {"plant": PLANT_COMPID, "offboard": OFFBOARD_COMPID}
+LIST_TIMEOUT_S = 3.0   # a component's whole list, for a did-you-mean (the plant's: ~0.1 s)
 INT32, REAL32 = 6, 9
 PARAM_ERRORS = {1: "does not exist", 2: "value out of range", 3: "permission denied",
                 5: "read only", 6: "type unsupported", 7: "type mismatch"}
@@ -56,13 +57,16 @@ def _wait_value_or_error(vehicle: Vehicle, name: str, compid: int, timeout_s: fl
     return None
 
 
-def _unknown(vehicle: Vehicle, name: str, compid: int) -> UnknownParamError:
-    """UnknownParamError for name, with a did-you-mean from the component's own list."""
+def _unknown(vehicle: Vehicle, name: str, compid: int,
+             known: list[str] | None = None) -> UnknownParamError:
+    """UnknownParamError for name, with a did-you-mean from the component's own list (known,
+    or asked for now)."""
     from mavcore.model.trajectories.fields import did_you_mean
-    try:
-        known = sorted(list_all(vehicle, compid, timeout_s=5.0))
-    except ParamError:
-        known = []
+    if known is None:
+        try:
+            known = sorted(list_all(vehicle, compid, timeout_s=LIST_TIMEOUT_S))
+        except ParamError:
+            known = []
     label = {v: k for k, v in COMPONENTS.items()}.get(compid, "component")
     return UnknownParamError(f"{name}: no such parameter on the {label} (compid {compid})"
                              f"{did_you_mean(name, known)}")
@@ -91,12 +95,12 @@ def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float
         raise
     except ParamError as silent:
         try:
-            known = list_all(vehicle, compid)
+            known = list_all(vehicle, compid, timeout_s=LIST_TIMEOUT_S)
         except ParamError:
             raise silent from None      # nobody there
         if name in known:
             raise silent from None      # it exists, its value did not come
-        raise _unknown(vehicle, name, compid) from None
+        raise _unknown(vehicle, name, compid, sorted(known)) from None
 
 
 def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_COMPID):
