@@ -33,7 +33,8 @@ def _fake_plant(monkeypatch, code: str) -> None:
 def test_start_failure_reports_exit_code_and_stderr(monkeypatch, tmp_path):
     _fake_plant(monkeypatch, "import sys; sys.stderr.write('noise\\nsitl-plant: boom: no "
                 "airframe\\n\\n'); sys.exit(3)")
-    with pytest.raises(PlantStartError, match=r"(?s)code 3 before ready.*boom: no airframe") as err:
+    with pytest.raises(PlantStartError,
+                       match=r"(?s)code 3 before ready.*boom: no airframe") as err:
         start_plant(tmp_path)
     # the first line, which a ground station shows, carries the plant's own one-line reason
     assert str(err.value).splitlines()[0] == \
