@@ -115,8 +115,8 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
     ptype = current.param_type
     try:
         number = float(value)
-        if ptype == INT32:   # "3" or "3.0"; not 2.5
-            if not number.is_integer():
+        if ptype == INT32:   # "3" or "3.0"; not 2.5, nor beyond 32 bits
+            if not number.is_integer() or not -2 ** 31 <= number < 2 ** 31:
                 raise ValueError(value)
             number = int(number)
     except (TypeError, ValueError):
