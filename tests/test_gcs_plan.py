@@ -1,4 +1,4 @@
-"""`gcs plan`: summary and verdict per kind, exit codes 0/1/2, --csv, --plot, --help.
+"""`gcs plan`: summary and verdict per kind, exit codes 0/1/2/3, --csv, --plot, --help.
 
 Runs in-process through gcs_cli.cli (the parser and main that `gcs` runs), plus one run as a real
 process.
@@ -82,9 +82,9 @@ def test_csv_and_plot_are_written(tmp_path, capsys):
     assert f"plot        {png}" in out and f"csv         {table}" in out
 
 
-def test_unwritable_output_is_one_line_exit_1(tmp_path, capsys):
+def test_unwritable_output_is_one_line_exit_3(tmp_path, capsys):
     code, _, err = plan("hover", "--csv", str(tmp_path / "no" / "dir.csv"), capsys=capsys)
-    assert code == 1
+    assert code == 3   # files, not "infeasible" (gcs_cli/args.py EXIT_CODES)
     assert "cannot write" in err and "fix: check the path" in err
 
 
@@ -112,3 +112,18 @@ def test_as_a_real_process_infeasible_exit_status():
     assert proc.returncode == 1, proc.stderr
     assert "exceeds the 35 deg tilt limit" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_step_profile_is_shown_unbounded_and_exits_1(tmp_path, capsys):
+    code, out, err = plan("square", "--set", "profile=step", "--csv", str(tmp_path / "s.csv"),
+                          capsys=capsys)
+    assert code == 1
+    lines = out.splitlines()
+    assert "steps       at t=10.00, 20.00, 30.00, 40.00, 50.00 s (the reference jumps there)" \
+        in lines
+    for quantity in ("peak speed  unbounded", "peak accel  unbounded", "peak thrust unbounded",
+                     "peak tilt   not computable"):
+        assert any(ln.startswith(quantity) for ln in lines), out
+    assert "feasible on x500:" not in lines[-2] and "0.00 m/s" not in out.split("steps")[1]
+    assert err.startswith("gcs plan: not feasible on x500 as given: the reference steps")
+    assert (tmp_path / "s.csv").is_file()      # the samples are still written
