@@ -20,7 +20,7 @@ class ActionError(GcsError):
 
 def _check(vehicle: Vehicle, what: str, result: int) -> None:
     if result != mavlink.MAV_RESULT_ACCEPTED:
-        reason = vehicle.last_statustext or getattr(vehicle.recv("STATUSTEXT", 0.3), "text", "")
+        reason = vehicle.last_statustext or vehicle.recv_text(0.3)
         extra = f": {reason}" if reason else ""
         raise ActionError(f"{what} refused by the vehicle ({result_name(result)})"
                           f"{extra}")

@@ -165,7 +165,7 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
         if mtype == "NAMED_VALUE_FLOAT" and comp == OFFBOARD_COMPID:
             metrics[m.name] = m.value
         elif mtype == "STATUSTEXT" and comp == OFFBOARD_COMPID:
-            reason = m.text
+            reason = vehicle.text_of(m)     # a long reason comes in chunks
         elif mtype == "COMMAND_ACK" and m.command == CMD_TRIAL and comp == OFFBOARD_COMPID:
             if m.result == mavlink.MAV_RESULT_IN_PROGRESS:
                 started = True

@@ -11,6 +11,7 @@ import time
 from gcs_cli.args import EXIT_FILES, EXIT_INTERRUPTED, exit_code, exit_codes_text, mode_name
 from gcs_cli.connection import DEFAULT_URL, GcsError, mavlink
 from mavcore.process import output_closed
+from mavcore.px4_mode import Mode
 
 
 def _connect(args):
@@ -60,7 +61,15 @@ def cmd_action(args) -> int:
     elif name == "hold":
         action.hold(vehicle)
     elif name == "mode":
-        action.set_mode(vehicle, args.name)
+        mode = action.set_mode(vehicle, args.name)
+        hb = vehicle.last_heartbeat
+        if mode is Mode.OFFBOARD and hb is not None and \
+                not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+            # PX4 takes any mode while disarmed (commander/UserModeIntention.cpp) and checks
+            # the setpoint stream only when arming
+            print("mode: accepted; the vehicle is disarmed, and arming in Offboard needs a "
+                  "setpoint stream (the offboard process), as PX4")
+            return 0
     print(f"{name}: accepted")
     return 0
 

@@ -10,13 +10,14 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2
 
 from pymavlink import mavutil  # noqa: E402
 
 # OFFBOARD_COMPID, PLANT_COMPID: gcs_cli's names for them
+from mavcore.statustext import Joiner  # noqa: E402
 from mavcore.wire import MAV_RESULT_CANCELLED, OFFBOARD_COMPID, PLANT_COMPID  # noqa: E402,F401
 
 # The dialect mavutil loaded (MAVLink 2): the GCS's source of pymavlink's enum names.
@@ -50,7 +51,13 @@ class Vehicle:
     sysid: int
     last_statustext: str = ""
     last_heartbeat: object = None   # the vehicle's (compid 1) newest HEARTBEAT seen by connect
-    _text_id: int = 0
+    texts: Joiner = field(default_factory=Joiner)   # chunked STATUSTEXTs, joined per sender
+    command_texts: list = field(default_factory=list)   # (compid, text) during the last command
+
+    def text_of(self, msg) -> str:
+        """The whole text a STATUSTEXT belongs to, as far as its chunks have arrived (MAVLink 2
+        sends a text longer than 50 characters in chunks: mavcore/statustext.py)."""
+        return self.texts.add_message(msg)[0]
 
     def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID) -> None:
         p = list(params) + [0.0] * (7 - len(params))
@@ -59,8 +66,11 @@ class Vehicle:
     def command(self, command: int, *params: float, compid: int = PLANT_COMPID,
                 timeout_s: float = 3.0, retries: int = 3, on_progress=None) -> int:
         """Send COMMAND_LONG and wait for its final ack (IN_PROGRESS extends the wait, as
-        MAVSDK does). Returns MAV_RESULT; raises GcsError when nothing answers."""
+        MAVSDK does). Returns MAV_RESULT; raises GcsError when nothing answers. The
+        STATUSTEXTs that came meanwhile are in last_statustext (the newest, its chunks joined)
+        and command_texts ((compid, text) of each whole one)."""
         self.last_statustext = ""
+        self.command_texts = []
         for attempt in range(retries):
             self.send_command(command, *params, compid=compid)
             deadline = time.monotonic() + timeout_s
@@ -68,11 +78,11 @@ class Vehicle:
                 ack = self.conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True,
                                            timeout=0.1)
                 if ack is not None and ack.get_type() == "STATUSTEXT":
-                    # the reason PX4 gives before a refusal; MAVLink 2 chunks (id != 0) joined
-                    if ack.id and ack.chunk_seq and ack.id == self._text_id:
-                        self.last_statustext += ack.text
-                    else:
-                        self.last_statustext, self._text_id = ack.text, ack.id
+                    # the reason PX4 gives before a refusal, its chunks joined
+                    text, whole = self.texts.add_message(ack)
+                    self.last_statustext = text
+                    if whole:
+                        self.command_texts.append((ack.get_srcComponent(), text))
                     continue
                 if ack is None or ack.command != command or ack.get_srcComponent() != compid:
                     continue
@@ -86,6 +96,20 @@ class Vehicle:
                        f"{retries} tries: is the "
                        f"{'offboard process' if compid == OFFBOARD_COMPID else 'vehicle'}"
                        " running and connected?")
+
+    def recv_text(self, timeout_s: float = 1.0, predicate=None) -> str:
+        """The next whole STATUSTEXT (predicate on its messages) within timeout_s: its chunks
+        joined; as much of it as arrived if the rest does not come in time; "" if none."""
+        deadline = time.monotonic() + timeout_s
+        text = ""
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.recv("STATUSTEXT", remaining, predicate)
+            if msg is None:
+                break
+            text, done = self.texts.add_message(msg)
+            if done:
+                break
+        return text
 
     def recv(self, types, timeout_s: float = 1.0, predicate=None):
         """Next message of the given type(s) (and predicate) within timeout_s, or None."""

@@ -27,6 +27,7 @@ from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle
 from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
                                   MissionError, ParamStep, TakeoffStep, TrajectoryStep,
                                   action_of)
+from mavcore.statustext import Joiner
 from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 from mavcore.px4_mode import Mode
 
@@ -63,6 +64,7 @@ class Monitor:
         self.named: dict[str, float] = {}    # NAMED_VALUE_FLOAT of compid 191 (metrics)
         self.trial_acks: list = []           # COMMAND_ACK of the trial protocol (31012)
         self.offboard_text = ""              # last STATUSTEXT of compid 191 (reasons)
+        self._texts = Joiner()               # its own: Vehicle.command joins the same messages
         vehicle.conn.message_hooks.append(self._hook)
 
     def _hook(self, _conn, msg) -> None:
@@ -86,7 +88,9 @@ class Monitor:
             self.trial_acks.append(msg)
         if mtype == "STATUSTEXT" and (comp == OFFBOARD_COMPID or
                                       msg.severity <= mavlink.MAV_SEVERITY_WARNING):
-            text = msg.text.rstrip("\x00")
+            text, whole = self._texts.add_message(msg)   # chunks joined
+            if not whole:
+                return
             if comp == OFFBOARD_COMPID:
                 self.offboard_text = text
             self.say(f"      [{'offboard' if comp == OFFBOARD_COMPID else 'vehicle'}] {text}")

@@ -24,6 +24,7 @@ from mavcore.model import rotation as Q
 from mavcore.model.airframe import load_airframe
 from mavcore.model.rotation import q_to_euler, yaw_of
 from mavcore.params.protocol import ParamProtocol
+from mavcore import statustext
 from sitl_plant.closed_loop import ClosedLoop, plant_params
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
@@ -106,6 +107,7 @@ class Plant(VehicleActions, ClosedLoop):
         self.load_permille = 0.0
         self._euler_at = -1
         self._euler = (0.0, 0.0, 0.0)
+        self._text_id = 0
 
     # ---- derived views ----------------------------------------------------------------------
     @property
@@ -134,9 +136,23 @@ class Plant(VehicleActions, ClosedLoop):
 
     # ---- events -----------------------------------------------------------------------------
     def notify(self, severity: int, text: str) -> None:
+        """STATUSTEXT on every link; a text longer than 50 characters goes in MAVLink 2 chunks
+        (one id, chunk_seq 0, 1, ...) that ground stations join, as PX4 sends it
+        (mavcore/statustext.py)."""
         log.info("STATUSTEXT %d %s", severity, text)
-        for link in self.links:
-            link.send(link.mav.statustext_encode(severity, text.encode()[:50]))
+        self._send_text(self.links, severity, text)
+
+    def say(self, link: Link, severity: int, text: str) -> None:
+        """notify on one link only (an answer to who asked)."""
+        log.info("STATUSTEXT %d %s (to the %s link)", severity, text, link.name)
+        self._send_text((link,), severity, text)
+
+    def _send_text(self, links, severity: int, text: str) -> None:
+        self._text_id = self._text_id % 0xFFFF + 1    # 1..65535: id 0 means "not chunked"
+        chunks = statustext.split(text, self._text_id)
+        for link in links:
+            for data, text_id, seq in chunks:
+                link.send(link.mav.statustext_encode(severity, data, text_id, seq))
 
     def reject(self, reason: str) -> None:
         self.rx_rejected += 1

@@ -184,6 +184,19 @@ def test_auto_disarm_after_landing_waits_com_disarm_land():
     assert "auto disarm on land" in r.last_text()
 
 
+def test_land_from_offboard_reverts_to_offboard_after_the_auto_disarm():
+    """PX4 (commander/UserModeIntention.cpp): NAV_LAND switches to Land (forced), which prevents
+    arming and so is not stored as the mode after disarming; on disarm the intention becomes
+    the last mode that allows arming, here Offboard, and while disarmed the failsafe selects no
+    action (failsafe/framework.cpp getSelectedAction), so the vehicle reports OFFBOARD."""
+    r = Rig(COM_DISARM_LAND=2.0)
+    c = r.armed_in_air(Mode.OFFBOARD)
+    assert c.request_mode(Mode.AUTO_LAND, FLYING) == MAV_RESULT_ACCEPTED
+    for t in range(5, 9):
+        c.update(t * S, OK)
+    assert not c.armed and c.mode is Mode.OFFBOARD
+
+
 def test_auto_disarm_on_land_off_with_minus_one():
     c = Rig(COM_DISARM_LAND=-1.0).armed_in_air(Mode.AUTO_LAND)
     for t in range(5, 40):

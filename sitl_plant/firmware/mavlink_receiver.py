@@ -259,7 +259,7 @@ class MavlinkReceiver:
             fn(msg, link)
         except ParamRejected as exc:
             if "outside" in exc.args[0]:
-                self.p.notify(C.SEVERITY_WARNING, f"Param {exc.args[0]}"[:50])
+                self.p.notify(C.SEVERITY_WARNING, f"Param {exc.args[0]}")
             raise Rejected(exc.args[0]) from None
 
     # ---- misc -------------------------------------------------------------------------------
