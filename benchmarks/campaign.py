@@ -1,6 +1,7 @@
 """A full ILC campaign over the link, wall time against simulated time, start-up included.
 
-`gcs trial run --spawn` as a user runs it: plant + offboard spawned in lockstep, 8 iterations of
+`gcs trial run --spawn` as a user runs it: plant + offboard spawned in lockstep (unpaced:
+gcs_cli/spawn.py asks for full speed), 8 iterations of
 the 20 s seed 000 lemniscate with SM-AILC (--set duration_s=20), sim reset between iterations,
 no plots. Target: <= 5 s wall for the whole command (the issue's figure). The CPU time of
 each process (plant, offboard, gcs) is reported too: plant and offboard share one CPU, so their

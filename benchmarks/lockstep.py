@@ -1,7 +1,7 @@
 """Lockstep round trip: the real `sitl-plant` process and the minimal peer, both on loopback.
 
 The plant is started with mavcore.spawn.start_plant (free ports, ready line, first
-HEARTBEATs), the peer (sitl_plant.testing.lockstep_peer) binds the plant's API remote port, enables
+HEARTBEATs; lockstep unpaced, FULL_SPEED), the peer (sitl_plant.testing.lockstep_peer) binds the plant's API remote port, enables
 lockstep with the given period, arms and switches to OFFBOARD after 0.2 simulated seconds and holds
 1 m altitude.  Result: simulated seconds per wall second over the whole run (rtf), and where a
 period's wall time goes: the peer's own code (decode, law, encode + send) versus the time it sits
@@ -58,14 +58,14 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         pin_cpu: int | None = None) -> dict:
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from mavcore.spawn import start_plant, stop_plant
+    from mavcore.spawn import FULL_SPEED, start_plant, stop_plant
     from sitl_plant.testing.lockstep_peer import LockstepError, LockstepPeer
 
     period_us = 1_000_000 // rate_hz
     hover = _hover_throttle(airframe)
     with tempfile.TemporaryDirectory(prefix="bench-lockstep-") as tmp:
         plant = start_plant(Path(tmp), airframe=airframe, scenario=scenario, seed=seed,
-                            extra_args=["--lockstep-timeout", "5"])
+                            speed_factor=FULL_SPEED, extra_args=["--lockstep-timeout", "5"])
         spy = prof = None
         _pin(0, pin_cpu)
         _pin(plant.process.pid, pin_cpu)

@@ -1,5 +1,8 @@
 """Start a plant and an offboard computer for the GCS (`--spawn`), in lockstep, and stop them.
 
+The plant runs lockstep at full speed (--speed-factor max): nobody flies a spawned pair by hand,
+and campaigns, `gcs demo`, `gcs compare` and missions are as fast as the two processes allow.
+
 Both processes run on loopback on free ports and are pinned to the same CPU (when there is more
 than one): lockstep is a ping-pong between them, and same-CPU wake-ups are about 1.7x faster
 here than cross-CPU ones (docs/benchmarks.md).
@@ -15,8 +18,8 @@ from typing import Iterator, Sequence
 
 from gcs_cli.args import EXIT_USAGE, UsageError
 from gcs_cli.connection import GcsError
-from mavcore.spawn import (OffboardProcess, PlantStartError, SitlPlant,
-                                       start_with_offboard, stop_all)
+from mavcore.spawn import (FULL_SPEED, OffboardProcess, PlantStartError, SitlPlant,
+                           start_with_offboard, stop_all)
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,8 @@ def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = N
         plant, off = start_with_offboard(
             log_dir, [*cpu, "--airframe", airframe, *(["--lockstep"] if lockstep else []),
                       *offboard_args],
-            airframe=airframe, scenario=scenario, seed=seed, extra_args=plant_args)
+            airframe=airframe, scenario=scenario, seed=seed, extra_args=plant_args,
+            speed_factor=FULL_SPEED if lockstep else None)
     except PlantStartError as exc:   # exit code 2: the process refused its arguments (a name)
         error = UsageError if exc.returncode == EXIT_USAGE else GcsError
         raise error(f"could not start sitl-plant + offboard: {str(exc).splitlines()[0]} "

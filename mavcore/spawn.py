@@ -33,6 +33,11 @@ def _die_with_parent() -> None:
         pass
 
 
+# speed_factor of a plant whose lockstep runs as fast as its peer answers: the plant paces
+# lockstep at real time times its speed factor otherwise (docs/architecture.md "Time"), so every
+# caller that relies on fast lockstep (campaigns, benchmarks, tests) passes this.
+FULL_SPEED = "max"
+
 READY_TIMEOUT_S = 30.0       # interpreter start-up on a loaded 2-core CI machine
 HEARTBEAT_TIMEOUT_S = 5.0    # HEARTBEAT is 1 Hz on every link (PX4 mavlink_main.cpp)
 STOP_TIMEOUT_S = 10.0
@@ -156,10 +161,13 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
 
 def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
                 scenario: str | None = None, seed: int | None = None,
-                speed_factor: float | None = None,
+                speed_factor: float | str | None = None,
                 extra_args: Sequence[str] = (),
                 on_launched: "Callable[[SitlPlant], None] | None" = None) -> SitlPlant:
     """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs.
+
+    speed_factor: the plant's --speed-factor (None: its default 1, so a lockstep peer runs at
+    real time); FULL_SPEED for lockstep as fast as the peer answers.
 
     on_launched(plant) runs right after the plant process is started, before the wait: a peer
     on the API link (start_with_offboard) then starts in parallel and binds the API port

@@ -32,8 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the node's model of the vehicle, used to normalise thrust and torque "
                          "(may differ from the plant's: model mismatch)")
     ap.add_argument("--lockstep", action="store_true",
-                    help="ask the plant for lockstep at the control period (deterministic, "
-                         "faster than real time)")
+                    help="ask the plant for lockstep at the control period (deterministic; "
+                         "as fast as the plant's speed factor allows, SIM_SPEED_FAC)")
     ap.add_argument("--memory", metavar="FILE",
                     help="learner memory (JSON): loaded at start, saved after each iteration")
     ap.add_argument("--telemetry-timeout", type=float, default=0.5, metavar="S",

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 
 from mavcore.geo import DEFAULT_HOME
@@ -16,6 +17,20 @@ def _home(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(f"bad home {text!r}: expected LAT,LON,ALT_M "
                                          "e.g. 47.397742,8.545594,489.4") from None
     return lat, lon, alt
+
+
+def _speed_factor(text: str) -> float:
+    """--speed-factor: a number >= 0, or `max` (= 0: lockstep as fast as the peer answers)."""
+    if text.strip().lower() == "max":
+        return 0.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value <= 1000.0:
+        raise argparse.ArgumentTypeError(f"bad speed factor {text!r}: a number from 0 to 1000 "
+                                         "(1 = real time), or max")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,8 +47,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="disturbance/wind scenario name or TOML file (default calm)")
     ap.add_argument("--seed", type=int, default=None,
                     help="random seed for the scenario's random elements (default: the file's)")
-    ap.add_argument("--speed-factor", type=float, default=1.0, metavar="F",
-                    help="real-time speed factor, as PX4_SIM_SPEED_FACTOR (default 1)")
+    ap.add_argument("--speed-factor", type=_speed_factor, default=1.0, metavar="F|max",
+                    help="sim time per wall time, as PX4_SIM_SPEED_FACTOR (default 1), in real "
+                         "time and in lockstep; max (or 0): lockstep as fast as the peer answers"
+                         " (real time at 1 without one). Parameter SIM_SPEED_FAC changes it at "
+                         "run time")
     ap.add_argument("--physics-rate-hz", type=float, default=1000.0, metavar="HZ",
                     help="RK4 physics rate (default 1000)")
     ap.add_argument("--control-rate-hz", type=float, default=250.0, metavar="HZ",
@@ -76,8 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     from sitl_plant.physics.dynamics import BACKEND
     from sitl_plant.simulator import Plant, PlantConfig
 
-    if args.speed_factor <= 0 or args.physics_rate_hz <= 0 or args.control_rate_hz <= 0:
-        print("sitl-plant: --speed-factor, --physics-rate-hz and --control-rate-hz must be > 0",
+    if args.physics_rate_hz <= 0 or args.control_rate_hz <= 0:
+        print("sitl-plant: --physics-rate-hz and --control-rate-hz must be > 0",
               file=sys.stderr)
         return 2
     cfg = PlantConfig(instance=args.instance, airframe=args.airframe, scenario=args.scenario,
@@ -100,8 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     gcs, api = plant.links
     logging.getLogger("sitl_plant").info(
         "start: airframe %s, scenario %s (seed %s), physics %s Hz (%s backend), control %s Hz, "
-        "speed factor %g", plant.airframe.name, plant.scenario.name, plant.scenario.seed,
-        cfg.physics_rate_hz, BACKEND, cfg.control_rate_hz, cfg.speed_factor)
+        "speed factor %s", plant.airframe.name, plant.scenario.name, plant.scenario.seed,
+        cfg.physics_rate_hz, BACKEND, cfg.control_rate_hz,
+        f"{cfg.speed_factor:g}" if cfg.speed_factor else "max (lockstep unpaced)")
     print(f"sitl-plant ready instance={cfg.instance} gcs_bind={gcs.bind.port} "
           f"gcs_remote={gcs.remote[0]}:{gcs.remote[1]} api_bind={api.bind.port} "
           f"api_remote={api.remote[0]}:{api.remote[1]}", flush=True)

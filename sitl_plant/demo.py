@@ -3,7 +3,8 @@
 `make demo` runs this. It starts `sitl-plant` on free loopback ports exactly as a user's test
 would (the pytest plugin's launcher), connects as a ground station over MAVLink on the GCS link
 (pymavlink, as MAVProxy/QGroundControl would), and flies: arm, takeoff to MIS_TAKEOFF_ALT, hold,
-land, auto-disarm. Then it runs a lockstep peer on the API link and reports the speed-up.
+land, auto-disarm. Then it asks for unpaced lockstep (SIM_SPEED_FAC 0, as a campaign does), runs
+a lockstep peer on the API link and reports the speed-up.
 Every number printed is measured in this run. Exit code 0 only if every step passed.
 """
 from __future__ import annotations
@@ -95,9 +96,23 @@ def fly(plant, speed: float, check: Check) -> None:
     gcs.close()
 
 
+def _full_speed(plant, check: Check) -> None:
+    """SIM_SPEED_FAC 0 at run time, as a campaign asks a running plant: lockstep unpaced."""
+    gcs = mavutil.mavlink_connection(plant.gcs_url, source_system=255,
+                                     source_component=MAV.MAV_COMP_ID_MISSIONPLANNER)
+    gcs.wait_heartbeat(timeout=5)
+    gcs.mav.param_set_send(1, PLANT_COMPID, b"SIM_SPEED_FAC", 0.0, MAV.MAV_PARAM_TYPE_REAL32)
+    echo = _wait(gcs, lambda m: m.param_id == "SIM_SPEED_FAC", 3, "PARAM_VALUE")
+    check.add("SIM_SPEED_FAC 0", echo is not None and echo.param_value == 0.0,
+              "lockstep as fast as the peer answers" if echo else "no PARAM_VALUE")
+    gcs.close()
+
+
 def lockstep(plant, check: Check) -> None:
     from mavcore.model.airframe import load_airframe
     from sitl_plant.testing.lockstep_peer import LockstepPeer
+
+    _full_speed(plant, check)
 
     with LockstepPeer(bind_port=plant.api_remote_port,
                       plant_addr=("127.0.0.1", plant.api_bind_port)) as peer:

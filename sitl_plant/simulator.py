@@ -5,7 +5,8 @@ MAVLink links.
 its links, message handlers, telemetry streams and lockstep around it. Simulated time advances in
 physics steps (1 kHz default) with the onboard controller at its own rate (250 Hz default),
 either paced by the wall clock (times a speed factor, as PX4_SIM_SPEED_FACTOR) or in lockstep
-with an offboard peer (docs/architecture.md, docs/closed-loop.md).
+with an offboard peer, itself paced by that factor unless it is 0 (docs/architecture.md "Time",
+docs/closed-loop.md).
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from sitl_plant.closed_loop import ClosedLoop, plant_params
 from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
-from sitl_plant.firmware.lockstep import Lockstep
+from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_actions import VehicleActions
 from mavcore.wire import PLANT_COMPID
@@ -48,7 +49,7 @@ class PlantConfig:
     airframe: str = "x500"
     scenario: str = "calm"
     seed: int | None = None
-    speed_factor: float = 1.0
+    speed_factor: float = 1.0      # SIM_SPEED_FAC at boot; 0: lockstep unpaced
     physics_rate_hz: float = 1000.0
     control_rate_hz: float = 250.0
     lockstep_timeout_s: float = 1.0
@@ -83,6 +84,7 @@ class Plant(VehicleActions, ClosedLoop):
         scenario = load_scenario(cfg.scenario, cfg.seed)
         params = plant_params(airframe)
         params.set("MAV_SYS_ID", self.sysid)
+        params.set("SIM_SPEED_FAC", cfg.speed_factor)
         ClosedLoop.__init__(self, airframe, scenario, seed=cfg.seed, params=params,
                             physics_rate_hz=cfg.physics_rate_hz,
                             control_rate_hz=cfg.control_rate_hz)
@@ -110,6 +112,16 @@ class Plant(VehicleActions, ClosedLoop):
         self._text_id = 0
 
     # ---- derived views ----------------------------------------------------------------------
+    @property
+    def speed_factor(self) -> float:
+        """SIM_SPEED_FAC: sim seconds per wall second asked for (0: lockstep unpaced)."""
+        return self.params.values["SIM_SPEED_FAC"]
+
+    @property
+    def realtime_factor(self) -> float:
+        """The speed of the real-time loop (no lockstep): SIM_SPEED_FAC, or 1 where it is 0."""
+        return self.params.values["SIM_SPEED_FAC"] or 1.0
+
     @property
     def time_usec(self) -> int:
         return self.sim_us
@@ -186,7 +198,8 @@ class Plant(VehicleActions, ClosedLoop):
 
     def send_telemetry(self) -> None:
         wall = time.monotonic()
-        cap = self.lockstep.active or self.cfg.speed_factor > 1.05
+        factor = self.speed_factor
+        cap = factor > 1.05 or (factor == 0.0 and self.lockstep.active)   # faster than real time
         c = self.commander
         hb_state = (c.mode, c.armed, c.failsafe, c.terminated)
         if hb_state != self._hb_state:  # a change is announced at once, at its sim time
@@ -227,12 +240,14 @@ class Plant(VehicleActions, ClosedLoop):
         if self.cfg.lockstep_wait_s > 0:
             self.wait_for_lockstep_peer()
         wall0, sim0 = time.monotonic(), self.sim_us
-        speed = self.cfg.speed_factor
+        speed = self.realtime_factor
         while self.running and time.monotonic() < end_wall:
             if self.lockstep.active:
-                self.lockstep.cycle()
+                self.lockstep.cycle()   # paced by SIM_SPEED_FAC there (firmware/lockstep.py)
                 wall0, sim0 = time.monotonic(), self.sim_us
                 continue
+            if self.realtime_factor != speed:   # SIM_SPEED_FAC changed: a new schedule from now
+                speed, wall0, sim0 = self.realtime_factor, time.monotonic(), self.sim_us
             target = self.sim_us + self.control_dt_us - (self.sim_us % self.control_dt_us)
             wall_target = wall0 + (target - sim0) * 1e-6 / speed
             while True:
@@ -248,7 +263,7 @@ class Plant(VehicleActions, ClosedLoop):
             now = time.monotonic()
             self.load_permille = 0.99 * self.load_permille + 0.01 * 1000 * min(
                 1.0, (now - busy0) * 1e6 * speed / self.control_dt_us)
-            if now - wall_target > 0.25:  # fell behind: do not try to catch up in a burst
+            if now - wall_target > RESYNC_S:  # fell behind: do not try to catch up in a burst
                 wall0, sim0 = now, self.sim_us
 
     def close(self) -> None:

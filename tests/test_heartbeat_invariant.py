@@ -17,6 +17,7 @@ import time
 from pymavlink import mavutil
 
 from mavcore.fastcodec import decode_odometry
+from mavcore.spawn import FULL_SPEED
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.testing.lockstep_peer import LockstepPeer
 
@@ -168,7 +169,7 @@ def test_random_requests_never_silence_the_heartbeat(sitl_plant, mavlink_peer):
 def test_heartbeat_every_sim_second_in_lockstep(sitl_plant_factory):
     """In lockstep the plant's clock is the sim: one HEARTBEAT per second of it, however fast
     the lockstep runs (a wall-time cap would give one per 50-100 sim seconds here)."""
-    plant = sitl_plant_factory(extra_args=["--lockstep"])
+    plant = sitl_plant_factory(speed_factor=FULL_SPEED, extra_args=["--lockstep"])
     period_us, periods = 10_000, 2000              # 20 s of sim time
     with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port)) as peer:
         peer.command_long(MAV.MAV_CMD_SET_MESSAGE_INTERVAL, 0, -1)    # the exact command

@@ -27,7 +27,8 @@ from helpers.trial import ABORT, ACCEPTED, CANCELLED, CMD_TRIAL, DENIED, LOAD, M
     ofb_active, run_heartbeats, trial
 from offboard import params as P
 from offboard.controllers.sm_ailc import SEED000_AILC
-from mavcore.spawn import start_offboard, start_plant, stop_plant, stop_process, tail
+from mavcore.spawn import (FULL_SPEED, start_offboard, start_plant, stop_plant, stop_process,
+                           tail)
 
 SCENARIO = "seed000_lemniscate_feasible"
 RMSE_BOUND_M = 1.0   # a quarter of the lemniscate's 4 m half-width: "flies the figure"
@@ -54,7 +55,7 @@ def rig(sitl_plant_factory, mavlink_peer, tmp_path):
 
     def make(controller: str, *off_args: str, plant=None, scenario: str = SCENARIO) -> Rig:
         plant = plant or sitl_plant_factory(airframe="seed000", scenario=scenario, seed=0,
-                                            extra_args=["--lockstep"])
+                                            speed_factor=FULL_SPEED, extra_args=["--lockstep"])
         off = start_offboard(tmp_path / f"ofb{len(procs)}", plant, [
             "--lockstep", "--controller", controller, "--traj", "lemniscate",
             "--airframe", "seed000", *off_args])
@@ -211,7 +212,7 @@ def test_trial_protocol_errors(rig):
 # ---- (f) loss of telemetry -----------------------------------------------------------------
 def test_plant_killed_offboard_stops_sending_and_keeps_running(mavlink_peer, tmp_path):
     plant = start_plant(tmp_path, airframe="seed000", scenario=SCENARIO, seed=0,
-                        extra_args=["--lockstep"])
+                        speed_factor=FULL_SPEED, extra_args=["--lockstep"])
     off = None
     try:
         off = start_offboard(tmp_path, plant, ["--lockstep", "--controller", "smc", "--traj",

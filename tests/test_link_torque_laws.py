@@ -22,7 +22,7 @@ from helpers.link import MAV, take_off
 from helpers.trial import (ACCEPTED, DENIED, LOAD, OFB, STABILIZE, fly, ofb_active,
                            run_heartbeats, trial)
 from offboard import params as P
-from mavcore.spawn import start_offboard, stop_process, tail
+from mavcore.spawn import FULL_SPEED, start_offboard, stop_process, tail
 
 SQUARE_SIDE_M = 0.3      # 003 Table 2
 PAPER_002_WORST = (2.5, 15.0)   # 002 Table 4, standard backstepping: settling (s), overshoot (%)
@@ -35,7 +35,7 @@ def torque_rig(sitl_plant_factory, mavlink_peer, tmp_path):
 
     def make(airframe: str, scenario: str, *off_args: str):
         plant = sitl_plant_factory(airframe=airframe, scenario=scenario, seed=0,
-                                   extra_args=["--lockstep"])
+                                   speed_factor=FULL_SPEED, extra_args=["--lockstep"])
         off = start_offboard(tmp_path / f"ofb{len(procs)}", plant,
                              ["--lockstep", "--airframe", airframe, *off_args])
         procs.append(off.process)

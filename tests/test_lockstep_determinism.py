@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from mavcore.spawn import FULL_SPEED
 from sitl_plant.testing.lockstep_peer import LOCKSTEP_CMD, LockstepPeer
 
 RECORD = struct.Struct("<q17d")       # sim time µs, pos(3), vel(3), q(4), omega(3), rotors(4)
@@ -39,7 +40,7 @@ def _fly(factory, tmp_path: Path, seed: int, tag: str, reset: bool = False,
     from sitl_plant.pytest_plugin import stop_plant
 
     log = tmp_path / f"state-{tag}.bin"
-    plant = factory(scenario=SCENARIO, seed=seed,
+    plant = factory(scenario=SCENARIO, seed=seed, speed_factor=FULL_SPEED,
                     extra_args=["--state-log", str(log), "--lockstep-timeout", "3"]
                     + (["--lockstep"] if paused else []))
     with _peer(plant) as peer:
@@ -95,7 +96,7 @@ def test_lockstep_after_reset_is_deterministic(sitl_plant_factory, tmp_path):
 
 
 def test_plant_leaves_lockstep_after_timeout_says_so_and_runs_on(sitl_plant_factory):
-    plant = sitl_plant_factory(extra_args=["--lockstep-timeout", "0.3"])
+    plant = sitl_plant_factory(speed_factor=FULL_SPEED, extra_args=["--lockstep-timeout", "0.3"])
     with _peer(plant) as peer:
         assert peer.enable(PERIOD_US) == 0
         rep = peer.run(20, PERIOD_US, _hover_throttle())

@@ -5,6 +5,15 @@ Handshake (docs/architecture.md "Lockstep"): the peer enables it with COMMAND_LO
 t_k = sim time (µs) to the peer and waits for a setpoint stamped t_k (time_boot_ms == t_k // 1000,
 or time_usec == t_k) before advancing to t_k + period. No setpoint within the timeout (wall
 seconds): the plant leaves lockstep, says so, and runs on in real time.
+
+Pacing, as PX4's lockstep is paced by its simulator at PX4_SIM_SPEED_FACTOR (1 by default): with
+SIM_SPEED_FAC = F > 0 the ODOMETRY of t_k is not sent before the wall clock reaches
+(t_k - t_a) / F past the anchor (t_a, its wall time), so an idle peer that answers at once runs
+the vehicle at F times real time, a person can fly it by hand (COM_DISARM_PRFLT's 10 s are 10 s),
+and a slow peer only makes it slower. The anchor is set when lockstep starts and whenever F
+changes, and moves to now when a period comes more than RESYNC_S late (a stalled peer): no
+burst to catch up. F = 0 is the old behaviour, as fast as the peer answers: spawned campaigns,
+benchmarks and tests ask for it (docs/architecture.md "Time").
 """
 from __future__ import annotations
 
@@ -24,6 +33,10 @@ log = logging.getLogger("sitl_plant.lockstep")
 # Waits are cut into slices this long: a signal handler only sets `running = False` and select()
 # resumes after it (PEP 475), so the slice is how long a stop can take.
 STOP_SLICE_S = 0.02
+# A paced loop (lockstep at SIM_SPEED_FAC > 0, and the real-time loop of sitl_plant/simulator.py)
+# that falls this far behind its wall schedule (s) starts it again from now instead of catching
+# up in a burst.
+RESYNC_S = 0.25
 
 
 class Lockstep:
@@ -36,6 +49,8 @@ class Lockstep:
         self.waiting_for_us: int | None = None
         self.arrived = False
         self.periods = 0
+        self._anchor: tuple[float, int, float] | None = None   # (wall s, sim µs, factor)
+        self._sent = False          # the lockstep ODOMETRY of waiting_for_us has gone out
 
     def enable(self, link: "Link", period_us: int) -> None:
         if self.active and self.link is link:
@@ -47,6 +62,7 @@ class Lockstep:
             return
         self.active, self.link, self.period_us = True, link, period_us
         self.waiting_for_us, self.arrived = None, False
+        self._anchor = None
         self.plant.notify(SEVERITY_INFO, f"Lockstep on: period {period_us} us")
 
     def disable(self, why: str) -> None:
@@ -54,6 +70,22 @@ class Lockstep:
             self.active = False
             self.plant.notify(SEVERITY_WARNING, f"Lockstep off ({why}); real time")
         self.waiting_for_us = None
+
+    def _due(self, factor: float) -> bool:
+        """Whether the wall clock has reached the next ODOMETRY's time at `factor` (module
+        docstring); if not, handle input for at most a stop slice and say no."""
+        p, now = self.plant, time.monotonic()
+        anchor = self._anchor
+        if anchor is None or anchor[2] != factor:
+            self._anchor = (now, p.sim_us, factor)
+            return True
+        due = anchor[0] + (p.sim_us - anchor[1]) * 1e-6 / factor
+        if now < due:
+            p.poll(min(due - now, STOP_SLICE_S))
+            return False
+        if now - due > RESYNC_S:     # stalled (a slow peer, a paused process): start again
+            self._anchor = (now, p.sim_us, factor)
+        return True
 
     def setpoint_arrived(self, stamp_us: int) -> None:
         t = self.waiting_for_us
@@ -64,8 +96,18 @@ class Lockstep:
         """One lockstep period: send the state, wait for its setpoint, advance."""
         p = self.plant
         if self.waiting_for_us is None:
-            self.waiting_for_us, self.arrived = p.sim_us, False
+            # From here a setpoint for this state counts, also one that answers the ODOMETRY
+            # stream's copy of it (30 Hz on this link) while the paced wait below goes on.
+            self.waiting_for_us, self.arrived, self._sent = p.sim_us, False, False
+        if not self._sent:
+            factor = p.speed_factor
+            if factor > 0.0:
+                if not self._due(factor):
+                    return
+            else:
+                self._anchor = None   # unpaced; pacing again starts a new schedule
             self.link.send_own_frame(odometry_frame(p, self.link.mav))
+            self._sent = True
             self._deadline = time.monotonic() + self.timeout_s
         while not self.arrived and self.active and p.running:
             remaining = self._deadline - time.monotonic()

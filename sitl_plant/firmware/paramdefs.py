@@ -35,5 +35,12 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
              reboot_required=True),
     ParamDef("MAV_TYPE", _I, 2, 0, 30, "", "MAV_TYPE in HEARTBEAT (2 quadrotor)",
              reboot_required=True),
+    # The simulator's own (PX4 has the environment variable PX4_SIM_SPEED_FACTOR instead): a
+    # parameter, so that any ground station (gcs param set, MAVProxy, QGC) can read and change
+    # it at run time and every change is broadcast as PARAM_VALUE; a campaign sets it to 0 on a
+    # plant a person started and restores it afterwards (docs/architecture.md, "Time").
+    ParamDef("SIM_SPEED_FAC", _F, 1.0, 0.0, 1000.0, "", "Sim time per wall time (as "
+             "PX4_SIM_SPEED_FACTOR), in real time and in lockstep; 0: lockstep as fast as the "
+             "peer answers (real time at 1 without a lockstep peer); --speed-factor sets it"),
 )
 
