@@ -5,10 +5,17 @@ iteration k from the start state (fly back and settle, or the plant's sim reset)
 message it receives meanwhile in the iteration's .tlog, collects the NAMED_VALUE_FLOAT metrics,
 and commits the iteration to the store in one transaction. With --spawn (the default when
 nothing answers) it starts plant and offboard in lockstep itself and stops them afterwards.
+
+The store records what the vehicle says it flies (airframe, scenario, seed: wire.CMD_SIM_INFO),
+not what was asked for: with --connect the running plant's own are flown, and an --airframe,
+--scenario or --seed that differs from them is refused before anything moves. On a plant a
+person started in paced lockstep the campaign asks for full speed (SIM_SPEED_FAC 0) and puts
+the person's value back at the end, also after an error or Ctrl-C.
 """
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import shutil
 import sys
@@ -22,9 +29,13 @@ from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle
 from offboard import params as P
 from mavcore.model.trajectories import TrajectoryError, make_trajectory
 from mavcore.px4_mode import Mode
-from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
+from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_START, CMD_SIM_INFO, CMD_TRIAL,
+                          parse_sim_info)
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
+DEFAULT_AIRFRAME, DEFAULT_SCENARIO = "x500", "calm"   # the plant's own defaults
+SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as the peer)
+UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
 
@@ -38,9 +49,11 @@ class CampaignSpec:
     controller: str = "sm_ailc"
     gains: dict[str, float] = field(default_factory=dict)   # offboard parameter -> value
     iterations: int = 8
-    scenario: str = "calm"
+    # None: not chosen (DEFAULT_SCENARIO / DEFAULT_AIRFRAME when spawning; the running plant's
+    # with --connect); run() fills in what the vehicle says it flies
+    scenario: str | None = None
     seed: int | None = None
-    airframe: str = "x500"
+    airframe: str | None = None
     reset: str = "sim"
     rate_hz: float = 100.0
     name: str = ""
@@ -99,6 +112,80 @@ class Progress:
             self._shown = 0
         self.out.write(line + "\n")
         self.out.flush()
+
+
+def sim_info(vehicle: Vehicle) -> dict | None:
+    """What the vehicle says it simulates (wire.CMD_SIM_INFO): {"airframe": str, "scenario":
+    str, "seed": int | None, "lockstep": bool}; None for a vehicle that does not answer it
+    (PX4 itself, or a plant of another build)."""
+    if vehicle.command(CMD_SIM_INFO) != mavlink.MAV_RESULT_ACCEPTED:
+        return None
+    texts = [t for c, t in vehicle.command_texts if c == PLANT_COMPID]
+    if not texts:    # the text comes before the ack, but give a reordered datagram a moment
+        texts = [vehicle.recv_text(0.3, lambda m: m.get_srcComponent() == PLANT_COMPID)]
+    for text in reversed(texts):
+        info = parse_sim_info(text)
+        if info is not None:
+            seed = info["seed"]
+            return {"airframe": info["airframe"], "scenario": info["scenario"],
+                    "seed": int(seed) if seed.lstrip("-").isdigit() else None,
+                    "lockstep": info["lockstep"] == "1"}
+    return None
+
+
+def _name(text: str) -> str:
+    """A shipped name as given, or a file's stem (seed003 == .../seed003.toml)."""
+    return Path(text).stem if text.endswith(".toml") else text
+
+
+def flown(spec: CampaignSpec, info: dict | None, spawn: bool) -> CampaignSpec:
+    """spec with the airframe, scenario and seed the vehicle flies (info: sim_info), which the
+    store records. GcsError (one line: why, and what to do) when an asked one differs, or when
+    one was asked of a vehicle that does not say (so it cannot be checked)."""
+    asked = {k: v for k, v in (("airframe", spec.airframe), ("scenario", spec.scenario),
+                               ("seed", spec.seed)) if v is not None}
+    flags = " ".join(f"--{k} {v}" for k, v in asked.items())
+    if info is None:
+        if asked and not spawn:
+            raise GcsError(f"{flags}: the vehicle does not say what it simulates (command "
+                           f"{CMD_SIM_INFO} unsupported), so --connect cannot check it; drop "
+                           "the flag(s): the running vehicle's airframe and scenario are flown")
+        return dataclasses.replace(spec, airframe=spec.airframe or UNKNOWN,
+                                   scenario=spec.scenario or UNKNOWN)
+    differ = [k for k, v in asked.items()
+              if (v != info[k] if k == "seed" else _name(str(v)) != _name(info[k]))]
+    if differ:
+        running = ", ".join(f"{k} {info[k] if info[k] is not None else '-'}" for k in differ)
+        want = " ".join(f"--{k} {asked[k]}" for k in differ)
+        raise GcsError(f"{want}: the running plant flies {running}, and a running plant's "
+                       f"airframe, scenario and seed cannot be changed over the link; restart "
+                       f"sitl-plant with {want}, or drop the flag(s) to fly (and record) the "
+                       f"plant's own")
+    return dataclasses.replace(spec, airframe=info["airframe"], scenario=info["scenario"],
+                               seed=info["seed"])
+
+
+def full_speed(vehicle: Vehicle, info: dict | None, stack: contextlib.ExitStack,
+               out=sys.stdout) -> None:
+    """On a plant in paced lockstep (a person's: SIM_SPEED_FAC > 0), run lockstep as fast as
+    the peer answers for the campaign, and put the value back when the stack closes (at the
+    end, after an error, after Ctrl-C). Not in lockstep, or not our plant: nothing to do."""
+    if info is None or not info["lockstep"]:
+        return
+    try:
+        before = param.get(vehicle, SPEED_PARAM)
+    except GcsError:
+        return
+    if before == 0:
+        return
+    param.set_(vehicle, SPEED_PARAM, 0.0)
+
+    def restore() -> None:
+        with contextlib.suppress(GcsError):
+            param.set_(vehicle, SPEED_PARAM, before)
+    stack.callback(restore)
+    print(f"lockstep at full speed for the campaign ({SPEED_PARAM} {before:g} -> 0; "
+          f"{before:g} again afterwards)", file=out)
 
 
 def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
@@ -178,8 +265,12 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
 
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
-        out=sys.stdout) -> int:
-    """Fly the campaign; returns the campaign id. Raises GcsError on failure to start."""
+        out=sys.stdout, check=None) -> int:
+    """Fly the campaign; returns the campaign id. Raises GcsError on failure to start.
+
+    check(spec) -> note, if given, runs once the airframe is known and before anything moves
+    (before spawning; with --connect once the vehicle has said what it flies): the planner's
+    feasibility check of `gcs trial run`; what it returns is kept as the campaign's note."""
     spec.validate()
     stack = contextlib.ExitStack()
     with stack:
@@ -189,12 +280,25 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             log_dir = Path(store.root) / "logs" / time.strftime("%Y%m%d-%H%M%S")
             memory = log_dir / "learner.json"
             log_dir.mkdir(parents=True, exist_ok=True)
+            spec = dataclasses.replace(spec, airframe=spec.airframe or DEFAULT_AIRFRAME,
+                                       scenario=spec.scenario or DEFAULT_SCENARIO)
+            if check is not None:
+                spec = dataclasses.replace(spec, note=check(spec))
             sp = stack.enter_context(spawned(spec.airframe, spec.scenario, spec.seed,
                                              ["--memory", str(memory)], log_dir=log_dir))
             connect_url = sp.gcs_url
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
         vehicle = connect(connect_url, timeout_s=5.0)
         stack.callback(vehicle.close)
+        info = sim_info(vehicle)
+        spec = flown(spec, info, spawn)   # before anything moves: a mismatch is refused
+        if not spawn:
+            print(f"the vehicle flies airframe {spec.airframe}, scenario {spec.scenario}, "
+                  f"seed {spec.seed if spec.seed is not None else '-'} (recorded as such)",
+                  file=out)
+            if check is not None and spec.airframe != UNKNOWN:
+                spec = dataclasses.replace(spec, note=check(spec))
+            full_speed(vehicle, info, stack, out)
         try:   # a parameter read answers at once (heartbeats come only once a second)
             param.get(vehicle, "OFB_CTRL", OFFBOARD_COMPID)
         except GcsError:

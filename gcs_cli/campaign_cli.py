@@ -1,6 +1,7 @@
 """`gcs trial run` and `gcs demo`: campaign options, the result table, the plots."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -93,7 +94,7 @@ def check_feasible(spec, fly_anyway: bool = False) -> str:
     return f"flown although the planner said: {summary.verdict}"
 
 
-def run_and_report(spec, args, paper=None) -> int:
+def run_and_report(spec, args, paper=None, check=None) -> int:
     from gcs_cli import campaign
     from gcs_cli.plots import plot_campaign
     from gcs_cli.store import Store
@@ -102,9 +103,13 @@ def run_and_report(spec, args, paper=None) -> int:
     if spawn and not args.spawn:
         print(f"nothing answers on {DEFAULT_URL}: spawning plant + offboard (--spawn)")
     t0 = time.monotonic()
-    print(f"campaign: {spec.controller} on {spec.traj}, {spec.iterations} iterations, scenario "
-          f"{spec.scenario}, airframe {spec.airframe}, reset {spec.reset}")
-    cid = campaign.run(spec, store, None if spawn else (args.connect or DEFAULT_URL), spawn)
+    # with --connect campaign.run says which the running plant flies (and checks the flags)
+    flies = (f"scenario {spec.scenario or 'calm'}, airframe {spec.airframe or 'x500'}" if spawn
+             else "the running plant's scenario and airframe")
+    print(f"campaign: {spec.controller} on {spec.traj}, {spec.iterations} iterations, {flies}, "
+          f"reset {spec.reset}")
+    cid = campaign.run(spec, store, None if spawn else (args.connect or DEFAULT_URL), spawn,
+                       check=check)
     print(f"\ncampaign {cid} done in {time.monotonic() - t0:.1f} s wall "
           f"(store {store.root})\n")
     print(result_table(store, cid, paper))
@@ -117,9 +122,16 @@ def run_and_report(spec, args, paper=None) -> int:
 
 
 def cmd_trial_run(args) -> int:
+    from gcs_cli.campaign import DEFAULT_AIRFRAME
     spec = _spec_from_args(args)
-    spec.note = check_feasible(spec, args.fly_infeasible)
-    return run_and_report(spec, args)
+
+    def check(s) -> str:
+        return check_feasible(s, args.fly_infeasible)
+    if spec.airframe is not None or args.spawn:   # the airframe is known: before anything starts
+        spec.note = check(dataclasses.replace(spec,
+                                              airframe=spec.airframe or DEFAULT_AIRFRAME))
+        return run_and_report(spec, args)
+    return run_and_report(spec, args, check=check)   # once it is known (--connect: the plant's)
 
 
 def cmd_demo(args) -> int:
@@ -168,10 +180,13 @@ def add_campaign_commands(sub, trial_sub, common) -> None:
     p.add_argument("--gain", action="append", default=[], metavar="PARAM=VALUE",
                    help="offboard gain parameter, e.g. SMC_LAM_POS=3 (`offboard --list-params`)")
     p.add_argument("--iterations", type=int, default=5, metavar="N", help="iterations (5)")
-    p.add_argument("--scenario", default="calm", metavar="NAME|FILE",
-                   help="plant scenario when spawning (default calm)")
-    p.add_argument("--seed", type=int, help="scenario seed when spawning")
-    p.add_argument("--airframe", default="x500", help="airframe when spawning (default x500)")
+    p.add_argument("--scenario", metavar="NAME|FILE",
+                   help="plant scenario when spawning (default calm); with --connect only a "
+                        "check: the running plant's is flown and recorded")
+    p.add_argument("--seed", type=int, help="scenario seed when spawning (with --connect: a "
+                                            "check, as --scenario)")
+    p.add_argument("--airframe", help="airframe when spawning (default x500); with --connect "
+                                      "only a check, as --scenario")
     p.add_argument("--reset", choices=("fly-back", "sim"), default="sim",
                    help="start state before each iteration: fly back and settle, or the "
                         "plant's reset command (default sim)")

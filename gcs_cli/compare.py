@@ -197,6 +197,27 @@ def plot(test: CompareTest, results: list[LawResult], axis: int, out_path: Path,
     return out_path
 
 
+def _running(url: str, test: CompareTest, scenario: str | None,
+             airframe: str | None) -> tuple[str, str]:
+    """(scenario, airframe) the running plant flies, which every trial records; GcsError if
+    --scenario / --airframe ask for others (campaign.flown). A note when they are not the
+    test's own (the laws are tuned for those)."""
+    from gcs_cli import campaign
+    from gcs_cli.connection import connect
+    vehicle = connect(url)
+    try:
+        info = campaign.sim_info(vehicle)
+    finally:
+        vehicle.close()
+    spec = campaign.flown(campaign.CampaignSpec(scenario=scenario, airframe=airframe), info,
+                          spawn=False)
+    if (spec.airframe, spec.scenario) != (test.airframe, test.scenario):
+        print(f"note: the running plant flies airframe {spec.airframe}, scenario "
+              f"{spec.scenario}; the test's own are {test.airframe}, {test.scenario} "
+              f"(--spawn flies those)", flush=True)
+    return spec.scenario, spec.airframe
+
+
 def _with_overrides(test: CompareTest, items: list[str], axis: int) -> CompareTest:
     """The test with --set KEY=VALUE trajectory overrides and the axis; GcsError if invalid."""
     from gcs_cli.args import parse_pairs
@@ -230,6 +251,8 @@ def cmd_compare(args) -> int:
     if args.spawn and explicit:
         raise UsageError("--spawn and --connect exclude each other")
     spawn = args.spawn or (not explicit and _nothing_answers(DEFAULT_URL))
+    if not spawn:
+        scenario, airframe = _running(args.connect, test, args.scenario, args.airframe)
     test = _with_overrides(test, args.set, axis)
     store = Store.open(args.store)
     print(f"compare {args.test}{' ' + args.axis if test.attitude else ''}: "
@@ -265,8 +288,10 @@ def add_compare_command(sub, common) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="trajectory parameter of the test's kind, e.g. duration_s=15 "
                         "(docs/trajectories.md), repeatable")
-    p.add_argument("--scenario", metavar="NAME", help="plant scenario (default: the test's)")
-    p.add_argument("--airframe", metavar="NAME", help="airframe (default: the test's)")
+    p.add_argument("--scenario", metavar="NAME", help="plant scenario (default: the test's); "
+                   "with --connect only a check: the running plant's is flown and recorded")
+    p.add_argument("--airframe", metavar="NAME", help="airframe (default: the test's); with "
+                   "--connect only a check, as --scenario")
     p.add_argument("--spawn", action="store_true", help="start plant + offboard in lockstep "
                    f"per law (default when nothing answers on {DEFAULT_URL})")
     p.add_argument("--plot", metavar="FILE.png", help="the responses' PNG (default in the "

@@ -1,4 +1,5 @@
-"""The project's own MAVLink numbers, declared once for the three processes.
+"""The project's own MAVLink numbers, declared once for the three processes (and the one text
+the plant answers with, CMD_SIM_INFO's).
 
 Every standard number is used by its pymavlink name (``mavlink.MAV_CMD_DO_SET_MODE``,
 ``mavlink.MAV_RESULT_DENIED``, ...); declared here is only what the project chose, and the two
@@ -6,7 +7,8 @@ standard values pymavlink has no name for (MAV_RESULT_CANCELLED, FORCE_MAGIC).
 
 The plant's commands (COMMAND_LONG to sysid/compid 1; docs/architecture.md, "Time" and
 "Reset"): MAV_CMD_USER_1 reset, MAV_CMD_USER_2 lockstep, MAV_CMD_USER_4 the reset's
-acceleration. The offboard's trial protocol (COMMAND_LONG MAV_CMD_USER_3 to compid 191,
+acceleration, MAV_CMD_USER_5 "what do you simulate" (answered with a STATUSTEXT in the
+format of ``sim_info_text``, then ACCEPTED). The offboard's trial protocol (COMMAND_LONG MAV_CMD_USER_3 to compid 191,
 MAV_COMP_ID_ONBOARD_COMPUTER; param1 the action; docs/protocol.md).
 
 The values are plain numbers, not ``mavlink.MAV_CMD_USER_1`` etc.: the GCS imports this module
@@ -17,6 +19,7 @@ CMD_RESET = 31010         # MAV_CMD_USER_1: N, E, D (m), yaw (rad), vN, vE, vD (
 CMD_LOCKSTEP = 31011      # MAV_CMD_USER_2: param1 1/0 on/off, param2 period (µs)
 CMD_TRIAL = 31012         # MAV_CMD_USER_3 on OFFBOARD_COMPID: the trial protocol
 CMD_RESET_ACC = 31013     # MAV_CMD_USER_4: after a reset, acceleration N, E, D (m/s^2)
+CMD_SIM_INFO = 31014      # MAV_CMD_USER_5: the plant says what it simulates (sim_info_text)
 
 PLANT_COMPID = 1          # MAV_COMP_ID_AUTOPILOT1: the plant (its firmware is the autopilot)
 OFFBOARD_COMPID = 191     # MAV_COMP_ID_ONBOARD_COMPUTER: the offboard process
@@ -30,3 +33,36 @@ MAV_RESULT_CANCELLED = 6
 # MAV_CMD_COMPONENT_ARM_DISARM param2 that forces (dis)arming past the checks (MAVLink
 # common.xml, PX4 Commander.cpp); a number without a pymavlink name.
 FORCE_MAGIC = 21196
+
+
+# ---- the answer to CMD_SIM_INFO --------------------------------------------------------------
+# Why a STATUSTEXT: the answer is strings of any length (an airframe or scenario may be a file
+# path), which no parameter holds (PARAM_VALUE carries one float) and which do not fit
+# COMPONENT_INFORMATION_BASIC's 32-character fields or AUTOPILOT_VERSION's 8-byte custom
+# version; a STATUSTEXT is chunked when long (mavcore/statustext.py), every ground station
+# shows it to a person (MAVProxy: `long 31014`), and it needs no message outside MAVLink's
+# common dialect. The text is one line of KEY=VALUE words (values quoted as a POSIX shell
+# quotes them), after the prefix:
+SIM_INFO_PREFIX = "Simulation:"
+SIM_INFO_KEYS = ("airframe", "scenario", "seed", "lockstep")
+
+
+def sim_info_text(airframe: str, scenario: str, seed: int | None, lockstep: bool) -> str:
+    """``Simulation: airframe=x500 scenario=calm seed=0 lockstep=0`` (seed "-" if none)."""
+    import shlex
+    values = (airframe, scenario, "-" if seed is None else str(int(seed)), str(int(lockstep)))
+    return " ".join([SIM_INFO_PREFIX] + [f"{k}={shlex.quote(v)}"
+                                         for k, v in zip(SIM_INFO_KEYS, values)])
+
+
+def parse_sim_info(text: str) -> dict[str, str] | None:
+    """The KEY -> VALUE strings of a sim_info_text, or None if text is not one."""
+    import shlex
+    if not text.startswith(SIM_INFO_PREFIX):
+        return None
+    try:
+        words = shlex.split(text[len(SIM_INFO_PREFIX):])
+    except ValueError:
+        return None
+    out = dict(w.split("=", 1) for w in words if "=" in w)
+    return out if all(k in out for k in SIM_INFO_KEYS) else None

@@ -27,6 +27,7 @@ RUNTIME = ("mavcore", "sitl_plant", "offboard", "gcs_cli", "studies", "benchmark
 @pytest.mark.parametrize("ours, name", [
     ("CMD_RESET", "MAV_CMD_USER_1"), ("CMD_LOCKSTEP", "MAV_CMD_USER_2"),
     ("CMD_TRIAL", "MAV_CMD_USER_3"), ("CMD_RESET_ACC", "MAV_CMD_USER_4"),
+    ("CMD_SIM_INFO", "MAV_CMD_USER_5"),
     ("PLANT_COMPID", "MAV_COMP_ID_AUTOPILOT1"),
     ("OFFBOARD_COMPID", "MAV_COMP_ID_ONBOARD_COMPUTER"),
 ])
@@ -36,13 +37,23 @@ def test_wire_numbers_are_pymavlinks(ours, name):
 
 def test_wire_numbers_golden():
     """The numbers users of other clients type (docs/protocol.md, docs/architecture.md)."""
-    assert (wire.CMD_RESET, wire.CMD_LOCKSTEP, wire.CMD_TRIAL, wire.CMD_RESET_ACC) == \
-        (31010, 31011, 31012, 31013)
+    assert (wire.CMD_RESET, wire.CMD_LOCKSTEP, wire.CMD_TRIAL, wire.CMD_RESET_ACC,
+            wire.CMD_SIM_INFO) == (31010, 31011, 31012, 31013, 31014)
     assert (wire.PLANT_COMPID, wire.OFFBOARD_COMPID) == (1, 191)
     assert (wire.ACT_LOAD, wire.ACT_START, wire.ACT_ABORT, wire.ACT_RESET_LEARNER,
             wire.ACT_STATUS) == (1, 2, 3, 4, 5)
     assert wire.MAV_RESULT_CANCELLED == 6    # MAVLink common.xml MAV_RESULT
     assert wire.FORCE_MAGIC == 21196         # MAVLink common.xml MAV_CMD_COMPONENT_ARM_DISARM
+
+
+def test_sim_info_text_round_trips_names_paths_and_no_seed():
+    text = wire.sim_info_text("my frames/quad.toml", "calm", None, True)
+    assert text == "Simulation: airframe='my frames/quad.toml' scenario=calm seed=- lockstep=1"
+    assert wire.parse_sim_info(text) == {"airframe": "my frames/quad.toml", "scenario": "calm",
+                                         "seed": "-", "lockstep": "1"}
+    assert wire.parse_sim_info(wire.sim_info_text("x500", "gusty", 3, False))["seed"] == "3"
+    for other in ("Armed by external command", "Simulation: airframe=x500", "Simulation: '"):
+        assert wire.parse_sim_info(other) is None
 
 
 def test_cancelled_is_the_one_result_pymavlink_lacks():

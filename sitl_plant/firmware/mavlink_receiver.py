@@ -24,7 +24,8 @@ from pymavlink.dialects.v20.common import (
     POSITION_TARGET_TYPEMASK_Y_IGNORE, POSITION_TARGET_TYPEMASK_YAW_IGNORE,
     POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE, POSITION_TARGET_TYPEMASK_Z_IGNORE)
 
-from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, FORCE_MAGIC, PLANT_COMPID
+from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_SIM_INFO, FORCE_MAGIC,
+                          PLANT_COMPID, sim_info_text)
 from sitl_plant.firmware import commander as C
 from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
@@ -86,6 +87,7 @@ class MavlinkReceiver:
             CMD_RESET: self.cmd_reset,
             CMD_RESET_ACC: self.cmd_reset_acceleration,
             CMD_LOCKSTEP: self.cmd_lockstep,
+            CMD_SIM_INFO: self.cmd_sim_info,
         }
 
     # ---- dispatch ---------------------------------------------------------------------------
@@ -235,6 +237,16 @@ class MavlinkReceiver:
         self.ack(link, msg, CMD_LOCKSTEP, mavlink.MAV_RESULT_ACCEPTED)
         self.p.lockstep.enable(link, int(period))
         return None
+
+    def cmd_sim_info(self, prm, msg, link):
+        """What this plant simulates, so that a ground station records what flew (not what it
+        asked for): a STATUSTEXT to the asking link (mavcore.wire.sim_info_text), then the
+        ack. The airframe and scenario as the plant was started with them (name or file), the
+        scenario's seed in use, and whether lockstep runs."""
+        p = self.p
+        p.say(link, C.SEVERITY_INFO, sim_info_text(p.cfg.airframe, p.cfg.scenario,
+                                                   p.scenario.seed, p.lockstep.active))
+        return mavlink.MAV_RESULT_ACCEPTED
 
     # ---- modes ------------------------------------------------------------------------------
     def set_mode(self, msg, link) -> None:

@@ -1,0 +1,101 @@
+"""`gcs trial run --connect` on processes a person started: the store records what the vehicle
+says it flies (wire.CMD_SIM_INFO), an --airframe/--scenario/--seed it does not fly is refused
+with one line before anything moves, and on a paced lockstep pair the campaign runs at full
+speed and puts SIM_SPEED_FAC back afterwards, also after Ctrl-C (gcs_cli/campaign.py)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from helpers.link import MAV
+from helpers.process import GCS, gcs
+from gcs_cli.store import Store
+from mavcore.spawn import start_offboard, stop_process, tail
+from mavcore.statustext import Joiner
+from mavcore.wire import CMD_SIM_INFO, parse_sim_info
+
+AIRFRAME, SCENARIO = "seed000", "seed000_lemniscate_feasible"
+
+
+def _speed(url: str) -> str:
+    out = gcs("param", "get", "SIM_SPEED_FAC", "--connect", url)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_the_plant_says_what_it_simulates(sitl_plant_factory, mavlink_peer):
+    plant = sitl_plant_factory(airframe="seed003", scenario="seed003_case2", seed=5)
+    peer, joiner = mavlink_peer(plant.gcs_url), Joiner()
+    peer.mav.command_long_send(1, 1, CMD_SIM_INFO, 0, 0, 0, 0, 0, 0, 0, 0)
+    text = ack = None
+    while ack is None and (m := peer.wait(None, 2.0, lambda m: m.get_type() in (
+            "STATUSTEXT", "COMMAND_ACK"))) is not None:     # the text comes before the ack
+        if m.get_type() == "COMMAND_ACK":
+            ack = m.result if m.command == CMD_SIM_INFO else None
+        elif (joined := joiner.add_message(m))[1]:
+            text = joined[0]
+    assert ack == MAV.MAV_RESULT_ACCEPTED
+    assert parse_sim_info(text) == {"airframe": "seed003", "scenario": "seed003_case2",
+                                    "seed": "5", "lockstep": "0"}, text
+
+
+def test_connect_refuses_what_the_running_plant_does_not_fly(sitl_plant, tmp_path):
+    """The guide's old fly-back example against a plant running x500 in calm air."""
+    store = tmp_path / "store"
+    base = ["trial", "run", "--traj", "square", "--controller", "ab_abftsmc", "--iterations",
+            "1", "--reset", "fly-back", "--connect", sitl_plant.gcs_url, "--store", store,
+            "--no-plots"]
+    out = gcs(*base, "--airframe", "seed003", "--scenario", "seed003_case2")
+    assert out.returncode == 1
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "flies airframe x500, scenario calm" in lines[0], out.stderr
+    assert "restart sitl-plant with --airframe seed003 --scenario seed003_case2" in lines[0]
+    assert "--seed 7" in gcs(*base, "--seed", "7").stderr
+    # flags that match pass the check (and the run stops later: no offboard here)
+    out = gcs(*base, "--airframe", "x500", "--scenario", "calm", "--seed", "0")
+    assert out.returncode == 1 and "no offboard computer" in out.stderr, out.stderr
+    assert Store.open(store).campaigns() == []
+
+
+@pytest.fixture
+def hand_started(sitl_plant_factory, tmp_path):
+    """The guide's pair, started by hand: plant and offboard in lockstep at their defaults."""
+    plant = sitl_plant_factory(airframe=AIRFRAME, scenario=SCENARIO, extra_args=["--lockstep"])
+    off = start_offboard(tmp_path / "ofb", plant, ["--lockstep", "--airframe", AIRFRAME])
+    yield plant
+    stop_process(off.process)
+
+
+def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp_path):
+    url, store = hand_started.gcs_url, tmp_path / "store"
+    out = gcs("trial", "run", "--traj", "lemniscate", "--set", "duration_s=3", "--controller",
+              "sm_ailc", "--iterations", "1", "--connect", url, "--store", store, "--no-plots",
+              timeout_s=90.0)
+    assert out.returncode == 0, out.stdout + out.stderr + tail(hand_started.log_file)
+    assert "SIM_SPEED_FAC 1 -> 0" in out.stdout, out.stdout
+    (c,) = Store.open(store).campaigns()
+    assert (c.airframe, c.scenario, c.seed) == (AIRFRAME, SCENARIO, 0)
+    assert _speed(url) == "SIM_SPEED_FAC = 1.0"
+
+    # Ctrl-C in the middle of a long campaign: the person's speed comes back too
+    proc = subprocess.Popen([*GCS, "trial", "run", "--traj", "lemniscate", "--controller",
+                             "sm_ailc", "--iterations", "50", "--connect", url, "--store",
+                             str(store), "--no-plots"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    try:
+        seen, deadline = [], time.monotonic() + 60.0
+        while time.monotonic() < deadline and not any("full speed" in s for s in seen):
+            seen.append(proc.stdout.readline())
+        time.sleep(0.5)                                        # into the first iteration
+        proc.send_signal(signal.SIGINT)
+        rest = proc.communicate(timeout=30)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, "".join(seen) + rest
+    assert _speed(url) == "SIM_SPEED_FAC = 1.0"
