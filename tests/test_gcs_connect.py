@@ -49,15 +49,12 @@ def test_connect_refuses_what_the_running_plant_does_not_fly(sitl_plant, tmp_pat
     base = ["trial", "run", "--traj", "square", "--controller", "ab_abftsmc", "--iterations",
             "1", "--reset", "fly-back", "--connect", sitl_plant.gcs_url, "--store", store,
             "--no-plots"]
-    out = gcs(*base, "--airframe", "seed003", "--scenario", "seed003_case2")
+    out = gcs(*base, "--airframe", "seed003", "--scenario", "seed003_case2", "--seed", "7")
     assert out.returncode == 1
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and "flies airframe x500, scenario calm" in lines[0], out.stderr
-    assert "restart sitl-plant with --airframe seed003 --scenario seed003_case2" in lines[0]
-    assert "--seed 7" in gcs(*base, "--seed", "7").stderr
-    # flags that match pass the check (and the run stops later: no offboard here)
-    out = gcs(*base, "--airframe", "x500", "--scenario", "calm", "--seed", "0")
-    assert out.returncode == 1 and "no offboard computer" in out.stderr, out.stderr
+    assert len(lines) == 1 and "flies airframe x500, scenario calm, seed 0" in lines[0], lines
+    assert "restart sitl-plant with --airframe seed003 --scenario seed003_case2 --seed 7" in \
+        lines[0]
     assert Store.open(store).campaigns() == []
 
 
@@ -74,7 +71,7 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
     url, store = hand_started.gcs_url, tmp_path / "store"
     out = gcs("trial", "run", "--traj", "lemniscate", "--set", "duration_s=3", "--controller",
               "sm_ailc", "--iterations", "1", "--connect", url, "--store", store, "--no-plots",
-              timeout_s=90.0)
+              "--scenario", SCENARIO, timeout_s=90.0)     # a flag that matches passes the check
     assert out.returncode == 0, out.stdout + out.stderr + tail(hand_started.log_file)
     assert "SIM_SPEED_FAC 1 -> 0" in out.stdout, out.stdout
     (c,) = Store.open(store).campaigns()
