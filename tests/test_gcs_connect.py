@@ -96,3 +96,31 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
             proc.kill()
     assert proc.returncode == 130, "".join(seen) + rest
     assert _speed(url) == "SIM_SPEED_FAC = 1.0"
+
+
+def test_compare_connect_refuses_an_airframe_the_plant_does_not_fly(sitl_plant, tmp_path):
+    out = gcs("compare", "--test", "square", "--controllers", "smc_003", "--airframe",
+              "seed003", "--connect", sitl_plant.gcs_url, "--store", tmp_path / "store")
+    assert out.returncode == 1 and "the running plant flies airframe x500" in out.stderr, \
+        out.stdout + out.stderr
+    assert "restart sitl-plant with --airframe seed003" in out.stderr
+
+
+# ---- campaign.flown on its own: what is recorded, what is refused -------------------------
+INFO = {"airframe": "seed003", "scenario": "my_scenarios/seed003_case2.toml", "seed": 0,
+        "lockstep": True}
+
+
+def test_flown_records_the_vehicles_values_and_matches_names_to_files():
+    from gcs_cli.campaign import CampaignSpec, flown
+    spec = flown(CampaignSpec(scenario="seed003_case2", seed=0), INFO, spawn=False)
+    assert (spec.airframe, spec.scenario, spec.seed) == ("seed003", INFO["scenario"], 0)
+
+
+def test_flown_refuses_a_check_a_silent_vehicle_cannot_answer():
+    from gcs_cli.campaign import UNKNOWN, CampaignSpec, flown
+    from gcs_cli.connection import GcsError
+    with pytest.raises(GcsError, match="does not say what it simulates"):
+        flown(CampaignSpec(airframe="x500"), None, spawn=False)
+    spec = flown(CampaignSpec(), None, spawn=False)
+    assert (spec.airframe, spec.scenario, spec.seed) == (UNKNOWN, UNKNOWN, None)
