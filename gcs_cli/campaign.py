@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from gcs_cli import action, param
+from gcs_cli.args import UsageError
 from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, connect,
                                 mavlink)
 from offboard import params as P
@@ -140,14 +141,15 @@ def _name(text: str) -> str:
 
 def flown(spec: CampaignSpec, info: dict | None, spawn: bool) -> CampaignSpec:
     """spec with the airframe, scenario and seed the vehicle flies (info: sim_info), which the
-    store records. GcsError (one line: why, and what to do) when an asked one differs, or when
-    one was asked of a vehicle that does not say (so it cannot be checked)."""
+    store records. UsageError (exit 2, nothing flew; one line: why, and what to do) when an
+    asked one differs, or when one was asked of a vehicle that does not say (so it cannot be
+    checked)."""
     asked = {k: v for k, v in (("airframe", spec.airframe), ("scenario", spec.scenario),
                                ("seed", spec.seed)) if v is not None}
     flags = " ".join(f"--{k} {v}" for k, v in asked.items())
     if info is None:
         if asked and not spawn:
-            raise GcsError(f"{flags}: the vehicle does not say what it simulates (command "
+            raise UsageError(f"{flags}: the vehicle does not say what it simulates (command "
                            f"{CMD_SIM_INFO} unsupported), so --connect cannot check it; drop "
                            "the flag(s): the running vehicle's airframe and scenario are flown")
         return dataclasses.replace(spec, airframe=spec.airframe or UNKNOWN,
@@ -157,7 +159,7 @@ def flown(spec: CampaignSpec, info: dict | None, spawn: bool) -> CampaignSpec:
     if differ:
         running = ", ".join(f"{k} {info[k] if info[k] is not None else '-'}" for k in differ)
         want = " ".join(f"--{k} {asked[k]}" for k in differ)
-        raise GcsError(f"{want}: the running plant flies {running}, and a running plant's "
+        raise UsageError(f"{want}: the running plant flies {running}, and a running plant's "
                        f"airframe, scenario and seed cannot be changed over the link; restart "
                        f"sitl-plant with {want}, or drop the flag(s) to fly (and record) the "
                        f"plant's own")

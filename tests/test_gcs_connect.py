@@ -50,12 +50,23 @@ def test_connect_refuses_what_the_running_plant_does_not_fly(sitl_plant, tmp_pat
             "1", "--reset", "fly-back", "--connect", sitl_plant.gcs_url, "--store", store,
             "--no-plots"]
     out = gcs(*base, "--airframe", "seed003", "--scenario", "seed003_case2", "--seed", "7")
-    assert out.returncode == 1
+    assert out.returncode == 2          # usage: nothing flew (docs/user-guide.md, exit codes)
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "flies airframe x500, scenario calm, seed 0" in lines[0], lines
     assert "restart sitl-plant with --airframe seed003 --scenario seed003_case2 --seed 7" in \
         lines[0]
     assert Store.open(store).campaigns() == []
+
+
+def test_connect_checks_feasibility_on_the_running_plants_airframe(sitl_plant_factory,
+                                                                    tmp_path):
+    """Without --airframe the planner's check waits for the vehicle to say which it flies."""
+    plant = sitl_plant_factory(airframe=AIRFRAME)
+    out = gcs("trial", "run", "--traj", "circle", "--set", "radius_m=2", "--set", "period_s=3",
+              "--controller", "sm_ailc", "--iterations", "1", "--connect", plant.gcs_url,
+              "--store", tmp_path / "store", "--no-plots")
+    assert out.returncode == 1 and "refusing to fly: infeasible on seed000" in out.stderr, \
+        out.stdout + out.stderr
 
 
 @pytest.fixture
@@ -101,7 +112,7 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
 def test_compare_connect_refuses_an_airframe_the_plant_does_not_fly(sitl_plant, tmp_path):
     out = gcs("compare", "--test", "square", "--controllers", "smc_003", "--airframe",
               "seed003", "--connect", sitl_plant.gcs_url, "--store", tmp_path / "store")
-    assert out.returncode == 1 and "the running plant flies airframe x500" in out.stderr, \
+    assert out.returncode == 2 and "the running plant flies airframe x500" in out.stderr, \
         out.stdout + out.stderr
     assert "restart sitl-plant with --airframe seed003" in out.stderr
 
@@ -119,8 +130,8 @@ def test_flown_records_the_vehicles_values_and_matches_names_to_files():
 
 def test_flown_refuses_a_check_a_silent_vehicle_cannot_answer():
     from gcs_cli.campaign import UNKNOWN, CampaignSpec, flown
-    from gcs_cli.connection import GcsError
-    with pytest.raises(GcsError, match="does not say what it simulates"):
+    from gcs_cli.args import UsageError
+    with pytest.raises(UsageError, match="does not say what it simulates"):
         flown(CampaignSpec(airframe="x500"), None, spawn=False)
     spec = flown(CampaignSpec(), None, spawn=False)
     assert (spec.airframe, spec.scenario, spec.seed) == (UNKNOWN, UNKNOWN, None)
