@@ -27,9 +27,11 @@ def _speed(url: str) -> str:
     return out.stdout.strip()
 
 
-def test_the_plant_says_what_it_simulates(sitl_plant_factory, mavlink_peer):
-    plant = sitl_plant_factory(airframe="seed003", scenario="seed003_case2", seed=5)
-    peer, joiner = mavlink_peer(plant.gcs_url), Joiner()
+def test_the_plant_says_what_it_flies_and_connect_refuses_what_it_does_not(
+        sitl_plant, mavlink_peer, tmp_path):
+    """The guide's old fly-back example against a plant running x500 in calm air: its flags
+    cannot be applied to a running plant, so they are refused, for trial run and compare."""
+    peer, joiner = mavlink_peer(sitl_plant.gcs_url), Joiner()
     peer.mav.command_long_send(1, 1, CMD_SIM_INFO, 0, 0, 0, 0, 0, 0, 0, 0)
     text = ack = None
     while ack is None and (m := peer.wait(None, 2.0, lambda m: m.get_type() in (
@@ -38,35 +40,26 @@ def test_the_plant_says_what_it_simulates(sitl_plant_factory, mavlink_peer):
             ack = m.result if m.command == CMD_SIM_INFO else None
         elif (joined := joiner.add_message(m))[1]:
             text = joined[0]
+    peer.close()                                            # the port is the gcs's now
     assert ack == MAV.MAV_RESULT_ACCEPTED
-    assert parse_sim_info(text) == {"airframe": "seed003", "scenario": "seed003_case2",
-                                    "seed": "5", "lockstep": "0"}, text
+    assert parse_sim_info(text) == {"airframe": "x500", "scenario": "calm", "seed": "0",
+                                    "lockstep": "0"}, text
 
-
-def test_connect_refuses_what_the_running_plant_does_not_fly(sitl_plant, tmp_path):
-    """The guide's old fly-back example against a plant running x500 in calm air."""
     store = tmp_path / "store"
-    base = ["trial", "run", "--traj", "square", "--controller", "ab_abftsmc", "--iterations",
-            "1", "--reset", "fly-back", "--connect", sitl_plant.gcs_url, "--store", store,
-            "--no-plots"]
-    out = gcs(*base, "--airframe", "seed003", "--scenario", "seed003_case2", "--seed", "7")
+    out = gcs("trial", "run", "--traj", "square", "--controller", "ab_abftsmc", "--iterations",
+              "1", "--reset", "fly-back", "--connect", sitl_plant.gcs_url, "--store", store,
+              "--no-plots", "--airframe", "seed003", "--scenario", "seed003_case2", "--seed", "7")
     assert out.returncode == 2          # usage: nothing flew (docs/user-guide.md, exit codes)
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "flies airframe x500, scenario calm, seed 0" in lines[0], lines
     assert "restart sitl-plant with --airframe seed003 --scenario seed003_case2 --seed 7" in \
         lines[0]
     assert Store.open(store).campaigns() == []
-
-
-def test_connect_checks_feasibility_on_the_running_plants_airframe(sitl_plant_factory,
-                                                                    tmp_path):
-    """Without --airframe the planner's check waits for the vehicle to say which it flies."""
-    plant = sitl_plant_factory(airframe=AIRFRAME)
-    out = gcs("trial", "run", "--traj", "circle", "--set", "radius_m=2", "--set", "period_s=3",
-              "--controller", "sm_ailc", "--iterations", "1", "--connect", plant.gcs_url,
-              "--store", tmp_path / "store", "--no-plots")
-    assert out.returncode == 1 and "refusing to fly: infeasible on seed000" in out.stderr, \
+    out = gcs("compare", "--test", "square", "--controllers", "smc_003", "--airframe",
+              "seed003", "--connect", sitl_plant.gcs_url, "--store", store)
+    assert out.returncode == 2 and "the running plant flies airframe x500" in out.stderr, \
         out.stdout + out.stderr
+    assert "restart sitl-plant with --airframe seed003" in out.stderr
 
 
 @pytest.fixture
@@ -80,6 +73,13 @@ def hand_started(sitl_plant_factory, tmp_path):
 
 def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp_path):
     url, store = hand_started.gcs_url, tmp_path / "store"
+    # without --airframe the planner's check waits for the vehicle to say which it flies
+    out = gcs("trial", "run", "--traj", "circle", "--set", "radius_m=2", "--set", "period_s=3",
+              "--controller", "sm_ailc", "--iterations", "1", "--connect", url, "--store",
+              store, "--no-plots")
+    assert out.returncode == 1 and "refusing to fly: infeasible on seed000" in out.stderr, \
+        out.stdout + out.stderr
+
     out = gcs("trial", "run", "--traj", "lemniscate", "--set", "duration_s=3", "--controller",
               "sm_ailc", "--iterations", "1", "--connect", url, "--store", store, "--no-plots",
               "--scenario", SCENARIO, timeout_s=90.0)     # a flag that matches passes the check
@@ -107,14 +107,6 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
             proc.kill()
     assert proc.returncode == 130, "".join(seen) + rest
     assert _speed(url) == "SIM_SPEED_FAC = 1.0"
-
-
-def test_compare_connect_refuses_an_airframe_the_plant_does_not_fly(sitl_plant, tmp_path):
-    out = gcs("compare", "--test", "square", "--controllers", "smc_003", "--airframe",
-              "seed003", "--connect", sitl_plant.gcs_url, "--store", tmp_path / "store")
-    assert out.returncode == 2 and "the running plant flies airframe x500" in out.stderr, \
-        out.stdout + out.stderr
-    assert "restart sitl-plant with --airframe seed003" in out.stderr
 
 
 # ---- campaign.flown on its own: what is recorded, what is refused -------------------------

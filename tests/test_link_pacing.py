@@ -51,14 +51,14 @@ def test_lockstep_is_real_time_by_default_and_full_speed_when_asked_at_run_time(
     assert _speed(gcs_peer) == 1.0
     with _peer(plant) as peer:
         assert peer.enable(PERIOD_US) == MAV.MAV_RESULT_ACCEPTED
-        paced = peer.run(150, PERIOD_US, HOVER)                 # 1.5 s of sim time
-        assert paced.wall_s >= 1.1, paced                      # an idle peer: about 1.5 s
+        paced = peer.run(100, PERIOD_US, HOVER)                 # 1 s of sim time
+        assert paced.wall_s >= 0.75, paced                     # an idle peer: about 1 s
         set_param(gcs_peer, "SIM_SPEED_FAC", 0.0)              # what a campaign asks for
         fast = peer.run(500, PERIOD_US, HOVER)                  # 5 s of sim time
         assert fast.rtf > 2.0, fast                            # ~60x here
         set_param(gcs_peer, "SIM_SPEED_FAC", 1.0)              # and back: a new schedule
-        again = peer.run(100, PERIOD_US, HOVER)
-        assert again.wall_s >= 0.7, again
+        again = peer.run(50, PERIOD_US, HOVER)
+        assert again.wall_s >= 0.35, again
 
 
 def test_a_stalled_peer_does_not_make_the_plant_burst(sitl_plant_factory):
@@ -67,8 +67,8 @@ def test_a_stalled_peer_does_not_make_the_plant_burst(sitl_plant_factory):
     plant = sitl_plant_factory(extra_args=["--lockstep-timeout", "5"])
     with _peer(plant) as peer:
         assert peer.enable(PERIOD_US) == MAV.MAV_RESULT_ACCEPTED
-        peer.run(30, PERIOD_US, HOVER)
-        time.sleep(0.8)                   # the plant waits for this period's setpoint
+        peer.run(20, PERIOD_US, HOVER)
+        time.sleep(0.6)                   # the plant waits for this period's setpoint
         after = peer.run(51, PERIOD_US, HOVER)                  # 0.5 s of sim time
         assert after.wall_s >= 0.35, after                     # a burst takes ~10 ms
 

@@ -31,18 +31,15 @@ def test_a_long_refusal_goes_out_in_chunks_pymavlink_reads(sitl_plant, mavlink_p
     assert "".join(c.text for c in ours) == REFUSAL
 
 
-def test_gcs_prints_the_whole_reason_of_a_refusal(sitl_plant):
+def test_gcs_prints_the_whole_reason_and_offboard_is_refused_at_arming_as_px4(sitl_plant):
     url = sitl_plant.gcs_url
-    assert gcs("arm", "--connect", url).returncode == 0
-    out = gcs("mode", "offboard", "--connect", url)
-    assert out.returncode == 1
-    assert out.stderr.strip().endswith(REFUSAL), out.stderr
-
-
-def test_offboard_is_taken_disarmed_and_refused_at_arming_as_px4(sitl_plant):
-    url = sitl_plant.gcs_url
-    out = gcs("mode", "offboard", "--connect", url)
+    out = gcs("mode", "offboard", "--connect", url)         # disarmed: taken, as PX4
     assert out.returncode == 0 and "needs a setpoint stream" in out.stdout, out.stdout + out.stderr
     out = gcs("arm", "--connect", url)
     assert out.returncode == 1
     assert "Arming denied: no offboard signal" in out.stderr, out.stderr
+    assert gcs("mode", "hold", "--connect", url).returncode == 0
+    assert gcs("arm", "--connect", url).returncode == 0
+    out = gcs("mode", "offboard", "--connect", url)         # armed: refused, with the reason
+    assert out.returncode == 1
+    assert out.stderr.strip().endswith(REFUSAL), out.stderr
