@@ -134,8 +134,8 @@ def test_a_scenario_the_plant_refuses_gives_its_reason_and_exit_2(tmp_path, caps
     err = capsys.readouterr().err.strip().splitlines()
     assert code == EXIT_USAGE and len(err) == 1, err
     assert "could not start sitl-plant + offboard: sitl-plant exited with code 2 before " \
-           "ready: unknown scenario 'seed003_cas2'; shipped ones are" in err[0]
-    assert "seed003_case2" in err[0]
+           "ready: unknown scenario 'seed003_cas2'; did you mean 'seed003_case2'? shipped ones " \
+           "are" in err[0]
 
 
 def test_an_unknown_parameter_name_is_2_with_a_did_you_mean(sitl_plant):

@@ -6,6 +6,8 @@ documented in docs/scenarios.md; every unknown key, bad value or unknown channel
 """
 from __future__ import annotations
 
+import difflib
+
 import math
 import tomllib
 from pathlib import Path
@@ -46,7 +48,9 @@ def resolve(name_or_path: str | Path) -> Path:
         return path
     path = SCENARIO_DIR / f"{text}.toml"
     if not path.is_file():
-        raise ScenarioError(f"unknown scenario {text!r}; shipped ones are "
+        close = difflib.get_close_matches(text, list_scenarios(), n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise ScenarioError(f"unknown scenario {text!r}; {hint}shipped ones are "
                             f"{', '.join(list_scenarios())}, or give a path to a .toml file")
     return path
 
