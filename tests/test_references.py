@@ -9,8 +9,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 THIS = Path(__file__).resolve().relative_to(ROOT).as_posix()
-# A machine's work tree, the shared reference notes and house-style file beside the repository.
-OUTSIDE = ("/work/", "shared/reference", "STYLE.md", "../shared")
+# The shared folder beside the repository (its reference notes, its house-style file): a user
+# of the project does not have it.
+OUTSIDE = ("/shared/", "shared/reference", "STYLE.md", "../shared")
 
 
 def _tracked_lines_naming(*needles: str) -> list[str]:
