@@ -42,11 +42,7 @@ def run(duration_s: float = CIRCLE_DURATION_S, control_hz: int = 250,
         ref = circle_ref_ned(k * ctrl_dt)
         errors.append(math.dist(loop.state.pos_ned_m, ref.pos_ned_m))
         sp = TrajectorySetpoint(ref.pos_ned_m, ref.vel_ned_m_s, ref.acc_ned_m_s2, 0.0, 0.0)
-        if k:
-            loop.offboard_setpoint(sp)
-        else:
-            loop.fly_offboard(sp)
-        loop.advance_to((k + 1) * loop.control_dt_us)
+        loop.fly_period(sp, (k + 1) * loop.control_dt_us, first=not k)
     wall = time.perf_counter() - wall0
     sim_s = ticks * ctrl_dt
     return {"rtf": sim_s / wall, "us_per_step": wall / ticks * 1e6, "sim_s": sim_s,

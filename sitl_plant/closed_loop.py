@@ -190,6 +190,16 @@ class ClosedLoop:
         if self.commander.request_mode(Mode.OFFBOARD, self.view()) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("the commander refused OFFBOARD")
 
+    def fly_period(self, sp: Setpoint, until_us: int, first: bool) -> None:
+        """One offboard period flown in-process, as the offboard node flies it over the link:
+        sp is the newest setpoint (the first one arms into OFFBOARD, fly_offboard), then the
+        loop steps to until_us (sim time, µs)."""
+        if first:
+            self.fly_offboard(sp)
+        else:
+            self.offboard_setpoint(sp)
+        self.advance_to(until_us)
+
     # ---- the simulation step ----------------------------------------------------------------
     def _control(self, dt_s: float) -> None:
         view = self.view()

@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 
 from mavcore.model.airframe import GRAVITY_M_S2, load_airframe
 from mavcore.model.state import VehicleState
-from mavcore.model.trajectories.attitude import STEP_RAD, STEP_T_S, SINE_HZ, AttitudeReference, AttitudeTest  # noqa: F401
+from mavcore.model.trajectories.attitude import SINE_HZ, STEP_RAD, STEP_T_S, AttitudeTest  # noqa: F401
 from offboard.controllers.base import VehicleEstimate
 from mavcore.model.rotation import q_to_euler
 from offboard.metrics import SETTLE_BAND, AxisMetrics, axis_metrics
@@ -137,13 +137,10 @@ def simulate_attitude(controller: Any, test: AttitudeTest, condition: str = "cal
             break
         if actuators == "ideal":   # the torque goes to the rigid body, not to the mixer
             env.torque_frd_nm, cmd = cmd.torque_frd_nm, cmd._replace(torque_frd_nm=(0.0, 0.0, 0.0))
-        sp = firmware_setpoint(cmd, f_max, tau_max)
-        if ms:
-            loop.offboard_setpoint(sp)
-        else:
-            loop.fly_offboard(sp)
-        ms = min(total_ms, ms + off_ms)
-        loop.advance_to(loop.reset_us + ms * 1000)
+        nxt = min(total_ms, ms + off_ms)
+        loop.fly_period(firmware_setpoint(cmd, f_max, tau_max), loop.reset_us + nxt * 1000,
+                        first=not ms)
+        ms = nxt
     t_s = tuple(rec["t"])
     res = AttitudeResult(getattr(controller, "name", type(controller).__name__), condition, test,
                          actuators, t_s, tuple(rec["true"]), tuple(rec["meas"]),

@@ -195,13 +195,10 @@ def simulate(controller: Any, trajectory: Any, airframe_name: str, scenario_name
         sq_f += (cmd.thrust_n - weight) ** 2
         sq_tau += tau[0] ** 2 + tau[1] ** 2 + tau[2] ** 2
         max_err = max(max_err, err)
-        sp = firmware_setpoint(cmd, f_max, tau_max)
-        if ms:
-            loop.offboard_setpoint(sp)
-        else:
-            loop.fly_offboard(sp)
-        ms = min(total_ms, ms + off_ms)
-        loop.advance_to(loop.reset_us + ms * 1000)
+        nxt = min(total_ms, ms + off_ms)
+        loop.fly_period(firmware_setpoint(cmd, f_max, tau_max), loop.reset_us + nxt * 1000,
+                        first=not ms)
+        ms = nxt
     k = max(1, len(rec["t"]))
     inf = math.inf
     return SimResult(

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 AF = load_airframe("seed002")
 HOLD = (0.0, 0.0, -10.0)
 STEPPING = ("advance_to", "_control", "_steps", "_actuated", "_update_estimate", "_update_imu",
-            "view", "landed", "restart", "fly_offboard")
+            "view", "landed", "restart", "fly_offboard", "fly_period")
 
 
 def _loop(scenario: str = "seed002_gust") -> ClosedLoop:
@@ -32,11 +32,7 @@ def _hover(loop: ClosedLoop, seconds: float) -> list:
     sp = TrajectorySetpoint(HOLD, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 0.0)
     out = []
     for _ in range(round(seconds * 100)):
-        if loop.commander.armed:
-            loop.offboard_setpoint(sp)
-        else:
-            loop.fly_offboard(sp)
-        loop.advance_to(loop.sim_us + 10_000)
+        loop.fly_period(sp, loop.sim_us + 10_000, first=not loop.commander.armed)
         out.append(loop.state)
     return out
 
