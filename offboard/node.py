@@ -23,6 +23,7 @@ from offboard.metrics import AttitudeAccumulator
 from offboard.output import AttitudeOut, normalise
 from mavcore.model.trajectories import make_trajectory
 from offboard.trial import Phase, TrialRunner, elapsed_s
+from mavcore import statustext
 from mavcore.link import Endpoint, Link
 from mavcore.params.protocol import ParamProtocol, ParamRejected
 from mavcore.params.store import ParamStore
@@ -73,6 +74,7 @@ class OffboardNode(TrialProtocol):
         bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
         plant = cfg.plant or Endpoint("127.0.0.1", 14580 + n)
         self.link = Link("api", bind, plant, self.sysid, OFFBOARD_COMPID)
+        self._text_id = 0   # STATUSTEXT chunk id counter (mavcore.statustext)
         self.protocol = ParamProtocol(self.params, lambda: [self.link])
         self.running = True
         self.est: VehicleEstimate | None = None
@@ -157,18 +159,12 @@ class OffboardNode(TrialProtocol):
 
     # ---- messages out -------------------------------------------------------------------------
     def notify(self, text: str, severity: int = mavlink2.MAV_SEVERITY_INFO) -> None:
+        """STATUSTEXT; a text longer than 50 characters goes out in MAVLink 2 chunks, as the
+        plant's (mavcore.statustext)."""
         log.info("STATUSTEXT %s", text)
-        self.link.send(self.link.mav.statustext_encode(severity, text.encode()[:50]))
-
-    def notify_long(self, text: str, severity: int = mavlink2.MAV_SEVERITY_INFO) -> None:
-        """A text longer than one STATUSTEXT: 50-character chunks with MAVLink 2's id and
-        chunk_seq, which ground stations reassemble (PX4 does the same)."""
-        log.info("STATUSTEXT %s", text)
-        self._text_id = getattr(self, "_text_id", 0) % 65535 + 1
-        data = text.encode()
-        for seq, i in enumerate(range(0, len(data), 50)):
-            self.link.send(self.link.mav.statustext_encode(severity, data[i:i + 50],
-                                                           self._text_id, seq))
+        self._text_id = self._text_id % 0xFFFF + 1    # 1..65535: id 0 means "not chunked"
+        for data, text_id, seq in statustext.split(text, self._text_id):
+            self.link.send(self.link.mav.statustext_encode(severity, data, text_id, seq))
 
     def ack(self, target: tuple[int, int], command: int, result: int, progress: int = 0) -> None:
         self.link.send(self.link.mav.command_ack_encode(command, result, progress, 0, *target))

@@ -36,7 +36,7 @@ class TrialProtocol:
             try:
                 text = self.build()
             except (ValueError, TypeError, KeyError) as exc:
-                self.notify_long(f"load failed: {exc}", MAV_SEVERITY_ERROR)
+                self.notify(f"load failed: {exc}", MAV_SEVERITY_ERROR)
                 log.warning("load failed: %s", exc)
                 self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
                 return
