@@ -18,7 +18,8 @@ import pkgutil
 from typing import Any, Callable, Iterable
 
 from .base import (AttitudeCommand, AttitudeController, Controller, Gains,  # noqa: F401
-                   Law, LearningController, TorqueCommand, VehicleEstimate)
+                   Law, LearningController, PayloadController, TorqueCommand,
+                   VehicleEstimate)
 
 Factory = Callable[..., Controller]
 
@@ -91,4 +92,4 @@ def make_controller(name: str, model_airframe: Any, **gains: Any) -> Controller:
 
 __all__ = ["REGISTRY", "CONTROLLERS", "Law", "law_named", "law_of_ofb_ctrl", "laws_implementing",
            "attitude_laws", "make_controller", "Controller", "AttitudeController",
-           "LearningController", "VehicleEstimate", "AttitudeCommand", "TorqueCommand", "Gains"]
+           "LearningController", "PayloadController", "VehicleEstimate", "AttitudeCommand", "TorqueCommand", "Gains"]

@@ -12,6 +12,7 @@ offboard/controllers/frames.py and nowhere else.
 - ``Controller``: name, mode, reset(), update(est, ref, dt_s) -> command; every law is one.
 - ``AttitudeController``: a Controller that also flies an attitude test (update_attitude).
 - ``LearningController``: a Controller with an iterative learner (begin/end_iteration, learner).
+- ``PayloadController``: a Controller that carries a cable-suspended payload (seed 004).
 - ``Law``: a law's registry record: name, fixed OFB_CTRL value, factory, declared capabilities.
 - ``Gains``: frozen-dataclass base; ``Gains.build(**overrides)`` rejects unknown names.
 """
@@ -21,6 +22,7 @@ import dataclasses
 import math
 from typing import Any, Callable, Literal, NamedTuple, Protocol, Union, runtime_checkable
 
+from mavcore.model.payload import PayloadParams, PayloadState
 from mavcore.model.trajectories.attitude import AttitudeReference
 from mavcore.model.trajectories.base import ReferenceSample
 
@@ -40,6 +42,9 @@ class VehicleEstimate(NamedTuple):
     vel_ned_m_s: Vec3
     q_wxyz: Quat
     omega_frd_rad_s: Vec3
+    # The cable-suspended payload's state at t_s (seed 004; mavcore/model/payload.py), from the
+    # payload's own ODOMETRY (docs/architecture.md, "The payload on the wire"); None without one.
+    payload: PayloadState | None = None
 
 
 class AttitudeCommand(NamedTuple):
@@ -101,7 +106,17 @@ class LearningController(Controller, Protocol):
         """Form u_{k+1} from the trial just flown; the report says what was learned."""
 
 
-CAPABILITIES: tuple[type, ...] = (AttitudeController, LearningController)
+@runtime_checkable
+class PayloadController(Controller, Protocol):
+    """A law that carries a cable-suspended payload (seed 004): the reference it tracks is the
+    payload's position, and every estimate it gets has ``est.payload`` set (the node refuses to
+    fly it on a vehicle without a payload on the wire). ``payload_model`` is what the law
+    assumes of the payload and cable (its model knowledge, not the plant's truth)."""
+
+    payload_model: PayloadParams
+
+
+CAPABILITIES: tuple[type, ...] = (AttitudeController, LearningController, PayloadController)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,6 +152,11 @@ class Law:
     def learning(self) -> bool:
         """It has an iterative learner (LearningController)."""
         return LearningController in self.implements
+
+    @property
+    def payload(self) -> bool:
+        """It carries a cable-suspended payload (PayloadController)."""
+        return PayloadController in self.implements
 
 
 @dataclasses.dataclass(frozen=True)
