@@ -21,7 +21,7 @@ demo: $(VENV)/.installed-test
 	$(VENV)/bin/gcs demo
 
 test: $(VENV)/.installed-test
-	SITL_REQUIRE_ACCEL=1 $(PY) -m pytest -q
+	SITL_REQUIRE_ACCEL=1 $(PY) -m pytest -q -n 4
 
 bench: $(VENV)/.installed-bench
 	$(PY) -m benchmarks
