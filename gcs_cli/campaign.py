@@ -31,7 +31,7 @@ from offboard import params as P
 from mavcore.model.trajectories import TrajectoryError, make_trajectory
 from mavcore.px4_mode import Mode
 from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_START, CMD_SIM_INFO, CMD_TRIAL,
-                          parse_sim_info)
+                          PAYLOAD_COMPID, parse_sim_info)
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 DEFAULT_AIRFRAME, DEFAULT_SCENARIO = "x500", "calm"   # the plant's own defaults
@@ -190,6 +190,22 @@ def full_speed(vehicle: Vehicle, info: dict | None, stack: contextlib.ExitStack,
           f"{before:g} again afterwards)", file=out)
 
 
+def _record_payload(vehicle: Vehicle, controller: str) -> None:
+    """For a law that carries a payload (seed 004), the payload's ODOMETRY in the tlogs, from
+    its own component (docs/architecture.md, "The payload on the wire"); a vehicle without a
+    payload has no component 169, which is refused here, before anything flies."""
+    from offboard.controllers import law_named
+    if not law_named(controller).payload:
+        return
+    try:
+        vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ODOMETRY,
+                        1e6 / RECORD_RATE_HZ, compid=PAYLOAD_COMPID, timeout_s=1.0, retries=2)
+    except GcsError:
+        raise GcsError(f"{controller} carries a payload and the vehicle has none (component "
+                       f"{PAYLOAD_COMPID} does not answer): fly a scenario with a [payload] "
+                       "table, such as seed004_helix") from None
+
+
 def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
     traj = spec.trajectory()
     values = {"OFB_CTRL": P.LAW_VALUES[spec.controller], "OFB_RATE_HZ": spec.rate_hz,
@@ -310,6 +326,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         for msg_id in (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,   # for the tlogs and plots
                        mavlink.MAVLINK_MSG_ID_ATTITUDE):
             vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)
+        _record_payload(vehicle, spec.controller)
         start = spec.trajectory().start_sample()
         _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
         cid = store.create_campaign(_campaign_config(spec, spawn))

@@ -61,6 +61,23 @@ class Link:
         self.parser.robust_parsing = True
         self.tx_errors = 0
         self._pending = bytearray()   # deferred frames (defer / flush)
+        self._encoders: dict[int, mavlink.MAVLink] = {compid: self.mav}
+
+    def encoder(self, compid: int) -> "mavlink.MAVLink":
+        """This link's encoder for another component of the same system (the plant's payload,
+        mavcore.wire.PAYLOAD_COMPID): its own sequence numbers, as every MAVLink component has
+        (a receiver counts losses per system and component)."""
+        enc = self._encoders.get(compid)
+        if enc is None:
+            enc = self._encoders[compid] = mavlink.MAVLink(None, srcSystem=self.mav.srcSystem,
+                                                           srcComponent=compid)
+        return enc
+
+    def send_as(self, compid: int, msg) -> None:
+        """send(msg) from component compid of this system (encoder(compid))."""
+        enc = self.encoder(compid)
+        self.send_bytes(msg.pack(enc))
+        enc.seq = (enc.seq + 1) & 0xFF
 
     def fileno(self) -> int:
         return self.sock.fileno()
@@ -160,6 +177,7 @@ class Router:
         self.links = links
         self.sysid = sysid
         self.own_compid = own_compid
+        self.also_own: set[int] = set()   # other components of this system the process is
         self.seen: dict[tuple[int, int], Link] = {}
 
     def learn(self, msg, link: Link) -> None:
@@ -171,7 +189,7 @@ class Router:
         """Forward msg from link; return True if the plant itself should handle it."""
         tsys = getattr(msg, "target_system", 0) or 0
         tcomp = getattr(msg, "target_component", 0) or 0
-        if tsys == self.sysid and tcomp == self.own_compid:
+        if tsys == self.sysid and (tcomp == self.own_compid or tcomp in self.also_own):
             return True
         buf = msg.get_msgbuf()
         if tsys == 0:

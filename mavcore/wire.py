@@ -23,6 +23,10 @@ CMD_SIM_INFO = 31014      # MAV_CMD_USER_5: the plant says what it simulates (si
 
 PLANT_COMPID = 1          # MAV_COMP_ID_AUTOPILOT1: the plant (its firmware is the autopilot)
 OFFBOARD_COMPID = 191     # MAV_COMP_ID_ONBOARD_COMPUTER: the offboard process
+# MAV_COMP_ID_WINCH: the plant's cable-suspended payload (seed 004), a second component of the
+# vehicle's system that sends its own ODOMETRY (docs/architecture.md, "The payload on the
+# wire"): it hangs from the vehicle by a cable, as from a winch. Only present with a payload.
+PAYLOAD_COMPID = 169
 ACT_LOAD, ACT_START, ACT_ABORT, ACT_RESET_LEARNER, ACT_STATUS = 1, 2, 3, 4, 5   # CMD_TRIAL param1
 
 # MAVLink's MAV_RESULT_CANCELLED (common.xml: "cancelled as a result of receiving a

@@ -221,3 +221,91 @@ class AttitudeAccumulator:
         return AttitudeMetrics(axes if self.has_reference else None,
                                math.sqrt(sum(a.effort_rms_nm ** 2 for a in axes)),
                                sum(a.chattering_nm for a in axes))
+
+
+# ---- payload metrics (seed 004's table, 004_cf4a66b9fcae3b79.txt "Simulation") ---------------
+# 004's performance funnel kappa(t) = (kappa0 - kappa_inf) e^(-l t) + kappa_inf (m, m, 1/s), the
+# bound the table's "max constraint violation" is measured against for every law (BSMC has no
+# funnel of its own: it is judged by the same one).
+FUNNEL_004 = (0.3, 0.02, 0.8)
+PAYLOAD_SETTLE_FRACTION = 0.02   # settled: inside kappa_inf + 2 % of (kappa0 - kappa_inf)
+
+
+def funnel_bound_m(t_s: float, funnel=FUNNEL_004) -> float:
+    """kappa(t) (m) of funnel = (kappa0, kappa_inf, decay rate)."""
+    k0, kinf, rate = funnel
+    return (k0 - kinf) * math.exp(-rate * t_s) + kinf
+
+
+class PayloadMetrics(NamedTuple):
+    """Seed 004's indices of one RUN, per NED axis (N, E, D; 004's x, y, z up to sign):
+    ISE (m^2 s), IAE (m s) of the payload position error; the largest amount (m) by which an
+    axis error left the funnel +-kappa(t) (0: never) and the number of ticks it was outside;
+    settling time (s): from the RUN's start until max_i |e_i| stays inside kappa_inf + 2 % of
+    (kappa0 - kappa_inf) (004: "to 2 % of the final bound"; NaN if it never does)."""
+
+    ise_m2_s: tuple[float, float, float]
+    iae_m_s: tuple[float, float, float]
+    max_violation_m: float
+    violation_ticks: int
+    settling_time_s: float
+
+    def as_named_values(self) -> dict[str, float]:
+        """NAMED_VALUE_FLOAT names (<= 10 characters) of docs/protocol.md, "Payload trials"."""
+        out: dict[str, float] = {}
+        for letter, ise, iae in zip("NED", self.ise_m2_s, self.iae_m_s):
+            out[f"PISE_{letter}"], out[f"PIAE_{letter}"] = ise, iae
+        out.update({"PVIOL": self.max_violation_m, "PVIOL_N": float(self.violation_ticks),
+                    "PSETTLE": self.settling_time_s})
+        return out
+
+
+class PayloadAccumulator:
+    """Per control tick of a payload law's RUN: trial time, payload position and reference
+    (NED, m); the indices of PayloadMetrics against funnel (kappa0, kappa_inf, rate)."""
+
+    def __init__(self, funnel=FUNNEL_004):
+        self.funnel = tuple(funnel)
+        k0, kinf, _ = self.funnel
+        self.settle_band_m = kinf + PAYLOAD_SETTLE_FRACTION * (k0 - kinf)
+        self.ise = [0.0, 0.0, 0.0]
+        self.iae = [0.0, 0.0, 0.0]
+        self.max_violation = 0.0
+        self.violation_ticks = 0
+        self.t_first = self.t_last = self.last_unsettled_t = None
+
+    @classmethod
+    def for_law(cls, ctrl) -> "PayloadAccumulator":
+        """The law's own funnel where it has one (funnel: (kappa0, kappa_inf, rate)), else
+        004's."""
+        return cls(getattr(ctrl, "funnel", None) or FUNNEL_004)
+
+    def add(self, t_s: float, payload_ned_m, ref_ned_m) -> None:
+        dt = 0.0 if self.t_last is None or t_s <= self.t_last else t_s - self.t_last
+        if self.t_first is None:
+            self.t_first = t_s
+        self.t_last = t_s
+        kappa = funnel_bound_m(t_s - self.t_first, self.funnel)
+        worst = 0.0
+        for i in range(3):
+            e = abs(payload_ned_m[i] - ref_ned_m[i])
+            self.ise[i] += e * e * dt
+            self.iae[i] += e * dt
+            worst = max(worst, e)
+        if worst > kappa:
+            self.violation_ticks += 1
+            self.max_violation = max(self.max_violation, worst - kappa)
+        if worst > self.settle_band_m:
+            self.last_unsettled_t = t_s
+
+    def result(self) -> PayloadMetrics | None:
+        if self.t_first is None:
+            return None
+        if self.last_unsettled_t is None:
+            settle = 0.0
+        elif self.last_unsettled_t >= self.t_last:
+            settle = math.nan
+        else:
+            settle = self.last_unsettled_t - self.t_first
+        return PayloadMetrics(tuple(self.ise), tuple(self.iae), self.max_violation,
+                              self.violation_ticks, settle)

@@ -19,7 +19,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from offboard import params as P
 from offboard.controllers import (REGISTRY, Law, VehicleEstimate, attitude_laws,
                                   make_controller)
-from offboard.metrics import AttitudeAccumulator
+from offboard.metrics import AttitudeAccumulator, PayloadAccumulator
+from offboard.payload_link import PayloadFeed, tracked, vehicle_reference
 from offboard.output import AttitudeOut, normalise
 from mavcore.model.trajectories import make_trajectory
 from offboard.trial import Phase, TrialRunner, elapsed_s
@@ -42,7 +43,7 @@ log = logging.getLogger("offboard")
 from offboard.trial_protocol import TrialProtocol
 from mavcore.px4_mode import Mode
 from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFFBOARD_COMPID,
-                          PLANT_COMPID)
+                          PAYLOAD_COMPID, PLANT_COMPID)
 
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
@@ -69,6 +70,8 @@ class OffboardNode(TrialProtocol):
         n = cfg.instance
         self.sysid = n + 1
         self._plant_id = (self.sysid, PLANT_COMPID)
+        self._payload_id = (self.sysid, PAYLOAD_COMPID)
+        self.payload_feed = PayloadFeed()
         self.model = load_airframe(cfg.airframe)
         self.params = ParamStore(P.OFFBOARD_PARAMS, cfg.overrides)
         bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
@@ -93,6 +96,7 @@ class OffboardNode(TrialProtocol):
         self._lockstep_sent = self._mode_asked = 0.0
         self._run_started = None
         self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
+        self._pld: PayloadAccumulator | None = None     # payload metrics of the current RUN
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
         self.law: Law | None = None        # the registry's record of self.controller
@@ -204,6 +208,8 @@ class OffboardNode(TrialProtocol):
         vel_ned = rotate_frd_to_ned(q, (msg.vx, msg.vy, msg.vz))   # PX4: velocity in BODY_FRD
         est = VehicleEstimate(msg.time_usec * 1e-6, (msg.x, msg.y, msg.z), vel_ned, q,
                               (msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        if self.payload_feed.state is not None:
+            est = self.payload_feed.join(est, msg.time_usec, 1e6 / self.rate_hz)
         prev, prev_us = self.est, self.last_stamp_us
         self.est, self.last_stamp_us = est, msg.time_usec
         self.last_odom_wall = time.monotonic()
@@ -221,7 +227,9 @@ class OffboardNode(TrialProtocol):
         nothing is learned or fed forward outside a trial."""
         offboard = self.plant_mode is Mode.OFFBOARD
         runner, ctrl = self.runner, self.controller
-        step = runner.step(est, est.t_s, offboard, saturated=False)
+        # a payload law's trial tracks the payload (offboard/payload_link.py)
+        carry = self.law.payload and est.payload is not None
+        step = runner.step(tracked(est) if carry else est, est.t_s, offboard, saturated=False)
         if step.finished is not None:
             report = ctrl.end_iteration() if self.law.learning else None
             self._finish(step.finished, report)
@@ -234,6 +242,7 @@ class OffboardNode(TrialProtocol):
                 if self.law.learning:
                     ctrl.begin_iteration(runner.iteration)
                 self._att = AttitudeAccumulator.for_trajectory(self.trajectory)
+                self._pld = PayloadAccumulator.for_law(ctrl) if self.law.payload else None
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
         elif step.want_reset:
@@ -241,17 +250,19 @@ class OffboardNode(TrialProtocol):
             # for the reset state itself, from a fresh hold law, so every trial starts alike.
             s = self.trajectory.sample(0.0)
             self._reset_to = s
-            at_start = VehicleEstimate(est.t_s, s.pos_ned_m, s.vel_ned_m_s,
+            hold_ref = vehicle_reference(s, ctrl.payload_model) if carry else s
+            at_start = VehicleEstimate(est.t_s, hold_ref.pos_ned_m, s.vel_ned_m_s,
                                        (math.cos(s.yaw_rad / 2), 0.0, 0.0,
                                         math.sin(s.yaw_rad / 2)), (0.0, 0.0, 0.0))
             self.hold_law.reset()
             # against the reference's own start sample (heading and acceleration included):
             # nothing of the hover before the reset may leak into the trial (determinism)
-            cmd = self.hold_law.update(at_start, s, dt_s)
+            cmd = self.hold_law.update(at_start, hold_ref, dt_s)
         else:
             if not offboard:
                 self.hold_law.reset()   # commands are ignored outside OFFBOARD: no wind-up
-            cmd = self.hold_law.update(est, step.ref, dt_s)
+            ref = vehicle_reference(step.ref, ctrl.payload_model) if carry else step.ref
+            cmd = self.hold_law.update(est, ref, dt_s)
         if step.want_reset:   # before the setpoint, so the plant applies it this period
             s = self._reset_to    # on the reference: its position, heading, velocity at t = 0
             self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
@@ -281,6 +292,8 @@ class OffboardNode(TrialProtocol):
             cmd = ctrl.update(est, ref, dt_s)
         self._att.add(est.t_s, q_to_euler(est.q_wxyz), att.euler_rad if att else None,
                       getattr(cmd, "torque_frd_nm", None))
+        if self._pld is not None and est.payload is not None:
+            self._pld.add(est.t_s, est.payload.pos_ned_m, ref.pos_ned_m)
         return cmd
 
     def _request_offboard(self) -> None:
@@ -297,8 +310,10 @@ class OffboardNode(TrialProtocol):
     def _finish(self, metrics, report) -> None:
         self._save_memory()
         att = self._att.result() if self._att is not None else None
+        pld = self._pld.result() if self._pld is not None else None
         for name, value in {**metrics.as_named_values(),
-                            **(att.as_named_values() if att else {})}.items():
+                            **(att.as_named_values() if att else {}),
+                            **(pld.as_named_values() if pld else {})}.items():
             self.link.send(self.link.mav.named_value_float_encode(
                 (self.last_stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
         if report is not None:
@@ -322,10 +337,14 @@ class OffboardNode(TrialProtocol):
     def handle(self, msg) -> None:
         mtype = msg.get_type()
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        if mtype == "ODOMETRY" and src == self._plant_id:   # frames the fast path left
-            self.on_odometry(OdometryFrame(msg.time_usec, msg.x, msg.y, msg.z, *msg.q, msg.vx,
-                                           msg.vy, msg.vz, msg.rollspeed, msg.pitchspeed,
-                                           msg.yawspeed))
+        if mtype == "ODOMETRY" and src in (self._plant_id, self._payload_id):   # frames the
+            odom = OdometryFrame(msg.time_usec, msg.x, msg.y, msg.z, *msg.q, msg.vx,  # fast
+                                 msg.vy, msg.vz, msg.rollspeed, msg.pitchspeed,   # path left
+                                 msg.yawspeed)
+            if src == self._plant_id:
+                self.on_odometry(odom)
+            else:
+                self.payload_feed.on_odometry(odom)
         elif mtype == "HEARTBEAT" and src == self._plant_id:
             self.plant_mode = Mode.from_custom_mode(msg.custom_mode)
             self.plant_armed = bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
@@ -356,6 +375,10 @@ class OffboardNode(TrialProtocol):
             if not self.cfg.lockstep:   # ODOMETRY at the control rate, in sim time
                 self.plant_command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL,
                                    mavlink2.MAVLINK_MSG_ID_ODOMETRY, 1e6 / self.rate_hz)
+                if self.law.payload:   # and the payload's, from its own component
+                    self.link.send(self.link.mav.command_long_encode(
+                        *self._payload_id, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                        mavlink2.MAVLINK_MSG_ID_ODOMETRY, 1e6 / self.rate_hz, 0, 0, 0, 0, 0))
         # Ask for lockstep until acked, and again whenever OFB_RATE_HZ changes the period (a
         # GCS sets the rate after start-up: the plant must step at the rate the law runs at).
         period = int(round(1e6 / self.rate_hz / 1000.0)) * 1000
@@ -384,9 +407,14 @@ class OffboardNode(TrialProtocol):
             if ready:
                 for data, _addr in self.link.receive():
                     odom = decode_odometry(data)   # the per-tick message: fast path
-                    if odom is not None and source(data) == self._plant_id:
-                        self.on_odometry(odom)
-                        continue
+                    if odom is not None:
+                        src = source(data)
+                        if src == self._plant_id:
+                            self.on_odometry(odom)
+                            continue
+                        if src == self._payload_id:
+                            self.payload_feed.on_odometry(odom)
+                            continue
                     if skippable(data, HANDLED_IDS):   # a stream we do not read: no decode
                         continue
                     for msg in self.link.parse(data):

@@ -18,6 +18,7 @@ from pymavlink.dialects.v20.common import (MAV_RESULT_ACCEPTED, MAV_RESULT_DENIE
                                            MAV_RESULT_UNSUPPORTED, MAV_SEVERITY_ERROR,
                                            MAV_SEVERITY_WARNING)
 
+from offboard.payload_link import tracked
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase
 from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START, ACT_STATUS,
                           CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, MAV_RESULT_CANCELLED)
@@ -91,7 +92,15 @@ class TrialProtocol:
                 self.notify(f"start refused: {exc}"[:50], MAV_SEVERITY_ERROR)
                 self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
                 return
-        self.runner.begin(int(k), int(mode), self.est.t_s, self.est)
+        if self.law.payload and self.est.payload is None:
+            self.notify(f"start refused: {self.law.name} carries a payload and the vehicle has "
+                        "none (no ODOMETRY from component 169): fly a scenario with a "
+                        "[payload] table, such as seed004_helix", MAV_SEVERITY_ERROR)
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
+            return
+        est = self.est
+        self.runner.begin(int(k), int(mode), est.t_s,
+                          tracked(est) if self.law.payload else est)
         self._run_started = None
         self.start_request = sender
         self.ack(sender, CMD_TRIAL, MAV_RESULT_IN_PROGRESS, 0)

@@ -94,6 +94,10 @@ class ClosedLoop:
     physics step (the plant's --state-log file), or None.
     """
 
+    # The cable-suspended payload (seed 004): its true state and parameters, None without one.
+    payload = None
+    payload_params = None
+
     def __init__(self, airframe: Airframe, scenario: Any, *, seed: int | None = None,
                  params: ParamStore | None = None, physics_rate_hz: float = 1000.0,
                  control_rate_hz: float = 250.0, state_log: IO[bytes] | None = None):

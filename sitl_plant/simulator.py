@@ -31,9 +31,10 @@ from sitl_plant.environment import load_scenario
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
+from sitl_plant.firmware.payload_component import PayloadComponent
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_actions import VehicleActions
-from mavcore.wire import PLANT_COMPID
+from mavcore.wire import PAYLOAD_COMPID, PLANT_COMPID
 
 log = logging.getLogger("sitl_plant")
 
@@ -98,6 +99,9 @@ class Plant(VehicleActions, ClosedLoop):
                                    batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
+        self.payload_component = PayloadComponent(self)
+        if self.payload is not None:   # component 169 exists only with a payload
+            self.router.also_own.add(PAYLOAD_COMPID)
         self.receiver = MavlinkReceiver(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
@@ -206,6 +210,8 @@ class Plant(VehicleActions, ClosedLoop):
             self._hb_state = hb_state
             for link in self.links:
                 link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
+        if self.payload_component.interval_us:
+            self.payload_component.send_due(self.sim_us)
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
                 if cap and link.batch_streams:   # batched, flushed every TELEMETRY_FLUSH_S

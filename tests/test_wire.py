@@ -30,6 +30,7 @@ RUNTIME = ("mavcore", "sitl_plant", "offboard", "gcs_cli", "studies", "benchmark
     ("CMD_SIM_INFO", "MAV_CMD_USER_5"),
     ("PLANT_COMPID", "MAV_COMP_ID_AUTOPILOT1"),
     ("OFFBOARD_COMPID", "MAV_COMP_ID_ONBOARD_COMPUTER"),
+    ("PAYLOAD_COMPID", "MAV_COMP_ID_WINCH"),
 ])
 def test_wire_numbers_are_pymavlinks(ours, name):
     assert getattr(wire, ours) == getattr(mavlink, name)

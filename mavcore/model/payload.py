@@ -102,3 +102,19 @@ def hanging_below(attach_ned_m: Vec3, params: PayloadParams, vel_ned_m_s: Vec3 =
     length = params.cable_length_m
     return PayloadState((attach_ned_m[0] + length * r_ned[0], attach_ned_m[1] + length * r_ned[1],
                          attach_ned_m[2] + length * r_ned[2]), tuple(vel_ned_m_s))
+
+
+def attach_offset_ned(params: PayloadParams, yaw_rad: float = 0.0) -> Vec3:
+    """The attach point's offset from the centre of mass (NED, m) of a level vehicle heading
+    yaw_rad."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    a = params.attach_frd_m
+    return (c * a[0] - s * a[1], s * a[0] + c * a[1], a[2])
+
+
+def vehicle_above(payload_ned_m: Vec3, params: PayloadParams, yaw_rad: float = 0.0) -> Vec3:
+    """Where a level vehicle heading yaw_rad is when its payload hangs at rest at
+    payload_ned_m on the unstretched cable (NED, m)."""
+    a = attach_offset_ned(params, yaw_rad)
+    return (payload_ned_m[0] - a[0], payload_ned_m[1] - a[1],
+            payload_ned_m[2] - params.cable_length_m - a[2])

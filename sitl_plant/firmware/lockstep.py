@@ -106,6 +106,8 @@ class Lockstep:
                     return
             else:
                 self._anchor = None   # unpaced; pacing again starts a new schedule
+            if p.payload is not None:   # the payload's first: a peer has both on the vehicle's
+                p.payload_component.send(self.link)
             self.link.send_own_frame(odometry_frame(p, self.link.mav))
             self._sent = True
             self._deadline = time.monotonic() + self.timeout_s

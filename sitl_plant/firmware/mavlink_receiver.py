@@ -25,7 +25,7 @@ from pymavlink.dialects.v20.common import (
     POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE, POSITION_TARGET_TYPEMASK_Z_IGNORE)
 
 from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_SIM_INFO, FORCE_MAGIC,
-                          PLANT_COMPID, sim_info_text)
+                          PAYLOAD_COMPID, PLANT_COMPID, sim_info_text)
 from sitl_plant.firmware import commander as C
 from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
@@ -123,6 +123,9 @@ class MavlinkReceiver:
         self._command(msg, link, msg.command, params)
 
     def _command(self, msg, link, command: int, prm: tuple) -> None:
+        if msg.target_component == PAYLOAD_COMPID and self.p.payload is not None:
+            self.p.payload_component.command(msg, link, command, prm)   # acked by component 169
+            return
         fn = self.commands.get(command)
         if fn is None:
             self.p.reject(f"unsupported command {command}")
