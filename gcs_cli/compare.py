@@ -40,6 +40,7 @@ class CompareTest(NamedTuple):
     rate_hz: float                   # offboard control rate
     traj_set: dict                   # trajectory overrides
     paper: dict                      # law -> (settling s, overshoot %, IAE), where published
+    payload: bool = False            # the laws carry a payload (seed 004, compare_payload.py)
 
     @property
     def attitude(self) -> bool:
@@ -55,6 +56,9 @@ TESTS = {
     "square": CompareTest("square", "seed003", "seed003_case1",
                           ("ab_abftsmc", "smc_003", "ibs_003", "stsmc_003"), 100.0,
                           {"profile": "smooth"}, {}),
+    # 004's helix with its Delta_v and e_px(0) = 0.25 m (the scenario), torque mode, 100 Hz
+    "payload-helix": CompareTest("helix", "seed004", "seed004_helix", ("ftc_004", "bsmc_004"),
+                                 100.0, {}, {}, payload=True),
 }
 
 
@@ -64,6 +68,7 @@ class LawResult(NamedTuple):
     t_s: list              # reference time of the response samples (s)
     response: list         # attitude: angle of the tested axis (rad); square: (n, e, d) (m)
     failed: str = ""
+    tlog_path: str = ""    # the trial's tlog
 
 
 def check_controllers(test: CompareTest, names: list[str]) -> None:
@@ -79,6 +84,13 @@ def check_controllers(test: CompareTest, names: list[str]) -> None:
         if bad:
             raise UsageError(f"{', '.join(bad)} cannot fly {test.kind} (no attitude entry "
                              f"point); laws that can: {', '.join(able)}")
+    if test.payload:
+        from offboard.controllers import PayloadController, laws_implementing
+        able = laws_implementing(PayloadController)
+        bad = [n for n in names if n not in able]
+        if bad:
+            raise UsageError(f"{', '.join(bad)} cannot carry a payload; laws that can: "
+                             f"{', '.join(able)}")
 
 
 def _response(store, cid: int, test: CompareTest, axis: int) -> tuple[list, list, dict]:
@@ -119,7 +131,8 @@ def fly_all(test: CompareTest, controllers: list[str], axis: int, scenario: str,
             out.append(LawResult(law, {}, [], [], str(exc)))
             continue
         t_s, response, metrics = _response(store, cid, test, axis)
-        out.append(LawResult(law, metrics, t_s, response))
+        out.append(LawResult(law, metrics, t_s, response,
+                             tlog_path=str(store.iterations(cid)[0].tlog_path)))
     return out
 
 
@@ -263,14 +276,30 @@ def cmd_compare(args) -> int:
                       None if spawn else args.connect, spawn)
     print(f"\n{len(names)} trials in {time.monotonic() - wall0:.1f} s wall (store "
           f"{store.root})\n")
-    print(table(test, results, axis))
     out = Path(args.plot) if args.plot else Path(store.root) / "plots" / \
         f"compare-{args.test}-{time.strftime('%Y%m%d-%H%M%S')}.png"
-    print(f"\nplot: {plot(test, results, axis, out, f'{args.test} on {airframe}, {scenario}')}")
+    title = f"{args.test} on {airframe}, {scenario}"
+    if test.payload:
+        print(_payload_report(test, results, out, title))
+    else:
+        print(table(test, results, axis))
+        print(f"\nplot: {plot(test, results, axis, out, title)}")
     failed = [r.controller for r in results if r.failed]
     if failed:
         raise GcsError(f"{', '.join(failed)} failed (reasons in the table)")
     return 0
+
+
+def _payload_report(test: CompareTest, results: list[LawResult], out: Path, title: str) -> str:
+    """004's table beside ours and the payload plot (gcs_cli/compare_payload.py)."""
+    from gcs_cli import compare_payload as CP
+    from mavcore.model.trajectories import make_trajectory
+    from offboard.metrics import FUNNEL_004
+    traj = make_trajectory(test.kind, test.traj_set)
+    tracks = {r.controller: CP.track(r.tlog_path, r.metrics.get("T_RUN0", 0.0), traj.duration_s)
+              for r in results if not r.failed and r.tlog_path}
+    return (CP.table(results) + "\n\nplot: "
+            + str(CP.plot(traj, results, tracks, out, title, FUNNEL_004)))
 
 
 def add_compare_command(sub, common) -> None:
@@ -279,10 +308,11 @@ def add_compare_command(sub, common) -> None:
                        "over the link; one table (beside the paper) and one PNG",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--test", default="att-step", metavar="|".join(TESTS),
-                   help="att-step (default), att-sine (seed 002) or square (seed 003)")
+                   help="att-step (default), att-sine (seed 002), square (seed 003) or "
+                        "payload-helix (seed 004: the cable-suspended payload)")
     p.add_argument("--controllers", metavar="A,B,C", help="laws (default: att-* "
                    + ",".join(_LAWS_002) + "; square " + ",".join(TESTS["square"].controllers)
-                   + ")")
+                   + "; payload-helix " + ",".join(TESTS["payload-helix"].controllers) + ")")
     p.add_argument("--axis", default="roll", metavar="|".join(AXES),
                    help="attitude tests: the channel (default roll)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
