@@ -317,7 +317,7 @@ class LockstepPeer:
                 raise LockstepError(f"no ODOMETRY after period {k} within {timeout_s} s; "
                                     f"plant said {self.statustexts[-3:]}") from None
             b = perf()
-            if data[7:10] == _ODOM_ID_LE:
+            if data[7:10] == _ODOM_ID_LE and data[6] == PLANT_COMPID:   # not the payload's
                 odom = decode_odometry(data)
             else:
                 odom = None
@@ -346,7 +346,8 @@ class LockstepPeer:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             msg = self._recv(max(1e-3, deadline - time.monotonic()))
-            if msg is not None and msg.get_msgId() == _ID_ODOMETRY and msg.time_usec > after_us:
+            if msg is not None and msg.get_msgId() == _ID_ODOMETRY and msg.time_usec > after_us \
+                    and msg.get_srcComponent() == PLANT_COMPID:
                 return msg
         raise LockstepError(f"no ODOMETRY after t = {after_us} us within {timeout_s} s")
 
