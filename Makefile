@@ -4,6 +4,9 @@
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
+# MAVSDK-Python's gRPC wrapper (PyPI mavsdk < 4, with MAVSDK's C++ mavsdk_server bundled) cannot
+# share a venv with the v4 native binding: the tests run its client scripts from this one.
+GRPC_VENV ?= .venv-grpc
 
 .PHONY: demo test bench clean
 
@@ -13,6 +16,11 @@ $(VENV)/.installed-test: pyproject.toml setup.py
 	$(PY) -m pip install -q -e '.[test]'
 	touch $@
 
+$(GRPC_VENV)/.installed:
+	$(PYTHON) -m venv $(GRPC_VENV)
+	$(GRPC_VENV)/bin/python -m pip install -q "mavsdk<4"
+	touch $@
+
 $(VENV)/.installed-bench: $(VENV)/.installed-test
 	$(PY) -m pip install -q -e '.[test,bench]'
 	touch $@
@@ -20,11 +28,11 @@ $(VENV)/.installed-bench: $(VENV)/.installed-test
 demo: $(VENV)/.installed-test
 	$(VENV)/bin/gcs demo
 
-test: $(VENV)/.installed-test
-	SITL_REQUIRE_ACCEL=1 $(PY) -m pytest -q -n 4
+test: $(VENV)/.installed-test $(GRPC_VENV)/.installed
+	SITL_REQUIRE_ACCEL=1 SITL_MAVSDK_GRPC_PYTHON=$(GRPC_VENV)/bin/python $(PY) -m pytest -q -n 4
 
 bench: $(VENV)/.installed-bench
 	$(PY) -m benchmarks
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) $(GRPC_VENV) build *.egg-info

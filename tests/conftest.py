@@ -20,6 +20,10 @@ os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: P
 from pymavlink import mavutil  # noqa: E402
 
 CLIENTS_DIR = Path(__file__).parent / "clients"
+GRPC_CLIENTS_DIR = CLIENTS_DIR / "grpc"
+# The gRPC wrapper's venv (`make test` creates it; the Makefile's GRPC_VENV)
+GRPC_PYTHON = Path(os.environ.get("SITL_MAVSDK_GRPC_PYTHON",
+                                  Path(__file__).parent.parent / ".venv-grpc" / "bin" / "python"))
 PLANT_ID = (1, 1)  # sysid instance+1 (PX4 init.d-posix/rcS), compid 1
 
 
@@ -93,4 +97,25 @@ def python_client() -> Callable[..., subprocess.CompletedProcess]:
     """``(script_name, *args, timeout_s) -> CompletedProcess`` for a script in tests/clients/."""
     def run(script: str, *args: str, timeout_s: float) -> subprocess.CompletedProcess:
         return run_client([sys.executable, str(CLIENTS_DIR / script), *args], timeout_s)
+    return run
+
+
+@pytest.fixture
+def grpc_client() -> Callable[..., subprocess.CompletedProcess]:
+    """``(script_name, *args, timeout_s) -> CompletedProcess`` for a script in tests/clients/grpc/,
+    run by the python of the venv with MAVSDK-Python's gRPC wrapper (PyPI ``mavsdk<4``, which
+    starts its bundled C++ mavsdk_server). Its last argument is a free TCP port for that
+    server (MAVSDK's default 50051 would collide between parallel tests)."""
+    if not GRPC_PYTHON.is_file():
+        pytest.fail(f"no python for MAVSDK's gRPC wrapper at {GRPC_PYTHON}: run `make test`, or "
+                    "`python3 -m venv .venv-grpc && .venv-grpc/bin/pip install 'mavsdk<4'`",
+                    pytrace=False)
+
+    def run(script: str, *args: str, timeout_s: float) -> subprocess.CompletedProcess:
+        import socket
+        with socket.socket() as s:   # a free TCP port for the mavsdk_server's gRPC
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        return run_client([str(GRPC_PYTHON), str(GRPC_CLIENTS_DIR / script), *args, str(port)],
+                          timeout_s)
     return run
