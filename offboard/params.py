@@ -66,7 +66,9 @@ def _short(field: str) -> str:
 
 _LAW_PREFIX = {"baseline_pid": "PID", "baseline_se3": "SE3", "se3_torque": "SE3T",
                "smc": "SMC", "smc_torque": "SMCT", "sm_ailc": "AILC", "sm_ailc_torque": "AILT",
-               "pd_ilc": "PDI", "spd_ilc": "SPDI", "ab_position": "ABP"}
+               "pd_ilc": "PDI", "spd_ilc": "SPDI", "ab_position": "ABP",
+               "ftc_004": "FTC", "ftc_004_att": "FTCA", "ftc_ilc_004": "FTCI",
+               "bsmc_004": "BSM", "bsmc_004_att": "BSMA"}
 
 
 def _law_prefix(name: str) -> str:

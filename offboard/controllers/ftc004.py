@@ -1,0 +1,304 @@
+"""ftc_004, ftc_004_att, ftc_ilc_004: seed 004's fixed-time controller for a quadrotor carrying
+a cable-suspended payload (FTDO + BLF funnel + fixed-time non-singular terminal sliding mode).
+
+Source: 004_cf4a66b9fcae3b79.txt: the payload error dynamics e_p_dot = e_v,
+e_v_dot = f(x) + g(x) u_p + Delta_v ("dynamics"); the FTDO (ftdo.py); the funnel and BLF
+(funnel.py); the sliding surface s_p = xi_dot + H(xi), h(xi) = lambda1 phi(xi) +
+lambda2 sig^(q/p)(xi), 1 < q/p < 2; the control law
+u_p = g^-1 [-f - Delta_hat_v - H_dot(xi) - k1 sig^1/2(s_p) - k2 sig^3/2(s_p) - k3 s_p]
+("FTNTSMC" paragraph); the swing and attitude subsystems "similar"; the mapping of u_p to
+thrust and torques. The cascade (payload -> cable direction -> thrust vector -> attitude) is
+payload_cascade.py's, with every reconstruction of the model noted there.
+
+Per loop, with the transformed error xi (payload: funnel.transform of e_p; swing: e_q = r - r_d;
+attitude: e_R), written per component:
+
+    h(xi)   = lambda1 phi(xi) + lambda2 sig^(q/p)(xi)
+    s       = xi_dot + h(xi)
+    s_dot   = -k1 sig^1/2(s) - k2 sig^3/2(s) - k3 s                    (fixed-time reaching)
+    payload:  e_ddot_cmd = (-M - h'(xi) xi_dot - reach(s)) / A,  a_cmd = a_d + e_ddot_cmd - d_hat_v
+              (xi_ddot = A e_ddot + M, funnel.py: 004's -f - H_dot solved for e_ddot)
+    swing:    r_ddot_cmd = r_ddot_d - h'(e_q) e_q_dot - reach(s_q) - d_hat_q
+    attitude: W_dot_cmd  = ff - h'(e_R) e_W - reach(s_R) - d_hat_W      (e_R_dot ~ e_W)
+
+with one FTDO per loop (ftdo.py) on the channel x_dot = G + Delta: payload x = v_L,
+G = g e3 - (T / m_L) r (the model's tension for the thrust applied in the last period);
+swing x = r_dot, G = -(1/(m_Q l)) (I - r r^T) u_Q - |r_dot|^2 r; attitude x = W,
+G = J^-1 (tau - W x J W - K_rot W). The payload observer's estimate is 004's Delta_hat_v, in
+m/s^2 (times m_L: N, 004's unit for Delta_v).
+
+Reconstructions (004 gives the structure, not these):
+- phi, "a saturation-like function to bound the term when xi_i is large": phi(xi) =
+  sig^r(xi) with r = ``phi_exp`` (1/2): sublinear, so bounded relative to the linear growth,
+  and the finite-time term near zero; inside |xi| <= ``*_mu`` it is the straight line
+  mu^(r-1) xi through the same end point (continuous, slope bounded: the non-singular part;
+  as abftsmc.gamma_fts). q/p = 7/5 (within 004's 1 < q/p < 2).
+- The swing and attitude loops: payload_cascade.py (004 says only "similar").
+- The reference is the payload's (position, velocity, acceleration; yaw for the heading).
+- Command limits (not in 004): |a_cmd| <= ``a_max_m_s2``, tilt <= ``tilt_max_rad``, thrust
+  and torques within the model's authority.
+
+Gains: 004 gives none ("tuned to achieve satisfactory performance"). Chosen on 004's helix with
+its Delta_v and e_px(0) = 0.25 m, on the pure rigid-cable model of
+tests/test_controllers_004.py (seed004 airframe, 0.6 kg on 0.8 m), at 100 Hz (attitude mode)
+and 250 Hz (torque mode); the values are the dataclass defaults below and
+docs/controllers/ftc004.md.
+
+Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
+attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its
+attitude loop replaces ours). ``ftc_ilc_004`` (not in 004): ftc_004_att plus an
+iteration-domain feed-forward on the payload acceleration command, a PD-ILC update
+(learning.py's IterativeLearner, AdaptivePdUpdate with the tanh schedule off, a phase lead and
+a zero-phase Q filter, as sm_ailc's SEED000_AILC), so a campaign learns a repeated payload
+trajectory.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from mavcore.model.payload import PayloadParams
+
+from .abftsmc import gamma_fts
+from .base import G_M_S2, Gains, Law, LearningController, PayloadController
+from .ftdo import Ftdo, sig
+from .funnel import transform
+from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
+from .payload_cascade import PayloadCascade, _dot, _perp, model_params_of
+
+V3 = tuple[float, float, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class FtcGains(Gains):
+    """All chosen (004 gives none); docs/controllers/ftc004.md."""
+
+    # payload loop (xi in m): h = lambda1 phi + lambda2 sig^(q/p); reaching k1, k2, k3
+    p_lambda1: float = 0.4
+    p_lambda2: float = 1.0
+    p_qp: float = 1.4
+    p_mu_m: float = 0.01
+    p_k1: float = 0.5
+    p_k2: float = 0.5
+    p_k3: float = 3.0
+    # swing loop (e_q = r - r_d, dimensionless)
+    q_lambda1: float = 0.8
+    q_lambda2: float = 2.0
+    q_qp: float = 1.4
+    q_mu: float = 0.01
+    q_k1: float = 1.0
+    q_k2: float = 1.0
+    q_k3: float = 10.0
+    # attitude loop (e_R, rad), torque mode only
+    r_lambda1: float = 2.0
+    r_lambda2: float = 5.0
+    r_qp: float = 1.4
+    r_mu_rad: float = 0.01
+    r_k1: float = 2.0
+    r_k2: float = 2.0
+    r_k3: float = 30.0
+    phi_exp: float = 0.5
+    # funnel (004's table)
+    kappa0_m: float = 0.3
+    kappa_inf_m: float = 0.02
+    kappa_decay_1_s: float = 0.8
+    # FTDOs (mu = 1: alpha1 1/2, alpha2 3/2)
+    obs_mu: float = 1.0
+    p_beta1: float = 3.0
+    p_beta2: float = 3.0
+    p_gamma: float = 1.0
+    q_beta1: float = 4.0
+    q_beta2: float = 4.0
+    q_gamma: float = 1.0
+    r_beta1: float = 6.0
+    r_beta2: float = 6.0
+    r_gamma: float = 1.0
+    obs_substeps: int = 10
+    # cascade
+    rd_filter_rad_s: float = 30.0
+    wd_lp_hz: float = 10.0
+    tilt_max_rad: float = math.radians(40.0)
+    a_max_m_s2: float = 12.0
+
+
+def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
+           k1: float, k2: float, k3: float) -> tuple[float, float]:
+    """(s, -h'(e) e_dot - reach(s)) of one component: h = lam1 phi + lam2 sig^qp."""
+    phi, dphi = gamma_fts(e, r, mu)
+    h = lam1 * phi + lam2 * sig(e, qp)
+    dh = lam1 * dphi + lam2 * qp * abs(e) ** (qp - 1.0)
+    s = ed + h
+    return s, -dh * ed - (k1 * sig(s, 0.5) + k2 * sig(s, 1.5) + k3 * s)
+
+
+class Ftc004(PayloadCascade):
+    """004's FTC in torque mode; ``payload_obs.estimate`` is Delta_hat_v (m/s^2)."""
+
+    name = "ftc_004"
+    mode = "torque"
+
+    def __init__(self, model, gains: FtcGains, payload_model: PayloadParams,
+                 k_rot: V3 = (0.0, 0.0, 0.0)) -> None:
+        n = gains.obs_substeps
+        self.payload_obs = Ftdo(3, gains.p_beta1, gains.p_beta2, gains.p_gamma, gains.obs_mu, n,
+                                limit=2.0 * G_M_S2)
+        self.swing_obs = Ftdo(3, gains.q_beta1, gains.q_beta2, gains.q_gamma, gains.obs_mu, n,
+                              limit=50.0)
+        self.att_obs = Ftdo(3, gains.r_beta1, gains.r_beta2, gains.r_gamma, gains.obs_mu, n,
+                            limit=200.0)
+        super().__init__(model, gains, payload_model, k_rot)
+
+    def reset_loops(self) -> None:
+        self.payload_obs.reset()
+        self.swing_obs.reset()
+        self.att_obs.reset()
+        self.last_surface: tuple[float, ...] = (0.0,) * 9
+
+    def feedforward(self, t_s: float) -> V3:
+        return (0.0, 0.0, 0.0)
+
+    def observe(self, t_s: float, e: V3, ev: V3) -> None:
+        pass
+
+    def payload_accel(self, t, e, ev, ref, geo, dt):
+        g, pm = self.gains, self.payload_model
+        r, rdot, b3 = geo["r"], geo["rdot"], geo["b3"]
+        # FTDO on v_L: G = g e3 - (T / m_L) r with the thrust applied over the last period
+        f = self.last_thrust_n
+        tension = self._tension(r, rdot, (-f * b3[0], -f * b3[1], -f * b3[2]))
+        gk = (-tension / pm.mass_kg * r[0], -tension / pm.mass_kg * r[1],
+              G_M_S2 - tension / pm.mass_kg * r[2])
+        d_hat = self.payload_obs.update(geo["payload"].vel_ned_m_s, gk, dt)
+        kappa, kd, kdd = self.funnel.at(t)
+        ff = self.feedforward(t)
+        self.observe(t, e, ev)
+        out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for i in range(3):
+            tr = transform(e[i], ev[i], kappa, kd, kdd)
+            s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
+                           g.p_mu_m, g.p_k1, g.p_k2, g.p_k3)
+            out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
+            s_all[i] = s
+        self.last_surface = tuple(s_all) + self.last_surface[3:]
+        return tuple(out)
+
+    def swing_accel(self, eq, eqd, rdd_d, geo, dt):
+        g = self.gains
+        mq, l = self.model.mass_kg, self.payload_model.cable_length_m
+        r, rdot = geo["r"], geo["rdot"]
+        f, b3 = self.last_thrust_n, geo["b3"]
+        up = _perp(r, (-f * b3[0], -f * b3[1], -f * b3[2]))   # the force applied last period
+        w2 = _dot(rdot, rdot)
+        gk = tuple(-up[i] / (mq * l) - w2 * r[i] for i in range(3))
+        d_hat = _perp(r, self.swing_obs.update(rdot, gk, dt))
+        out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for i in range(3):
+            s, fb = ftntsm(eq[i], eqd[i], g.q_lambda1, g.q_lambda2, g.q_qp, g.phi_exp, g.q_mu,
+                           g.q_k1, g.q_k2, g.q_k3)
+            out[i] = rdd_d[i] + fb - d_hat[i]
+            s_all[i] = s
+        self.last_surface = self.last_surface[:3] + tuple(s_all) + self.last_surface[6:]
+        return tuple(out)
+
+    def attitude_accel(self, e_r, e_w, ff, geo, dt):
+        g, J, w = self.gains, self.model.inertia_kg_m2, geo["w"]
+        tau = self.last_torque_nm
+        Jw = (J[0] * w[0], J[1] * w[1], J[2] * w[2])
+        gyro = (w[1] * Jw[2] - w[2] * Jw[1], w[2] * Jw[0] - w[0] * Jw[2],
+                w[0] * Jw[1] - w[1] * Jw[0])
+        gk = tuple((tau[i] - gyro[i] - self.k_rot[i] * w[i]) / J[i] for i in range(3))
+        d_hat = self.att_obs.update(w, gk, dt)
+        out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for i in range(3):
+            s, fb = ftntsm(e_r[i], e_w[i], g.r_lambda1, g.r_lambda2, g.r_qp, g.phi_exp,
+                           g.r_mu_rad, g.r_k1, g.r_k2, g.r_k3)
+            out[i] = ff[i] + fb - d_hat[i]
+            s_all[i] = s
+        self.last_surface = self.last_surface[:6] + tuple(s_all)
+        return tuple(out)
+
+
+class Ftc004Att(Ftc004):
+    """ftc_004 with the plant's attitude cascade below the swing loop (attitude mode)."""
+
+    name = "ftc_004_att"
+    mode = "attitude"
+
+
+@dataclasses.dataclass(frozen=True)
+class FtcIlcGains(Gains):
+    """The learner of ftc_ilc_004 (not in 004): PD-ILC on the payload acceleration (m/s^2)."""
+
+    ilc_kp_1_s2: float = 1.0
+    ilc_kd_1_s: float = 0.5
+    ilc_mu: float = 1e6           # 1/m: |tanh(mu De)| = 1, a plain PD update
+    ilc_lead_s: float = 0.3       # phase lead (s)
+    ilc_q_hz: float = 1.0         # zero-phase Q filter cut-off (Hz)
+    sample_dt_s: float = 0.01     # the learner's grid: the offboard control period
+
+
+class FtcIlc004(Ftc004Att):
+    """ftc_004_att + iteration-domain feed-forward on the payload acceleration command."""
+
+    name = "ftc_ilc_004"
+    mode = "attitude"
+
+    def __init__(self, model, gains: FtcGains, ilc: FtcIlcGains, payload_model: PayloadParams,
+                 k_rot: V3 = (0.0, 0.0, 0.0)) -> None:
+        self.ilc = ilc
+        lead = int(round(ilc.ilc_lead_s / ilc.sample_dt_s))
+        self.learner = IterativeLearner(("x", "y", "z"), ilc.sample_dt_s, AdaptivePdUpdate(
+            (ilc.ilc_kp_1_s2,) * 3, (ilc.ilc_kd_1_s,) * 3, ilc.ilc_mu, False, lead, 1,
+            ilc.ilc_q_hz))
+        super().__init__(model, gains, payload_model, k_rot)
+
+    def feedforward(self, t_s: float) -> V3:
+        return self.learner.feedforward(t_s)   # type: ignore[return-value]
+
+    def observe(self, t_s: float, e: V3, ev: V3) -> None:
+        # learning.py's convention: e = y_d - y (a positive update raises the command)
+        self.learner.record(t_s, tuple(-x for x in e), tuple(-x for x in ev))
+
+    def begin_iteration(self, k: int) -> None:
+        self.learner.begin_iteration(k)
+
+    def end_iteration(self) -> LearnerReport:
+        return self.learner.end_iteration()
+
+
+def payload_model_of(gains: dict[str, Any]) -> tuple[PayloadParams, dict[str, Any]]:
+    """payload_model= (a PayloadParams) out of the factory's keyword arguments."""
+    gains = dict(gains)
+    pm = gains.pop("payload_model", None) or PayloadParams()
+    if not isinstance(pm, PayloadParams):
+        raise TypeError(f"payload_model must be a PayloadParams, got {type(pm).__name__}")
+    return pm, gains
+
+
+def _factory(cls):
+    def make(model_airframe: Any, **gains: Any):
+        pm, gains = payload_model_of(gains)
+        model, k_rot = model_params_of(model_airframe)
+        return cls(model, FtcGains.build(**gains), pm, k_rot)
+    make.__name__ = cls.name
+    return make
+
+
+def ftc_ilc_004(model_airframe: Any, **gains: Any) -> FtcIlc004:
+    pm, gains = payload_model_of(gains)
+    names = {f.name for f in dataclasses.fields(FtcIlcGains)}
+    ilc = FtcIlcGains.build(**{k: v for k, v in gains.items() if k in names})
+    model, k_rot = model_params_of(model_airframe)
+    return FtcIlc004(model, FtcGains.build(**{k: v for k, v in gains.items() if k not in names}),
+                     ilc, pm, k_rot)
+
+
+ftc_004 = _factory(Ftc004)
+ftc_004_att = _factory(Ftc004Att)
+
+LAWS = (Law("ftc_004", 18, ftc_004, (PayloadController,)),
+        Law("ftc_004_att", 19, ftc_004_att, (PayloadController,)),
+        Law("ftc_ilc_004", 22, ftc_ilc_004, (PayloadController, LearningController)))
+__all__ = ["Ftc004", "Ftc004Att", "FtcIlc004", "FtcGains", "FtcIlcGains", "ftntsm",
+           "payload_model_of"]
