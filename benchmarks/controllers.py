@@ -18,6 +18,7 @@ def run(samples: int = 2000, repeats: int = 3) -> dict:
     from offboard.controllers import CONTROLLERS, REGISTRY, VehicleEstimate, make_controller
     from mavcore.model.trajectories import make_trajectory
     from mavcore.model.airframe import load_airframe
+    from mavcore.model.payload import PayloadState
 
     airframe = load_airframe("seed000")
     traj = make_trajectory("lemniscate")
@@ -29,6 +30,10 @@ def run(samples: int = 2000, repeats: int = 3) -> dict:
         p = tuple(c + 0.05 for c in r.pos_ned_m)
         pairs.append((VehicleEstimate(t, p, r.vel_ned_m_s, (0.999, 0.02, -0.02, 0.03),
                                       (0.1, -0.1, 0.05)), r))
+    # a payload law (seed 004) tracks the payload: the same path, the payload 0.8 m below
+    payload_pairs = [(e._replace(payload=PayloadState(
+        (e.pos_ned_m[0], e.pos_ned_m[1], e.pos_ned_m[2] + 0.8), e.vel_ned_m_s)), r)
+        for e, r in pairs]
     out = {}
     for name in sorted(CONTROLLERS):
         best = float("inf")
@@ -36,8 +41,9 @@ def run(samples: int = 2000, repeats: int = 3) -> dict:
             ctrl = make_controller(name, airframe)
             if REGISTRY[name].learning:
                 ctrl.begin_iteration(0)
+            run_pairs = pairs if not REGISTRY[name].payload else payload_pairs
             t0 = time.perf_counter()
-            for est, ref in pairs:
+            for est, ref in run_pairs:
                 ctrl.update(est, ref, dt)
             best = min(best, (time.perf_counter() - t0) / samples * 1e6)
         out[name] = best

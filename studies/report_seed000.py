@@ -85,7 +85,7 @@ def _factory(law: str, af, gains: dict, rate_hz: float):
 
 
 def _feedback_only(af) -> list[str]:
-    return [n for n in sorted(CONTROLLERS) if not REGISTRY[n].learning]
+    return [n for n in sorted(CONTROLLERS) if not (REGISTRY[n].learning or REGISTRY[n].payload)]
 
 
 def flat_output_state(trajectory: Any, af):

@@ -14,12 +14,13 @@ import pytest
 
 import offboard.controllers as registry
 from offboard.controllers import (CONTROLLERS, REGISTRY, AttitudeController, Controller, Law,
-                                  LearningController, attitude_laws, collect, law_of_ofb_ctrl,
+                                  LearningController, PayloadController, attitude_laws, collect, law_of_ofb_ctrl,
                                   laws_implementing, make_controller)
 from offboard.controllers.base import (AttitudeCommand, ReferenceSample, TorqueCommand,
                                        VehicleEstimate)
 from offboard.controllers.learning import IterativeLearner, LearnerReport
 from mavcore.model.airframe import load_airframe
+from mavcore.model.payload import PayloadState
 from mavcore.model.rotation import q_from_euler
 from mavcore.model.trajectories.attitude import AttitudeReference
 
@@ -38,12 +39,24 @@ OFB_CTRL_VALUES = {
     "baseline_se3": 4, "ibs_003": 5, "pd_ilc": 6, "se3_torque": 7, "sm_ailc": 8,
     "sm_ailc_torque": 9, "smb_002": 10, "smb_ft_002": 11, "smb_pf_002": 12, "smc": 13,
     "smc_003": 14, "smc_torque": 15, "spd_ilc": 16, "stsmc_003": 17,
+    "ftc_004": 18, "ftc_004_att": 19, "bsmc_004": 20, "bsmc_004_att": 21, "ftc_ilc_004": 22,
 }
 ATTITUDE_LAWS = {"backstepping_002", "smb_002", "smb_ft_002", "smb_pf_002"}
-LEARNING_LAWS = {"pd_ilc", "spd_ilc", "sm_ailc", "sm_ailc_torque"}
+LEARNING_LAWS = {"pd_ilc", "spd_ilc", "sm_ailc", "sm_ailc_torque", "ftc_ilc_004"}
+PAYLOAD_LAWS = {"ftc_004", "ftc_004_att", "bsmc_004", "bsmc_004_att", "ftc_ilc_004"}
 # what each capability adds to Controller (the node calls exactly these)
 MEMBERS = {AttitudeController: ("update_attitude",),
-           LearningController: ("begin_iteration", "end_iteration", "learner")}
+           LearningController: ("begin_iteration", "end_iteration", "learner"),
+           PayloadController: ("payload_model",)}
+
+
+def _with_payload(name: str, ests: list[VehicleEstimate]) -> list[VehicleEstimate]:
+    """A payload law's estimates carry a payload (0.8 m below the vehicle, its velocity; NaN
+    where the vehicle's is); the others' do not."""
+    if name not in PAYLOAD_LAWS:
+        return ests
+    return [e._replace(payload=PayloadState((e.pos_ned_m[0], e.pos_ned_m[1], e.pos_ned_m[2] + 0.8),
+                                            e.vel_ned_m_s)) for e in ests]
 
 
 def _estimates() -> list[VehicleEstimate]:
@@ -153,6 +166,8 @@ def test_law_record_takes_only_known_capabilities():
 def test_declared_capabilities():
     assert set(laws_implementing(AttitudeController)) == ATTITUDE_LAWS
     assert set(laws_implementing(LearningController)) == LEARNING_LAWS
+    assert set(laws_implementing(PayloadController)) == PAYLOAD_LAWS
+    assert {n for n, r in REGISTRY.items() if r.payload} == PAYLOAD_LAWS
     assert attitude_laws() == sorted(ATTITUDE_LAWS)
     assert {n for n, r in REGISTRY.items() if r.attitude} == ATTITUDE_LAWS
     assert {n for n, r in REGISTRY.items() if r.learning} == LEARNING_LAWS
@@ -201,7 +216,7 @@ def test_learning_laws_learn_across_iterations(name):
     ctrl = make_controller(name, AIRFRAME)
     assert isinstance(ctrl.learner, IterativeLearner)
     ref = _refs()[1]
-    est0 = _estimates()[0]
+    est0 = _with_payload(name, _estimates())[0]
     for k in range(2):
         ctrl.reset()
         ctrl.begin_iteration(k)
@@ -225,7 +240,8 @@ def test_outputs_finite_and_typed_for_a_grid_of_states(name):
     ctrl = make_controller(name, AIRFRAME)
     assert ctrl.mode in ("attitude", "torque")
     want = AttitudeCommand if ctrl.mode == "attitude" else TorqueCommand
-    for est, ref, dt in itertools.product(_estimates(), _refs(), (0.01, 0.0, NAN)):
+    for est, ref, dt in itertools.product(_with_payload(name, _estimates()), _refs(),
+                                          (0.01, 0.0, NAN)):
         cmd = ctrl.update(est, ref, dt)
         assert isinstance(cmd, want), (name, type(cmd))
         assert _finite(cmd), (name, est, ref, cmd)
@@ -237,7 +253,7 @@ def test_outputs_finite_and_typed_for_a_grid_of_states(name):
 @pytest.mark.parametrize("name", sorted(CONTROLLERS))
 def test_reset_restores_initial_behaviour(name):
     ctrl = make_controller(name, AIRFRAME)
-    ests, ref = _estimates()[:12], _refs()[1]
+    ests, ref = _with_payload(name, _estimates())[:12], _refs()[1]
 
     def run():
         return [ctrl.update(e._replace(t_s=0.01 * i), ref, 0.01) for i, e in enumerate(ests)]
@@ -268,3 +284,10 @@ def test_package_imports_without_pymavlink():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert int(out.stdout.strip()) >= len(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(PAYLOAD_LAWS))
+def test_payload_laws_refuse_an_estimate_without_payload(name):
+    ctrl = make_controller(name, AIRFRAME)
+    with pytest.raises(ValueError, match="est.payload is None"):
+        ctrl.update(_estimates()[0], _refs()[0], 0.01)

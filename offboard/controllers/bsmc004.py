@@ -47,14 +47,14 @@ V3 = tuple[float, float, float]
 class BsmcGains(Gains):
     """Chosen (004 gives none): linear parts equal to ftc_004's small-signal gains."""
 
-    p_c_1_s: float = 4.0          # ftc_004: p_lambda1 0.4 * 0.01^(-1/2) = 4 1/s
+    p_c_1_s: float = 1.5          # ftc_004: p_lambda1 0.15 * 0.01^(-1/2) = 1.5 1/s
     p_k_m_s2: float = 0.8         # switching gain (> 004's Delta_v / m_L ~ 0.6 m/s^2)
     p_phi_m_s: float = 0.1        # boundary layer of s (m/s)
-    p_ks_1_s: float = 3.0         # ftc_004: p_k3
-    q_c_1_s: float = 8.0          # ftc_004: q_lambda1 0.8 * 0.01^(-1/2)
+    p_ks_1_s: float = 1.5         # ftc_004: p_k3
+    q_c_1_s: float = 4.0          # ftc_004: q_lambda1 0.4 * 0.01^(-1/2)
     q_k_1_s2: float = 2.0
     q_phi_1_s: float = 0.2
-    q_ks_1_s: float = 10.0        # ftc_004: q_k3
+    q_ks_1_s: float = 5.0        # ftc_004: q_k3
     r_c_1_s: float = 20.0         # ftc_004: r_lambda1 2 * 0.01^(-1/2)
     r_k_rad_s2: float = 10.0
     r_phi_rad_s: float = 0.5

@@ -75,21 +75,21 @@ class FtcGains(Gains):
     """All chosen (004 gives none); docs/controllers/ftc004.md."""
 
     # payload loop (xi in m): h = lambda1 phi + lambda2 sig^(q/p); reaching k1, k2, k3
-    p_lambda1: float = 0.4
+    p_lambda1: float = 0.15
     p_lambda2: float = 1.0
     p_qp: float = 1.4
     p_mu_m: float = 0.01
     p_k1: float = 0.5
     p_k2: float = 0.5
-    p_k3: float = 3.0
+    p_k3: float = 1.5
     # swing loop (e_q = r - r_d, dimensionless)
-    q_lambda1: float = 0.8
+    q_lambda1: float = 0.4
     q_lambda2: float = 2.0
     q_qp: float = 1.4
     q_mu: float = 0.01
     q_k1: float = 1.0
     q_k2: float = 1.0
-    q_k3: float = 10.0
+    q_k3: float = 5.0
     # attitude loop (e_R, rad), torque mode only
     r_lambda1: float = 2.0
     r_lambda2: float = 5.0
@@ -105,9 +105,9 @@ class FtcGains(Gains):
     kappa_decay_1_s: float = 0.8
     # FTDOs (mu = 1: alpha1 1/2, alpha2 3/2)
     obs_mu: float = 1.0
-    p_beta1: float = 3.0
-    p_beta2: float = 3.0
-    p_gamma: float = 1.0
+    p_beta1: float = 1.5
+    p_beta2: float = 1.5
+    p_gamma: float = 0.5
     q_beta1: float = 4.0
     q_beta2: float = 4.0
     q_gamma: float = 1.0

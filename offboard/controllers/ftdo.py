@@ -39,8 +39,8 @@ first term is continuous (exponent 1 - 2/(1+mu)); mu > 1 keeps it positive.
 
 Discretisation (honest, and stated): the observer is integrated by explicit Euler in
 ``substeps`` equal sub-steps per update, zeta linearly interpolated between the previous and
-the current measurement and G held at the value of the previous update (the input applied over
-the interval). Each update therefore returns the estimate at the time of the current
+the current measurement and G held over it (the caller gives G of the interval just ended: the
+input it applied at the previous update, with the model evaluated at the current state). Each update therefore returns the estimate at the time of the current
 measurement, from measurements up to it. With the sign term of phi2 the estimate chatters by
 about gamma beta1^2 alpha1 h per sub-step h; the default 10 sub-steps at 100 Hz (h = 1 ms)
 keep that below a few % of the gains' scale.
@@ -95,7 +95,6 @@ class Ftdo:
         self.eta: list[float] | None = None
         self.estimate = list(estimate0) if estimate0 is not None else [0.0] * self.n
         self._zeta_prev: list[float] | None = None
-        self._g_prev = [0.0] * self.n
 
     def _phi(self, e: float) -> tuple[float, float]:
         b1, b2, a1, a2 = self.beta1, self.beta2, self.alpha1, self.alpha2
@@ -111,20 +110,20 @@ class Ftdo:
 
     def update(self, zeta: Sequence[float], g_known: Sequence[float],
                dt_s: float) -> tuple[float, ...]:
-        """Advance by dt_s to the measurement zeta; g_known is the known part G for the
-        coming interval (used from the next update on). Returns Delta_hat."""
+        """Advance by dt_s to the measurement zeta; g_known is the known part G over the
+        interval just ended (the input applied since the previous update). Returns Delta_hat."""
         z = [v if v - v == 0.0 else 0.0 for v in zeta]
+        gk = [v if v - v == 0.0 else 0.0 for v in g_known]
         if self.eta is None or not dt_s > 0.0:
             if self.eta is None:
                 self.eta = list(z)
             self._zeta_prev = z
-            self._g_prev = [v if v - v == 0.0 else 0.0 for v in g_known]
             return tuple(self.estimate)
         m = self.substeps
         h = dt_s / m
         zp = self._zeta_prev
         for c in range(self.n):
-            eta, d, g = self.eta[c], self.estimate[c], self._g_prev[c]
+            eta, d, g = self.eta[c], self.estimate[c], gk[c]
             z0, z1 = zp[c], z[c]
             for j in range(m):
                 zeta_j = z0 + (z1 - z0) * (j / m)
@@ -140,7 +139,6 @@ class Ftdo:
                 eta, d = z1, 0.0
             self.eta[c], self.estimate[c] = eta, d
         self._zeta_prev = z
-        self._g_prev = [v if v - v == 0.0 else 0.0 for v in g_known]
         return tuple(self.estimate)
 
 
