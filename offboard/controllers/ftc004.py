@@ -38,11 +38,13 @@ Reconstructions (004 gives the structure, not these):
 - Command limits (not in 004): |a_cmd| <= ``a_max_m_s2``, tilt <= ``tilt_max_rad``, thrust
   and torques within the model's authority.
 
-Gains: 004 gives none ("tuned to achieve satisfactory performance"). Chosen on 004's helix with
-its Delta_v and e_px(0) = 0.25 m, on the pure rigid-cable model of
-tests/test_controllers_004.py (seed004 airframe, 0.6 kg on 0.8 m), at 100 Hz (attitude mode)
-and 250 Hz (torque mode); the values are the dataclass defaults below and
-docs/controllers/ftc004.md.
+Gains: 004 gives none ("tuned to achieve satisfactory performance"). Chosen (provisional) on
+the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe, 0.6 kg on
+0.8 m) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude): the loops' linear
+slopes 1.5, 4 and 20 1/s (payload, swing, attitude), payload FTDO beta 1.5, gamma 0.5 (3, 1
+made the loop oscillate). Not yet tuned: 004's helix from e_px(0) = 0.25 m, where the funnel's
+transform near the wall (A ~ 1 / (kappa^2 - e^2)^2) still drives FTC unstable on that model
+(docs/controllers/ftc004.md, "Status").
 
 Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
 attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its
