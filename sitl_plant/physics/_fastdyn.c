@@ -8,6 +8,13 @@
  *   coeffs: 31 floats; ext: ExternalInput-like (3 sequences of 3 floats); state_type: a tuple
  *   subclass built from five tuples (VehicleState).
  * derivative(x17, omega_cmd4, coeffs, ext9) -> list of 17 floats (for the agreement tests).
+ * step_n_payload(state, payload, motor_cmd, dt_s, n, coeffs, ext, pcoeffs, pforce, state_type,
+ *                payload_type, mu_ground, g) -> (state_type, payload_type)
+ *   the same with seed 004's cable-suspended payload (sitl_plant/physics/payload.py, the
+ *   reference): payload = PayloadState-like (2 sequences of 3 floats), pcoeffs = 8 floats
+ *   (payload.payload_coefficients), pforce = 3 floats (external force on the payload, NED, N);
+ *   the joint state is 23 floats.
+ * derivative_payload(x23, omega_cmd4, coeffs, ext9, pcoeffs8, pforce3, g) -> list of 23 floats.
  *
  * Only the CPython C API and libm are used.  Floating-point contraction (FMA) is disabled so
  * the arithmetic matches Python's, which never fuses.
@@ -16,6 +23,8 @@
 
 #define NX 17
 #define NC 31
+#define NJ 23   /* joint state with the payload: vehicle 17 + payload position, velocity */
+#define NP 8    /* payload coefficients: m_l, l, attach FRD (3), drag, stiffness, damping */
 
 static void deriv(const double *x, const double *oc, const double *c, const double *e,
                   double *d)
@@ -113,6 +122,140 @@ static void normalise_and_contact(double *x, const double *prev, const double *c
             x[4] *= k;
         }
     }
+}
+
+
+/* ---- seed 004's payload: the same operations as sitl_plant/physics/payload.py -------------- */
+
+/* The cable's pull on the vehicle: w = force NED at the attach point (3), torque FRD (3);
+ * zeros when slack (payload._cable). */
+static void cable(const double *x, const double *pc, double *w)
+{
+    const double qw = x[6], qx = x[7], qy = x[8], qz = x[9];
+    const double wx = x[10], wy = x[11], wz = x[12];
+    const double ax = pc[2], ay = pc[3], az = pc[4];
+    const double r00 = 1.0 - 2.0 * (qy * qy + qz * qz);
+    const double r01 = 2.0 * (qx * qy - qw * qz);
+    const double r02 = 2.0 * (qx * qz + qw * qy);
+    const double r10 = 2.0 * (qx * qy + qw * qz);
+    const double r11 = 1.0 - 2.0 * (qx * qx + qz * qz);
+    const double r12 = 2.0 * (qy * qz - qw * qx);
+    const double r20 = 2.0 * (qx * qz - qw * qy);
+    const double r21 = 2.0 * (qy * qz + qw * qx);
+    const double r22 = 1.0 - 2.0 * (qx * qx + qy * qy);
+    const double cx = wy * az - wz * ay, cy = wz * ax - wx * az, cz = wx * ay - wy * ax;
+    const double dx = x[17] - (x[0] + (r00 * ax + r01 * ay + r02 * az));
+    const double dy = x[18] - (x[1] + (r10 * ax + r11 * ay + r12 * az));
+    const double dz = x[19] - (x[2] + (r20 * ax + r21 * ay + r22 * az));
+    const double dist = sqrt(dx * dx + dy * dy + dz * dz);
+    double ux, uy, uz, d_dot, tension, fx, fy, fz, bx, by, bz;
+    int i;
+    if (!(dist > pc[1])) {
+        for (i = 0; i < 6; i++) w[i] = 0.0;
+        return;
+    }
+    ux = dx / dist;
+    uy = dy / dist;
+    uz = dz / dist;
+    d_dot = (ux * (x[20] - (x[3] + (r00 * cx + r01 * cy + r02 * cz)))
+             + uy * (x[21] - (x[4] + (r10 * cx + r11 * cy + r12 * cz)))
+             + uz * (x[22] - (x[5] + (r20 * cx + r21 * cy + r22 * cz))));
+    tension = pc[6] * (dist - pc[1]) + pc[7] * d_dot;
+    if (!(tension > 0.0)) {
+        for (i = 0; i < 6; i++) w[i] = 0.0;
+        return;
+    }
+    fx = tension * ux;
+    fy = tension * uy;
+    fz = tension * uz;
+    bx = r00 * fx + r10 * fy + r20 * fz;
+    by = r01 * fx + r11 * fy + r21 * fz;
+    bz = r02 * fx + r12 * fy + r22 * fz;
+    w[0] = fx;
+    w[1] = fy;
+    w[2] = fz;
+    w[3] = ay * bz - az * by;
+    w[4] = az * bx - ax * bz;
+    w[5] = ax * by - ay * bx;
+}
+
+static void with_wrench(const double *e, const double *w, double *ev)
+{
+    ev[0] = e[0];
+    ev[1] = e[1];
+    ev[2] = e[2];
+    ev[3] = e[3] + w[0];
+    ev[4] = e[4] + w[1];
+    ev[5] = e[5] + w[2];
+    ev[6] = e[6] + w[3];
+    ev[7] = e[7] + w[4];
+    ev[8] = e[8] + w[5];
+}
+
+static void joint_deriv(const double *x, const double *oc, const double *c, const double *e,
+                        const double *pc, const double *pf, double *d)
+{
+    double w[6], ev[9];
+    cable(x, pc, w);
+    with_wrench(e, w, ev);
+    deriv(x, oc, c, ev, d);
+    d[17] = x[20];
+    d[18] = x[21];
+    d[19] = x[22];
+    d[20] = (-w[0] - pc[5] * (x[20] - e[0]) + pf[0]) / pc[0];
+    d[21] = (-w[1] - pc[5] * (x[21] - e[1]) + pf[1]) / pc[0];
+    d[22] = (-w[2] - pc[5] * (x[22] - e[2]) + pf[2]) / pc[0] + c[NC];
+}
+
+static void rk4_joint(double *x, const double *oc, const double *c, const double *e,
+                      const double *pc, const double *pf, double h)
+{
+    double k1[NJ], k2[NJ], k3[NJ], k4[NJ], t[NJ];
+    const double hh = 0.5 * h, h6 = h / 6.0;
+    int i;
+    joint_deriv(x, oc, c, e, pc, pf, k1);
+    for (i = 0; i < NJ; i++) t[i] = x[i] + hh * k1[i];
+    joint_deriv(t, oc, c, e, pc, pf, k2);
+    for (i = 0; i < NJ; i++) t[i] = x[i] + hh * k2[i];
+    joint_deriv(t, oc, c, e, pc, pf, k3);
+    for (i = 0; i < NJ; i++) t[i] = x[i] + h * k3[i];
+    joint_deriv(t, oc, c, e, pc, pf, k4);
+    for (i = 0; i < NJ; i++) x[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+}
+
+/* payload._payload_contact: f_down_cable = the cable's force on the payload along NED z. */
+static void payload_contact(double *x, const double *prev, double f_down_cable, const double *e,
+                            const double *pc, const double *pf, double dt, double mu, double g)
+{
+    double f_down, dv, vh, k;
+    if (x[19] < 0.0) return;
+    x[19] = 0.0;
+    if (x[22] > 0.0) x[22] = 0.0;
+    f_down = f_down_cable - pc[5] * (x[22] - e[2]) + pf[2] + pc[0] * g;
+    if (f_down >= 0.0) {
+        dv = mu * f_down / pc[0] * dt;
+        vh = sqrt(x[20] * x[20] + x[21] * x[21]);
+        if (vh <= dv) {
+            x[17] = prev[17];
+            x[18] = prev[18];
+            x[20] = 0.0;
+            x[21] = 0.0;
+        } else {
+            k = (vh - dv) / vh;
+            x[20] *= k;
+            x[21] *= k;
+        }
+    }
+}
+
+static void joint_contacts(double *x, const double *prev, const double *c, const double *e,
+                           const double *pc, const double *pf, double dt, double mu)
+{
+    double w[6], ev[9];
+    cable(x, pc, w);
+    with_wrench(e, w, ev);
+    normalise_and_contact(x, prev, c, ev, dt, mu);
+    payload_contact(x, prev, -w[2], e, pc, pf, dt, mu, c[NC]);
 }
 
 static double omega_cmd(double u, double w_min, double w_max)
@@ -233,11 +376,108 @@ static PyObject *fd_derivative(PyObject *self, PyObject *args)
     return out;
 }
 
+
+static const Py_ssize_t PAYLOAD_LENS[2] = {3, 3};
+
+static PyObject *build_record(PyTypeObject *type, const double *x, Py_ssize_t nparts,
+                              const Py_ssize_t *lens)
+{
+    PyObject *res = type->tp_alloc(type, nparts);
+    Py_ssize_t i, off = 0;
+    if (res == NULL) return NULL;
+    for (i = 0; i < nparts; i++) {
+        PyObject *part = make_tuple(x + off, lens[i]);
+        if (part == NULL) { Py_DECREF(res); return NULL; }
+        PyTuple_SET_ITEM(res, i, part);
+        off += lens[i];
+    }
+    return res;
+}
+
+static PyObject *fd_step_n_payload(PyObject *self, PyObject *args)
+{
+    PyObject *state, *payload, *cmd, *coeffs, *ext, *pcoeffs, *pforce, *vs, *ps, *res;
+    PyTypeObject *state_type, *payload_type;
+    double dt, mu, g, x[NJ], prev[NJ], u[4], oc[4], c[NC + 1], e[9], pc[NP], pf[3];
+    Py_ssize_t n, k, i;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOdnOOOOO!O!dd", &state, &payload, &cmd, &dt, &n, &coeffs,
+                          &ext, &pcoeffs, &pforce, &PyType_Type, &state_type, &PyType_Type,
+                          &payload_type, &mu, &g))
+        return NULL;
+    if (!(dt > 0.0 && isfinite(dt))) {
+        PyErr_Format(PyExc_ValueError, "dt_s must be a positive finite number of seconds");
+        return NULL;
+    }
+    if (n < 0) {
+        PyErr_Format(PyExc_ValueError, "n must be >= 0, got %zd", n);
+        return NULL;
+    }
+    if (!PyType_IsSubtype(state_type, &PyTuple_Type) ||
+        !PyType_IsSubtype(payload_type, &PyTuple_Type)) {
+        PyErr_SetString(PyExc_TypeError, "state_type and payload_type must be tuple subclasses");
+        return NULL;
+    }
+    if (read_nested(state, 5, STATE_LENS, x, "state") < 0 ||
+        read_nested(payload, 2, PAYLOAD_LENS, x + NX, "payload") < 0 ||
+        read_doubles(cmd, 4, u, "motor_cmd") < 0 ||
+        read_doubles(coeffs, NC, c, "coeffs") < 0 ||
+        read_nested(ext, 3, EXT_LENS, e, "ext") < 0 ||
+        read_doubles(pcoeffs, NP, pc, "pcoeffs") < 0 ||
+        read_doubles(pforce, 3, pf, "pforce") < 0)
+        return NULL;
+    c[NC] = g;
+    for (i = 0; i < 4; i++) oc[i] = omega_cmd(u[i], c[7], c[8]);
+    for (k = 0; k < n; k++) {
+        memcpy(prev, x, sizeof x);
+        rk4_joint(x, oc, c, e, pc, pf, dt);
+        joint_contacts(x, prev, c, e, pc, pf, dt, mu);
+    }
+    vs = build_record(state_type, x, 5, STATE_LENS);
+    if (vs == NULL) return NULL;
+    ps = build_record(payload_type, x + NX, 2, PAYLOAD_LENS);
+    if (ps == NULL) { Py_DECREF(vs); return NULL; }
+    res = PyTuple_New(2);
+    if (res == NULL) { Py_DECREF(vs); Py_DECREF(ps); return NULL; }
+    PyTuple_SET_ITEM(res, 0, vs);
+    PyTuple_SET_ITEM(res, 1, ps);
+    return res;
+}
+
+static PyObject *fd_derivative_payload(PyObject *self, PyObject *args)
+{
+    PyObject *xs, *ocs, *coeffs, *ext, *pcoeffs, *pforce, *out;
+    double x[NJ], oc[4], c[NC + 1], e[9], pc[NP], pf[3], d[NJ], g;
+    Py_ssize_t i;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOOd", &xs, &ocs, &coeffs, &ext, &pcoeffs, &pforce, &g))
+        return NULL;
+    if (read_doubles(xs, NJ, x, "x") < 0 || read_doubles(ocs, 4, oc, "omega_cmd") < 0 ||
+        read_doubles(coeffs, NC, c, "coeffs") < 0 || read_doubles(ext, 9, e, "ext") < 0 ||
+        read_doubles(pcoeffs, NP, pc, "pcoeffs") < 0 || read_doubles(pforce, 3, pf, "pforce") < 0)
+        return NULL;
+    c[NC] = g;
+    joint_deriv(x, oc, c, e, pc, pf, d);
+    out = PyList_New(NJ);
+    if (out == NULL) return NULL;
+    for (i = 0; i < NJ; i++) {
+        PyObject *f = PyFloat_FromDouble(d[i]);
+        if (f == NULL) { Py_DECREF(out); return NULL; }
+        PyList_SET_ITEM(out, i, f);
+    }
+    return out;
+}
+
 static PyMethodDef fd_methods[] = {
     {"step_n", fd_step_n, METH_VARARGS,
      "step_n(state, motor_cmd, dt_s, n, coeffs, ext, state_type, mu_ground, g) -> state"},
     {"derivative", fd_derivative, METH_VARARGS,
      "derivative(x17, omega_cmd4, coeffs31, ext9, g) -> list of 17 floats"},
+    {"step_n_payload", fd_step_n_payload, METH_VARARGS,
+     "step_n_payload(state, payload, motor_cmd, dt_s, n, coeffs, ext, pcoeffs, pforce, "
+     "state_type, payload_type, mu_ground, g) -> (state, payload)"},
+    {"derivative_payload", fd_derivative_payload, METH_VARARGS,
+     "derivative_payload(x23, omega_cmd4, coeffs31, ext9, pcoeffs8, pforce3, g) -> list of 23"},
     {NULL, NULL, 0, NULL}
 };
 
