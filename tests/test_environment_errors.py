@@ -32,6 +32,22 @@ CASES = [
     ('[signals]\nt = "1"', "signals.t", "bad signal name"),
     ('seed = -4', "seed", "non-negative integer"),
     ('mismatch = 1.3', "mismatch", "must be a table"),
+    ('[payload]\nmass = 0.6', "payload.mass", "unknown key"),
+    ('[payload]\nmass_kg = 0', "payload.mass_kg", "> 0"),
+    ('[payload]\ncable_length_m = "long"', "payload.cable_length_m", "not a number"),
+    ('[payload]\ncable_damping_n_s_m = -1', "payload.cable_damping_n_s_m", ">= 0"),
+    ('[payload]\nattach_frd_m = [0, 0]', "payload.attach_frd_m", "list of 3"),
+    ('[payload]\nreset_offset_ned_m = [0.25, 0, nan]', "payload.reset_offset_ned_m[2]",
+     "not a number"),
+    ('payload = 0.6', "payload", "must be a table"),
+    ('[[disturbance]]\ntarget = "payload"\nforce_x = 1', "disturbance[0].target",
+     "without a [payload] table"),
+    ('[payload]\n[[disturbance]]\ntarget = "cable"\nforce_x = 1', "disturbance[0].target",
+     "not allowed"),
+    ('[payload]\n[[disturbance]]\ntarget = "payload"\ntorque_x = 1', "disturbance[0].target",
+     "torque on the payload"),
+    ('[payload]\n[[disturbance]]\ntarget = "payload"\nkind = "linear_drag"\n'
+     'force_n_per_m_s = 1', "disturbance[0].kind", "linear_drag"),
 ]
 
 

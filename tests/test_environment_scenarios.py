@@ -124,12 +124,26 @@ def test_seed003_case2_accelerations_on_the_true_plant(name, scale, t):
 
 
 @pytest.mark.parametrize("t", [0.0, 1.0, 7.7])
-def test_seed004_delta_v(t):
-    out = load_scenario("seed004_helix").sample(t, DT, HOVER)
-    # Paper x, y, z (z up) read as north, west, up.
-    assert out.force_ned_n == pytest.approx(
+def test_seed004_delta_v_acts_on_the_payload(t):
+    s = load_scenario("seed004_helix")
+    out, on_payload = s.sample_with_payload(t, DT, HOVER)
+    # Paper x, y, z (z up) read as north, west, up; the force is on the payload, not the vehicle.
+    assert on_payload == pytest.approx(
         (0.2 * math.sin(0.8 * t), -0.1 * math.cos(0.6 * t), -0.15), abs=1e-12)
-    assert out.torque_frd_nm == (0.0, 0.0, 0.0)
+    assert out == ExternalInput() and s.sample(t, DT, HOVER) == ExternalInput()
+
+
+def test_seed004_payload_is_the_papers():
+    from mavcore.model.payload import PayloadParams
+    s = load_scenario("seed004_helix")
+    assert s.payload == PayloadParams(0.6, 0.8, (0.0, 0.0, 0.0), 0.05, 5000.0, 20.0)
+    assert s.payload_reset_offset_ned_m == (0.25, 0.0, 0.0)      # e_px(0) = 0.25 m
+    assert not s.is_empty
+
+
+def test_a_scenario_without_payload_has_none():
+    s = load_scenario("seed003_case1")
+    assert s.payload is None and s.sample_with_payload(0.0, DT, HOVER)[1] == (0.0, 0.0, 0.0)
 
 
 def test_gusty_step_gust_window():

@@ -18,6 +18,7 @@ from sitl_plant.environment.models import (CHANNELS, FRAMES, ConstantWind, Expre
                                            FilteredWind, GaussMarkovDisturbance, LinearDrag,
                                            StepDisturbance, StepWind, zup_to_ned_frd)
 from sitl_plant.environment.scenario import Fault, Mismatch, Scenario
+from mavcore.model.payload import PayloadParams
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 DEFAULT_SCENARIO = "calm"
@@ -26,7 +27,8 @@ FAULT_CHANNELS = ("roll", "pitch", "yaw", "gyro_x", "gyro_y", "gyro_z", "accel_x
                   "accel_z", "pos_n", "pos_e", "pos_d", "baro", "motor_1", "motor_2", "motor_3",
                   "motor_4")
 _TOP = {"description", "seed", "airframe", "base_altitude_m", "as_in_paper", "notes", "signals",
-        "wind", "disturbance", "mismatch", "fault"}
+        "wind", "disturbance", "mismatch", "fault", "payload"}
+_PAYLOAD_KEYS = set(PayloadParams._fields) | {"reset_offset_ned_m"}
 
 
 class ScenarioError(ValueError):
@@ -63,6 +65,13 @@ def load_scenario(name_or_path: str | Path = DEFAULT_SCENARIO, seed: int | None 
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     return _Builder(path, data).build(seed)
+
+
+def _channels(comp) -> set[int]:
+    """The accumulator channels (CHANNELS indices) a built disturbance writes."""
+    if isinstance(comp, StepDisturbance):
+        return {i for i, _ in comp.nonzero}
+    return {ch[0] for ch in comp.channels}
 
 
 class _Builder:
@@ -145,13 +154,34 @@ class _Builder:
         self.mismatch = self.build_mismatch(d.get("mismatch", {}))
         signals = self.build_signals(d.get("signals", {}))
         names = tuple(n for n, _ in signals)
+        payload, offset = self.build_payload(d["payload"]) if "payload" in d else (None, None)
+        vehicle_dists, payload_dists = [], []
+        for i, w in enumerate(self.array(d, "disturbance")):
+            where = f"disturbance[{i}]."
+            w = dict(w)
+            target = self.choice(w, "target", where, ("vehicle", "payload"), default="vehicle")
+            w.pop("target", None)
+            comp = self.build_disturbance(w, where, names)
+            if target == "vehicle":
+                vehicle_dists.append(comp)
+                continue
+            if payload is None:
+                self.fail(where + "target", '"payload" without a [payload] table',
+                          "add a [payload] table (mass_kg, cable_length_m, ...) or remove target")
+            if isinstance(comp, LinearDrag):
+                self.fail(where + "kind", 'linear_drag cannot target the payload',
+                          "give the payload's drag as [payload] drag_n_s_m")
+            if _channels(comp) - {0, 1, 2}:
+                self.fail(where + "target", "a torque on the payload (a point mass)",
+                          "give force channels only (force_x..force_z, force_n)")
+            payload_dists.append(comp)
         return Scenario(
             name=self.path.stem, description=desc.strip(),
             seed=file_seed if seed is None else seed, signals=signals,
             winds=[self.build_wind(w, f"wind[{i}].")
                    for i, w in enumerate(self.array(d, "wind"))],
-            disturbances=[self.build_disturbance(w, f"disturbance[{i}].", names)
-                          for i, w in enumerate(self.array(d, "disturbance"))],
+            disturbances=vehicle_dists, payload_disturbances=payload_dists,
+            payload=payload, payload_reset_offset_ned_m=offset or (0.0, 0.0, 0.0),
             mismatch=self.mismatch,
             faults=[self.build_fault(f, f"fault[{i}].") for i, f in enumerate(self.array(d, "fault"))],
             airframe=d.get("airframe"), base_altitude_m=base,
@@ -181,6 +211,25 @@ class _Builder:
         return Mismatch(self.number(table, "mass_scale", "mismatch.", 1.0, positive=True),
                         self.vec3(table, "inertia_scale", "mismatch.", (1.0, 1.0, 1.0),
                                   scalar_ok=True, positive=True))
+
+    def build_payload(self, table) -> tuple[PayloadParams, tuple[float, float, float]]:
+        """[payload]: seed 004's cable-suspended payload (keys = PayloadParams' fields, default
+        PayloadParams' values, and reset_offset_ned_m)."""
+        if not isinstance(table, dict):
+            self.fail("payload", "must be a table", "write [payload] then mass_kg = 0.6")
+        self.check_keys(table, _PAYLOAD_KEYS, "payload.")
+        w, dflt = "payload.", PayloadParams()
+        params = PayloadParams(
+            mass_kg=self.number(table, "mass_kg", w, dflt.mass_kg, positive=True),
+            cable_length_m=self.number(table, "cable_length_m", w, dflt.cable_length_m,
+                                       positive=True),
+            attach_frd_m=self.vec3(table, "attach_frd_m", w, tuple(dflt.attach_frd_m)),
+            drag_n_s_m=self.number(table, "drag_n_s_m", w, dflt.drag_n_s_m, nonneg=True),
+            cable_stiffness_n_m=self.number(table, "cable_stiffness_n_m", w,
+                                            dflt.cable_stiffness_n_m, positive=True),
+            cable_damping_n_s_m=self.number(table, "cable_damping_n_s_m", w,
+                                            dflt.cable_damping_n_s_m, nonneg=True))
+        return params, self.vec3(table, "reset_offset_ned_m", w, (0.0, 0.0, 0.0))
 
     def build_fault(self, t: dict, where: str) -> Fault:
         self.check_keys(t, {"time_s", "channel", "type", "value", "unit", "duration_s"}, where)

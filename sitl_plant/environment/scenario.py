@@ -23,7 +23,8 @@ import numpy as np
 
 from sitl_plant.environment.expr import Expression
 from sitl_plant.environment.models import Disturbance, Wind
-from mavcore.model.state import NO_EXTERNAL, ExternalInput, VehicleState
+from mavcore.model.payload import PayloadParams
+from mavcore.model.state import NO_EXTERNAL, ZERO3, ExternalInput, Vec3, VehicleState
 
 
 class Mismatch(NamedTuple):
@@ -61,7 +62,10 @@ class Scenario:
                  winds: Sequence[Wind] = (), disturbances: Sequence[Disturbance] = (),
                  mismatch: Mismatch = Mismatch(), faults: Sequence[Fault] = (),
                  airframe: str | None = None, base_altitude_m: float | None = None,
-                 as_in_paper: bool = True, source: str = "") -> None:
+                 as_in_paper: bool = True, source: str = "",
+                 payload: PayloadParams | None = None,
+                 payload_reset_offset_ned_m: Vec3 = ZERO3,
+                 payload_disturbances: Sequence[Disturbance] = ()) -> None:
         self.name = name
         self.description = description
         self.airframe = airframe
@@ -75,7 +79,12 @@ class Scenario:
         self._signals = [0.0] * len(self._signal_fns)
         self._winds = list(winds)
         self._dists = list(disturbances)
-        self._empty = not (self._signal_fns or self._winds or self._dists)
+        # Seed 004's cable-suspended payload ([payload] table): what the physics attaches, the
+        # shift of vehicle and payload at every trial reset, and the forces on the payload.
+        self.payload = payload
+        self.payload_reset_offset_ned_m = tuple(payload_reset_offset_ned_m)
+        self._pdists = list(payload_disturbances)
+        self._empty = not (self._signal_fns or self._winds or self._dists or self._pdists)
         self.seed = int(seed)
         self.reset(seed)
 
@@ -91,13 +100,13 @@ class Scenario:
         if seed is not None:
             self.seed = int(seed)
         streams = [s for e in self._signal_fns for s in e.noise]
-        for comp in (*self._winds, *self._dists):
+        for comp in (*self._winds, *self._dists, *self._pdists):
             streams.extend(comp.streams)
         # One child per stream, in file order: adding a later component leaves earlier ones'
         # sequences unchanged.
         for stream, child in zip(streams, np.random.SeedSequence(self.seed).spawn(len(streams))):
             stream.reset(child)
-        for comp in (*self._winds, *self._dists):
+        for comp in (*self._winds, *self._dists, *self._pdists):
             comp.reset()
 
     def sample(self, t_s: float, dt_s: float, state: VehicleState) -> ExternalInput:
@@ -125,6 +134,18 @@ class Scenario:
         for d in self._dists:
             d.add(t_s, dt_s, state, wind, sig, acc)
         return ExternalInput(wind, (acc[0], acc[1], acc[2]), (acc[3], acc[4], acc[5]))
+
+    def sample_with_payload(self, t_s: float, dt_s: float,
+                            state: VehicleState) -> tuple[ExternalInput, Vec3]:
+        """As sample, and the external force on the payload (NED, N: the disturbances with
+        target = "payload", seed 004's Delta_v) over the same step; the wind blows on both."""
+        ext = self.sample(t_s, dt_s, state)
+        if not self._pdists:
+            return ext, ZERO3
+        acc = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        for d in self._pdists:
+            d.add(t_s, dt_s, state, ext.wind_ned_m_s, self._signals, acc)
+        return ext, (acc[0], acc[1], acc[2])
 
     def apply_mismatch(self, airframe):
         """The plant's airframe: ``airframe`` with mass_kg and inertia_kg_m2 scaled by mismatch.
