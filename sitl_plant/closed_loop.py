@@ -28,8 +28,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from mavcore.model.airframe import GRAVITY_M_S2, Airframe
 from mavcore.model.control_math import bodyz_to_attitude
+from mavcore.model.payload import PayloadParams, PayloadState
 from mavcore.model.rotation import yaw_of
-from mavcore.model.state import NO_EXTERNAL, VehicleState
+from mavcore.model.state import NO_EXTERNAL, ZERO3, VehicleState
 from mavcore.params.store import ParamStore
 from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 from mavcore.px4_mode import Mode
@@ -39,6 +40,7 @@ from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.onboard import Onboard
 from sitl_plant.firmware.sensors import SensorFaults
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, Setpoint, TrajectorySetpoint
+from sitl_plant.physics import payload as payload_physics
 from sitl_plant.physics.dynamics import step_n
 
 log = logging.getLogger("sitl_plant")
@@ -91,7 +93,13 @@ class ClosedLoop:
     its interface: sample, reset, faults, is_empty, apply_mismatch); seed: the seed every
     restart re-seeds it with (None: its own). params: the firmware's table (default
     ``plant_params(airframe)``). state_log: a binary sink that gets one STATE_LOG_RECORD per
-    physics step (the plant's --state-log file), or None.
+    physics step (the plant's --state-log file; the vehicle's state), or None.
+
+    Seed 004's cable-suspended payload: when the scenario has one (its ``payload``, a
+    PayloadParams; ``payload_reset_offset_ned_m``), ``payload_params`` is it and ``payload`` its
+    true state (PayloadState), both None without one; the physics then integrates vehicle and
+    payload together (sitl_plant/physics/payload.py) and the disturbances with target =
+    "payload" act on it. At boot it rests on the ground below the attach point, cable slack.
     """
 
     def __init__(self, airframe: Airframe, scenario: Any, *, seed: int | None = None,
@@ -101,6 +109,9 @@ class ClosedLoop:
         self.scenario = scenario
         self.seed = seed
         self.model = scenario.apply_mismatch(airframe)
+        self.payload_params: PayloadParams | None = getattr(scenario, "payload", None)
+        self.payload_reset_offset_ned_m = tuple(getattr(scenario, "payload_reset_offset_ned_m",
+                                                        ZERO3))
         self.physics_dt_us = int(round(1e6 / physics_rate_hz))
         self.control_dt_us = max(self.physics_dt_us, int(round(1e6 / control_rate_hz)))
         self.params = params if params is not None else plant_params(airframe)
@@ -115,6 +126,9 @@ class ClosedLoop:
         self.reset_us = 0
         self.next_control_us = 0
         self.state = VehicleState.at_rest()
+        self.payload: PayloadState | None = (
+            None if self.payload_params is None
+            else payload_physics.resting_below(self.state, self.payload_params))
         self.est = self.state
         self.faults = SensorFaults()
         self.faults.schedule(self.scenario.faults, 0.0)
@@ -168,7 +182,21 @@ class ClosedLoop:
         default the scenario's) re-armed from now, the scenario clock at 0 with its generators
         re-seeded, the control grid restarted (every trial sees the same phase of control ticks,
         so the same integration chunks, relative to its start) and the cascade reset. Armed
-        state and mode are kept."""
+        state and mode are kept.
+
+        With a payload, state's position is the payload's (plus the scenario's
+        payload_reset_offset_ned_m, which shifts both): above ground the vehicle goes where the
+        payload hangs from it along its thrust axis (hang_payload), on the ground (state
+        z >= ON_GROUND_DOWN_M) both rest there, the cable slack."""
+        if self.payload_params is not None:
+            off = self.payload_reset_offset_ned_m
+            p = state.pos_ned_m
+            if p[2] < ON_GROUND_DOWN_M:
+                state, self.payload = self.hang_payload(
+                    state, (p[0] + off[0], p[1] + off[1], p[2] + off[2]))
+            else:
+                state = state._replace(pos_ned_m=(p[0] + off[0], p[1] + off[1], p[2]))
+                self.payload = payload_physics.resting_below(state, self.payload_params)
         self.state = state
         self.est = state
         self.faults.channels.clear()
@@ -179,6 +207,27 @@ class ClosedLoop:
         self.next_control_us = self.sim_us
         self.scenario.reset(self.seed)
         self.onboard.reset()
+
+    def hang_payload(self, state: VehicleState,
+                     payload_ned_m) -> tuple[VehicleState, PayloadState]:
+        """(vehicle, payload) in equilibrium for state's thrust: state's attitude, velocity and
+        rotors as built for the vehicle alone (start_state, accelerating: thrust m |g - a| along
+        the body z axis), the rotors sped up to carry the payload too ((m + m_l) |g - a|, at
+        most rotor_max_rad_s), the payload at payload_ned_m (NED, m) moving with the vehicle,
+        and the vehicle where the cable hangs along its thrust axis (the body z axis, the
+        payload's equilibrium direction under that acceleration), stretched by the static
+        m_l |g - a| / k."""
+        p, m = self.payload_params, self.model
+        kt = m.k_thrust_n_s2
+        g_minus_a = sum(kt * w * w for w in state.rotor_rad_s) / m.mass_kg
+        scale = math.sqrt((m.mass_kg + p.mass_kg) / m.mass_kg)
+        rotors = tuple(min(m.rotor_max_rad_s, w * scale) for w in state.rotor_rad_s)
+        r = Q.dcm_z(state.q_wxyz)
+        a = Q.rotate_frd_to_ned(state.q_wxyz, p.attach_frd_m)
+        length = p.cable_length_m + p.mass_kg * g_minus_a / p.cable_stiffness_n_m
+        pos = tuple(payload_ned_m[i] - length * r[i] - a[i] for i in range(3))
+        return (state._replace(pos_ned_m=pos, rotor_rad_s=rotors),
+                PayloadState(tuple(payload_ned_m), tuple(state.vel_ned_m_s)))
 
     def fly_offboard(self, sp: Setpoint) -> None:
         """Arm (forced: a trial may start in the air) and switch to OFFBOARD with sp as the first
@@ -231,6 +280,9 @@ class ClosedLoop:
 
     def advance_to(self, target_us: int) -> None:
         """Step physics (and the controller when due) until sim time reaches target_us."""
+        if self.payload_params is not None:
+            self._advance_with_payload(target_us)
+            return
         step_us = self.physics_dt_us
         dt = step_us * 1e-6
         scenario, faults, values = self.scenario, self.faults, self.params.values
@@ -255,12 +307,46 @@ class ClosedLoop:
             self._update_imu(n * dt)
             self._update_estimate()
 
-    def _steps(self, n: int, dt: float, ext) -> None:
+    def _advance_with_payload(self, target_us: int) -> None:
+        """advance_to with the payload: the same chunks, control ticks, battery, IMU and
+        estimate, the joint vehicle + payload step (C accelerator) and the payload's force."""
+        step_us = self.physics_dt_us
+        dt = step_us * 1e-6
+        scenario, faults, values = self.scenario, self.faults, self.params.values
+        params, pstep = self.payload_params, payload_physics.step_n
+        while self.sim_us < target_us:
+            if self.sim_us >= self.next_control_us:
+                self._control(self.control_dt_us * 1e-6)
+                self.next_control_us += self.control_dt_us
+            end = min(self.next_control_us, target_us)
+            n = max(1, (end - self.sim_us) // step_us)
+            ext, force = (NO_EXTERNAL, ZERO3) if scenario.is_empty else \
+                scenario.sample_with_payload((self.sim_us - self.reset_us) * 1e-6, n * dt,
+                                             self.state)
+            if self.state_log is None:
+                self.state, self.payload = pstep(self.state, self.payload, self._actuated(), dt,
+                                                 n, self.model, params, ext, force)
+                self.sim_us += n * step_us
+            else:
+                self._steps(n, dt, ext, force)
+            self.battery = battery_step(self.battery, sum(self.motor_cmd) * 0.25, n * dt,
+                                        int(values["BAT1_N_CELLS"]), values["BAT1_CAPACITY"],
+                                        faults.battery_empty)
+            self._update_imu(n * dt)
+            self._update_estimate()
+
+    def _steps(self, n: int, dt: float, ext, payload_force=None) -> None:
         """n single physics steps with one state-log record each; the same floats as one
         n-step call (the accelerator loops the same RK4 step)."""
         log_file, cmd = self.state_log, self._actuated()
         for _ in range(n):
-            self.state = s = step_n(self.state, cmd, dt, 1, self.model, ext)
+            if payload_force is None:
+                self.state = s = step_n(self.state, cmd, dt, 1, self.model, ext)
+            else:
+                self.state, self.payload = payload_physics.step_n(
+                    self.state, self.payload, cmd, dt, 1, self.model, self.payload_params, ext,
+                    payload_force)
+                s = self.state
             self.sim_us += self.physics_dt_us
             log_file.write(STATE_LOG_RECORD.pack(
                 self.sim_us, *s.pos_ned_m, *s.vel_ned_m_s, *s.q_wxyz, *s.omega_frd_rad_s,

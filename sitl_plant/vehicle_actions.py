@@ -81,7 +81,7 @@ class VehicleActions:
         (rotors at hover speed above ground; on the ground at rest): a trial starts
         (ClosedLoop.restart: healthy, the scenario's faults re-armed, its clock at 0)."""
         self.restart(start_state(self.model, pos_ned_m, yaw_rad, vel_ned_m_s))
-        self.navigator.hold_at(pos_ned_m, yaw_rad)
+        self.navigator.hold_at(self.state.pos_ned_m, yaw_rad)   # the payload's: the vehicle's
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
                     f" D{pos_ned_m[2]:.2f}")
         return mavlink.MAV_RESULT_ACCEPTED
@@ -93,6 +93,8 @@ class VehicleActions:
         state = accelerating(self.model, self.state, acc_ned_m_s2)
         if state is None:   # on the ground, upside down or beyond the motors' thrust
             return mavlink.MAV_RESULT_DENIED
+        if self.payload is not None:   # the payload stays put; the cable along the thrust axis
+            state, self.payload = self.hang_payload(state, self.payload.pos_ned_m)
         self.state = state
         self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
         self.onboard.reset()
