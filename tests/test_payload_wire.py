@@ -225,3 +225,12 @@ def test_compare_table_puts_004_beside_each_law():
     assert lines[4].split()[:7] == ["004", "12.5", "11.8", "9.6", "5.2", "4.9", "4.1"]
     assert "FAILED: diverged" in lines[5]
     assert CP.paper_row("bsmc_004_att")[2] == 0.08 and CP.paper_row("smc") is None
+
+
+def test_clean_estimate_keeps_the_payload():
+    from offboard.controllers.base import clean_estimate
+    est = _est(10_000)._replace(pos_ned_m=(math.nan, 0.0, 0.0),
+                                payload=P.PayloadState((1.0, math.inf, 0.0), (0.0, 0.0, 0.0)))
+    clean = clean_estimate(est)
+    assert clean.pos_ned_m == (0.0, 0.0, 0.0)
+    assert clean.payload == P.PayloadState((1.0, 0.0, 0.0), (0.0, 0.0, 0.0))

@@ -227,8 +227,11 @@ def clean_estimate(est: VehicleEstimate) -> VehicleEstimate:
     q = est.q_wxyz
     if not all(x - x == 0.0 for x in q) or sum(x * x for x in q) < 1e-12:
         q = (1.0, 0.0, 0.0, 0.0)
+    pl = est.payload
+    if pl is not None:
+        pl = PayloadState(safe_vec(pl.pos_ned_m), safe_vec(pl.vel_ned_m_s))
     return VehicleEstimate(finite(est.t_s), safe_vec(est.pos_ned_m), safe_vec(est.vel_ned_m_s),
-                           q, safe_vec(est.omega_frd_rad_s))
+                           q, safe_vec(est.omega_frd_rad_s), pl)
 
 
 def clean_reference(ref: ReferenceSample) -> ReferenceSample:
