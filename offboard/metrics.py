@@ -18,6 +18,7 @@ import math
 from typing import NamedTuple, Sequence
 
 from mavcore.model.airframe import GRAVITY_M_S2
+from offboard.controllers.funnel import Funnel
 from offboard.controllers.smc import wrap_pi
 
 SETTLE_BAND = 0.02   # settling band: fraction of the step (002 gives none)
@@ -227,14 +228,13 @@ class AttitudeAccumulator:
 # 004's performance funnel kappa(t) = (kappa0 - kappa_inf) e^(-l t) + kappa_inf (m, m, 1/s), the
 # bound the table's "max constraint violation" is measured against for every law (BSMC has no
 # funnel of its own: it is judged by the same one).
-FUNNEL_004 = (0.3, 0.02, 0.8)
+FUNNEL_004 = Funnel()            # (kappa0, kappa_inf, decay rate) = (0.3 m, 0.02 m, 0.8 1/s)
 PAYLOAD_SETTLE_FRACTION = 0.02   # settled: inside kappa_inf + 2 % of (kappa0 - kappa_inf)
 
 
 def funnel_bound_m(t_s: float, funnel=FUNNEL_004) -> float:
-    """kappa(t) (m) of funnel = (kappa0, kappa_inf, decay rate)."""
-    k0, kinf, rate = funnel
-    return (k0 - kinf) * math.exp(-rate * t_s) + kinf
+    """kappa(t) (m) of funnel (a Funnel, or (kappa0, kappa_inf, decay rate))."""
+    return Funnel(*funnel).at(t_s)[0]
 
 
 class PayloadMetrics(NamedTuple):
@@ -265,7 +265,7 @@ class PayloadAccumulator:
     (NED, m); the indices of PayloadMetrics against funnel (kappa0, kappa_inf, rate)."""
 
     def __init__(self, funnel=FUNNEL_004):
-        self.funnel = tuple(funnel)
+        self.funnel = Funnel(*funnel)
         k0, kinf, _ = self.funnel
         self.settle_band_m = kinf + PAYLOAD_SETTLE_FRACTION * (k0 - kinf)
         self.ise = [0.0, 0.0, 0.0]

@@ -313,7 +313,8 @@ class OffboardNode(TrialProtocol):
         pld = self._pld.result() if self._pld is not None else None
         for name, value in {**metrics.as_named_values(),
                             **(att.as_named_values() if att else {}),
-                            **(pld.as_named_values() if pld else {})}.items():
+                            **(pld.as_named_values() if pld else {}),
+                            **self._law_funnel_report()}.items():
             self.link.send(self.link.mav.named_value_float_encode(
                 (self.last_stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
         if report is not None:
@@ -325,6 +326,16 @@ class OffboardNode(TrialProtocol):
         if self.start_request is not None:
             self.ack(self.start_request, CMD_TRIAL, mavlink2.MAV_RESULT_ACCEPTED, 100)
         self.start_request = None
+
+    def _law_funnel_report(self) -> dict[str, float]:
+        """A payload law's own funnel report (per NED axis: ticks outside +-kappa(t), largest
+        excess in m), as NAMED_VALUE_FLOAT LVIOL_* / LEXC_* (docs/protocol.md)."""
+        report = getattr(self.controller, "violation_report", None)
+        if report is None or not self.law.payload:
+            return {}
+        r = report()
+        return {**{f"LVIOL_{a}": float(n) for a, n in zip("NED", r.violations)},
+                **{f"LEXC_{a}": x for a, x in zip("NED", r.max_excess_m)}}
 
     def _fail(self, reason: str) -> None:
         self.notify(f"offboard: {reason}"[:50], severity=mavlink2.MAV_SEVERITY_ERROR)
