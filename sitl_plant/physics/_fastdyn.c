@@ -131,35 +131,48 @@ static void normalise_and_contact(double *x, const double *prev, const double *c
  * zeros when slack (payload._cable). */
 static void cable(const double *x, const double *pc, double *w)
 {
-    const double qw = x[6], qx = x[7], qy = x[8], qz = x[9];
-    const double wx = x[10], wy = x[11], wz = x[12];
     const double ax = pc[2], ay = pc[3], az = pc[4];
-    const double r00 = 1.0 - 2.0 * (qy * qy + qz * qz);
-    const double r01 = 2.0 * (qx * qy - qw * qz);
-    const double r02 = 2.0 * (qx * qz + qw * qy);
-    const double r10 = 2.0 * (qx * qy + qw * qz);
-    const double r11 = 1.0 - 2.0 * (qx * qx + qz * qz);
-    const double r12 = 2.0 * (qy * qz - qw * qx);
-    const double r20 = 2.0 * (qx * qz - qw * qy);
-    const double r21 = 2.0 * (qy * qz + qw * qx);
-    const double r22 = 1.0 - 2.0 * (qx * qx + qy * qy);
-    const double cx = wy * az - wz * ay, cy = wz * ax - wx * az, cz = wx * ay - wy * ax;
-    const double dx = x[17] - (x[0] + (r00 * ax + r01 * ay + r02 * az));
-    const double dy = x[18] - (x[1] + (r10 * ax + r11 * ay + r12 * az));
-    const double dz = x[19] - (x[2] + (r20 * ax + r21 * ay + r22 * az));
-    const double dist = sqrt(dx * dx + dy * dy + dz * dz);
-    double ux, uy, uz, d_dot, tension, fx, fy, fz, bx, by, bz;
+    const int at_cm = ax == 0.0 && ay == 0.0 && az == 0.0;
+    double r00 = 0, r01 = 0, r02 = 0, r10 = 0, r11 = 0, r12 = 0, r20 = 0, r21 = 0, r22 = 0;
+    double dx, dy, dz, dist, inv, ux, uy, uz, d_dot, tension, fx, fy, fz, bx, by, bz;
     int i;
+    if (at_cm) {
+        dx = x[17] - x[0];
+        dy = x[18] - x[1];
+        dz = x[19] - x[2];
+    } else {
+        const double qw = x[6], qx = x[7], qy = x[8], qz = x[9];
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz);
+        r01 = 2.0 * (qx * qy - qw * qz);
+        r02 = 2.0 * (qx * qz + qw * qy);
+        r10 = 2.0 * (qx * qy + qw * qz);
+        r11 = 1.0 - 2.0 * (qx * qx + qz * qz);
+        r12 = 2.0 * (qy * qz - qw * qx);
+        r20 = 2.0 * (qx * qz - qw * qy);
+        r21 = 2.0 * (qy * qz + qw * qx);
+        r22 = 1.0 - 2.0 * (qx * qx + qy * qy);
+        dx = x[17] - (x[0] + (r00 * ax + r01 * ay + r02 * az));
+        dy = x[18] - (x[1] + (r10 * ax + r11 * ay + r12 * az));
+        dz = x[19] - (x[2] + (r20 * ax + r21 * ay + r22 * az));
+    }
+    dist = sqrt(dx * dx + dy * dy + dz * dz);
     if (!(dist > pc[1])) {
         for (i = 0; i < 6; i++) w[i] = 0.0;
         return;
     }
-    ux = dx / dist;
-    uy = dy / dist;
-    uz = dz / dist;
-    d_dot = (ux * (x[20] - (x[3] + (r00 * cx + r01 * cy + r02 * cz)))
-             + uy * (x[21] - (x[4] + (r10 * cx + r11 * cy + r12 * cz)))
-             + uz * (x[22] - (x[5] + (r20 * cx + r21 * cy + r22 * cz))));
+    inv = 1.0 / dist;
+    ux = dx * inv;
+    uy = dy * inv;
+    uz = dz * inv;
+    if (at_cm) {
+        d_dot = ux * (x[20] - x[3]) + uy * (x[21] - x[4]) + uz * (x[22] - x[5]);
+    } else {
+        const double wx = x[10], wy = x[11], wz = x[12];
+        const double cx = wy * az - wz * ay, cy = wz * ax - wx * az, cz = wx * ay - wy * ax;
+        d_dot = (ux * (x[20] - (x[3] + (r00 * cx + r01 * cy + r02 * cz)))
+                 + uy * (x[21] - (x[4] + (r10 * cx + r11 * cy + r12 * cz)))
+                 + uz * (x[22] - (x[5] + (r20 * cx + r21 * cy + r22 * cz))));
+    }
     tension = pc[6] * (dist - pc[1]) + pc[7] * d_dot;
     if (!(tension > 0.0)) {
         for (i = 0; i < 6; i++) w[i] = 0.0;
@@ -168,12 +181,18 @@ static void cable(const double *x, const double *pc, double *w)
     fx = tension * ux;
     fy = tension * uy;
     fz = tension * uz;
-    bx = r00 * fx + r10 * fy + r20 * fz;
-    by = r01 * fx + r11 * fy + r21 * fz;
-    bz = r02 * fx + r12 * fy + r22 * fz;
     w[0] = fx;
     w[1] = fy;
     w[2] = fz;
+    if (at_cm) {
+        w[3] = 0.0;
+        w[4] = 0.0;
+        w[5] = 0.0;
+        return;
+    }
+    bx = r00 * fx + r10 * fy + r20 * fz;
+    by = r01 * fx + r11 * fy + r21 * fz;
+    bz = r02 * fx + r12 * fy + r22 * fz;
     w[3] = ay * bz - az * by;
     w[4] = az * bx - ax * bz;
     w[5] = ax * by - ay * bx;
@@ -196,15 +215,16 @@ static void joint_deriv(const double *x, const double *oc, const double *c, cons
                         const double *pc, const double *pf, double *d)
 {
     double w[6], ev[9];
+    const double inv_m = 1.0 / pc[0];
     cable(x, pc, w);
     with_wrench(e, w, ev);
     deriv(x, oc, c, ev, d);
     d[17] = x[20];
     d[18] = x[21];
     d[19] = x[22];
-    d[20] = (-w[0] - pc[5] * (x[20] - e[0]) + pf[0]) / pc[0];
-    d[21] = (-w[1] - pc[5] * (x[21] - e[1]) + pf[1]) / pc[0];
-    d[22] = (-w[2] - pc[5] * (x[22] - e[2]) + pf[2]) / pc[0] + c[NC];
+    d[20] = (-w[0] - pc[5] * (x[20] - e[0]) + pf[0]) * inv_m;
+    d[21] = (-w[1] - pc[5] * (x[21] - e[1]) + pf[1]) * inv_m;
+    d[22] = (-w[2] - pc[5] * (x[22] - e[2]) + pf[2]) * inv_m + c[NC];
 }
 
 static void rk4_joint(double *x, const double *oc, const double *c, const double *e,

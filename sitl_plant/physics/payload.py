@@ -149,40 +149,53 @@ def _cable(x: Sequence[float], pc: Sequence[float]) -> tuple[float, float, float
                                                               float, float, float]:
     """The cable's pull on the vehicle for the joint state x: (force NED (N) at the attach
     point, the torque it makes about the centre of mass, FRD (N m)); zeros when slack
-    (module docstring, "The payload")."""
-    qw, qx, qy, qz = x[6], x[7], x[8], x[9]
-    wx, wy, wz = x[10], x[11], x[12]
+    (module docstring, "The payload"). With the attach point at the centre of mass the
+    rotation drops out (the same floats: the general form adds exact zeros)."""
     ax, ay, az = pc[2], pc[3], pc[4]
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qw * qz)
-    r02 = 2.0 * (qx * qz + qw * qy)
-    r10 = 2.0 * (qx * qy + qw * qz)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r12 = 2.0 * (qy * qz - qw * qx)
-    r20 = 2.0 * (qx * qz - qw * qy)
-    r21 = 2.0 * (qy * qz + qw * qx)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
-    cx = wy * az - wz * ay                 # omega x r_A (FRD)
-    cy = wz * ax - wx * az
-    cz = wx * ay - wy * ax
-    dx = x[17] - (x[0] + (r00 * ax + r01 * ay + r02 * az))
-    dy = x[18] - (x[1] + (r10 * ax + r11 * ay + r12 * az))
-    dz = x[19] - (x[2] + (r20 * ax + r21 * ay + r22 * az))
+    at_cm = ax == 0.0 and ay == 0.0 and az == 0.0
+    if at_cm:
+        dx = x[17] - x[0]
+        dy = x[18] - x[1]
+        dz = x[19] - x[2]
+    else:
+        qw, qx, qy, qz = x[6], x[7], x[8], x[9]
+        wx, wy, wz = x[10], x[11], x[12]
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r01 = 2.0 * (qx * qy - qw * qz)
+        r02 = 2.0 * (qx * qz + qw * qy)
+        r10 = 2.0 * (qx * qy + qw * qz)
+        r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r12 = 2.0 * (qy * qz - qw * qx)
+        r20 = 2.0 * (qx * qz - qw * qy)
+        r21 = 2.0 * (qy * qz + qw * qx)
+        r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        dx = x[17] - (x[0] + (r00 * ax + r01 * ay + r02 * az))
+        dy = x[18] - (x[1] + (r10 * ax + r11 * ay + r12 * az))
+        dz = x[19] - (x[2] + (r20 * ax + r21 * ay + r22 * az))
     dist = math.sqrt(dx * dx + dy * dy + dz * dz)
     if not dist > pc[1]:                   # slack (or NaN): no force
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    ux = dx / dist
-    uy = dy / dist
-    uz = dz / dist
-    d_dot = (ux * (x[20] - (x[3] + (r00 * cx + r01 * cy + r02 * cz)))
-             + uy * (x[21] - (x[4] + (r10 * cx + r11 * cy + r12 * cz)))
-             + uz * (x[22] - (x[5] + (r20 * cx + r21 * cy + r22 * cz))))
+    inv = 1.0 / dist
+    ux = dx * inv
+    uy = dy * inv
+    uz = dz * inv
+    if at_cm:
+        d_dot = ux * (x[20] - x[3]) + uy * (x[21] - x[4]) + uz * (x[22] - x[5])
+    else:
+        cx = wy * az - wz * ay             # omega x r_A (FRD), rotated into NED below
+        cy = wz * ax - wx * az
+        cz = wx * ay - wy * ax
+        d_dot = (ux * (x[20] - (x[3] + (r00 * cx + r01 * cy + r02 * cz)))
+                 + uy * (x[21] - (x[4] + (r10 * cx + r11 * cy + r12 * cz)))
+                 + uz * (x[22] - (x[5] + (r20 * cx + r21 * cy + r22 * cz))))
     tension = pc[6] * (dist - pc[1]) + pc[7] * d_dot
     if not tension > 0.0:                  # a cable never pushes
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     fx = tension * ux
     fy = tension * uy
     fz = tension * uz
+    if at_cm:
+        return fx, fy, fz, 0.0, 0.0, 0.0
     bx = r00 * fx + r10 * fy + r20 * fz    # R^T f (FRD)
     by = r01 * fx + r11 * fy + r21 * fz
     bz = r02 * fx + r12 * fy + r22 * fz
@@ -197,11 +210,11 @@ def _joint_deriv(x: Sequence[float], oc: Sequence[float], c: Sequence[float],
     fx, fy, fz, tx, ty, tz = _cable(x, pc)
     ev = (e[0], e[1], e[2], e[3] + fx, e[4] + fy, e[5] + fz, e[6] + tx, e[7] + ty, e[8] + tz)
     d = _dyn._deriv(x[:17], oc, c, ev)
-    m_l, drag = pc[0], pc[5]
+    inv_m, drag = 1.0 / pc[0], pc[5]
     d += [x[20], x[21], x[22],
-          (-fx - drag * (x[20] - e[0]) + pf[0]) / m_l,
-          (-fy - drag * (x[21] - e[1]) + pf[1]) / m_l,
-          (-fz - drag * (x[22] - e[2]) + pf[2]) / m_l + _dyn._G]
+          (-fx - drag * (x[20] - e[0]) + pf[0]) * inv_m,
+          (-fy - drag * (x[21] - e[1]) + pf[1]) * inv_m,
+          (-fz - drag * (x[22] - e[2]) + pf[2]) * inv_m + _dyn._G]
     return d
 
 
@@ -285,7 +298,7 @@ def py_step_n(state: VehicleState, payload: PayloadState, motor_cmd: MotorComman
     return unflatten_joint(x)
 
 
-_PACKED: dict[PayloadParams, tuple[float, ...]] = {}   # payload_coefficients, per params
+_PACKED: list = [None, ()]   # the last params c_step_n packed, and payload_coefficients of them
 
 
 def c_step_n(state: VehicleState, payload: PayloadState, motor_cmd: MotorCommand, dt_s: float,
@@ -296,11 +309,11 @@ def c_step_n(state: VehicleState, payload: PayloadState, motor_cmd: MotorCommand
     if fast is None:
         raise ImportError("sitl_plant.physics._fastdyn is not built "
                           "(python setup.py build_ext --inplace)")
-    pc = _PACKED.get(params)
-    if pc is None:
-        pc = _PACKED.setdefault(params, payload_coefficients(params))
+    last = _PACKED
+    if params is not last[0]:   # one scenario's params, every step: an identity check
+        last[:] = [params, payload_coefficients(params)]
     return fast.step_n_payload(state, payload, motor_cmd, dt_s, n, _dyn.coefficients(model), ext,
-                               pc, payload_force_ned_n, VehicleState,
+                               last[1], payload_force_ned_n, VehicleState,
                                PayloadState, _dyn.MU_GROUND, _dyn._G)
 
 
@@ -308,18 +321,12 @@ BACKENDS: dict[str, Callable[..., tuple[VehicleState, PayloadState]]] = {"python
 if _dyn._fastdyn is not None:
     BACKENDS["c"] = c_step_n
 BACKEND = _dyn.BACKEND
-_step_n_impl = BACKENDS[BACKEND]
-
-
-def step_n(state: VehicleState, payload: PayloadState, motor_cmd: MotorCommand, dt_s: float,
-           n: int, model: Airframe, params: PayloadParams, ext: ExternalInput = NO_EXTERNAL,
-           payload_force_ned_n: Vec3 = ZERO3) -> tuple[VehicleState, PayloadState]:
-    """n RK4 steps of dt_s (s) of vehicle + payload with the same motor command, external input
-    on the vehicle (its wind also blows on the payload) and external force on the payload
-    (NED, N); each step renormalises the quaternion and applies both ground contacts. Returns
-    (vehicle state, payload state); n = 0 returns them unchanged."""
-    return _step_n_impl(state, payload, motor_cmd, dt_s, n, model, params, ext,
-                        payload_force_ned_n)
+step_n = BACKENDS[BACKEND]
+"""n RK4 steps of dt_s (s) of vehicle + payload with the same motor command, external input on
+the vehicle (its wind also blows on the payload) and external force on the payload (NED, N);
+each step renormalises the quaternion and applies both ground contacts. Returns (vehicle state,
+payload state); n = 0 returns them unchanged. The backend chosen at import (py_step_n or
+c_step_n, the same signature), bound directly: this is per-chunk hot code."""
 
 
 def resting_below(state: VehicleState, params: PayloadParams) -> PayloadState:
@@ -343,9 +350,9 @@ class CablePayload:
     def derivative(self, x_vehicle, x_sub, model, ext):
         x = list(x_vehicle) + list(x_sub)
         fx, fy, fz, tx, ty, tz = _cable(x, self.pc)
-        m_l, drag, pf, w = self.pc[0], self.pc[5], self.force_ned_n, ext.wind_ned_m_s
+        inv_m, drag, pf, w = 1.0 / self.pc[0], self.pc[5], self.force_ned_n, ext.wind_ned_m_s
         return ((x[20], x[21], x[22],
-                 (-fx - drag * (x[20] - w[0]) + pf[0]) / m_l,
-                 (-fy - drag * (x[21] - w[1]) + pf[1]) / m_l,
-                 (-fz - drag * (x[22] - w[2]) + pf[2]) / m_l + _dyn._G),
+                 (-fx - drag * (x[20] - w[0]) + pf[0]) * inv_m,
+                 (-fy - drag * (x[21] - w[1]) + pf[1]) * inv_m,
+                 (-fz - drag * (x[22] - w[2]) + pf[2]) * inv_m + _dyn._G),
                 (fx, fy, fz), (tx, ty, tz))
