@@ -1,9 +1,10 @@
 """MAVSDK (4.x native binding) flight against a PX4-like vehicle, written as for PX4 SITL.
 
-    python mavsdk_flight.py udpin://0.0.0.0:14540
+    python mavsdk_flight.py udpin://0.0.0.0:14540 [--takeoff-hold-land]
 
 Arm, take off to MIS_TAKEOFF_ALT, fly offboard with attitude then position setpoints, land and
-wait for the auto-disarm. Prints "-- ..." progress lines and "PASS" at the end; exits 0 on
+wait for the auto-disarm. With --takeoff-hold-land: take off, hold HOLD_S seconds checking the
+altitude, land and wait for the auto-disarm (no offboard part; a vehicle carrying a payload). Prints "-- ..." progress lines and "PASS" at the end; exits 0 on
 success and non-zero (with the reason on stderr) on the first failed step or time-out.
 """
 from __future__ import annotations
@@ -23,6 +24,7 @@ ALT_TOLERANCE_M = 0.2
 ARRIVAL_RADIUS_M = 0.3
 ROLL_DEG = 5.0
 ROLL_TOLERANCE_DEG = 1.0
+HOLD_S = 6.0
 
 
 class StepFailed(Exception):
@@ -46,7 +48,7 @@ async def first(subscription, predicate, timeout_s: float, what: str):
         raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
-async def fly(url: str) -> None:
+async def fly(url: str, offboard_part: bool = True) -> None:
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     async with Mavsdk(config) as mavsdk:
         await mavsdk.add_any_connection(url)
@@ -80,8 +82,22 @@ async def fly(url: str) -> None:
         position = await first(telemetry.subscribe_position(), lambda p: True, 2.0, "position")
         alt_m = position.relative_altitude_m
         log(f"takeoff done, relative altitude {alt_m:.2f} m")
-        if abs(alt_m - takeoff_alt_m) > ALT_TOLERANCE_M:
+        # A vehicle carrying a payload first sags (the firmware's MPC_THR_HOVER is the bare
+        # vehicle's, as on a PX4 without its hover-thrust estimator): checked after the hold.
+        if offboard_part and abs(alt_m - takeoff_alt_m) > ALT_TOLERANCE_M:
             raise StepFailed(f"altitude {alt_m:.2f} m not {takeoff_alt_m} +- {ALT_TOLERANCE_M}")
+
+        if not offboard_part:
+            await asyncio.sleep(HOLD_S)
+            position = await first(telemetry.subscribe_position(), lambda p: True, 2.0,
+                                   "position")
+            alt_m = position.relative_altitude_m
+            log(f"held {HOLD_S:.0f} s, relative altitude {alt_m:.2f} m")
+            if abs(alt_m - takeoff_alt_m) > ALT_TOLERANCE_M:
+                raise StepFailed(f"altitude {alt_m:.2f} m not {takeoff_alt_m} +- "
+                                 f"{ALT_TOLERANCE_M} in Hold")
+            await land_and_disarm(telemetry, action)
+            return
 
         pv = await first(telemetry.subscribe_position_velocity_ned(), lambda p: True, 2.0, "NED")
         start_ned = pv.position
@@ -117,22 +133,27 @@ async def fly(url: str) -> None:
         await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
                     5.0, "Hold after offboard stop")
         log("offboard stopped")
+        await land_and_disarm(telemetry, action)
 
-        await action.land()
-        await first(telemetry.subscribe_in_air(), lambda in_air: not in_air, 30.0, "landing")
-        log("landed")
-        await first(telemetry.subscribe_armed(), lambda armed: not armed, 10.0, "auto-disarm")
-        log("disarmed")
-        # PX4 reverts to the last armable mode (Hold) after disarming from Land.
-        await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
-                    3.0, "Hold after disarm")
-        log("back in Hold")
+
+async def land_and_disarm(telemetry, action) -> None:
+    await action.land()
+    await first(telemetry.subscribe_in_air(), lambda in_air: not in_air, 30.0, "landing")
+    log("landed")
+    await first(telemetry.subscribe_armed(), lambda armed: not armed, 10.0, "auto-disarm")
+    log("disarmed")
+    # PX4 reverts to the last armable mode (Hold) after disarming from Land.
+    await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
+                3.0, "Hold after disarm")
+    log("back in Hold")
 
 
 def main() -> int:
-    url = sys.argv[1] if len(sys.argv) > 1 else "udpin://0.0.0.0:14540"
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    url = args[0] if args else "udpin://0.0.0.0:14540"
+    offboard_part = "--takeoff-hold-land" not in sys.argv[1:]
     try:
-        asyncio.run(asyncio.wait_for(fly(url), 120.0))
+        asyncio.run(asyncio.wait_for(fly(url, offboard_part), 120.0))
     except (StepFailed, asyncio.TimeoutError) as exc:
         print(f"FAIL: {exc or 'flight did not finish within 120 s'}", file=sys.stderr, flush=True)
         return 1
