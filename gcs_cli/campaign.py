@@ -90,7 +90,8 @@ class Progress:
 
     BAR = 20
 
-    def __init__(self, total: int, out=sys.stderr):
+    def __init__(self, total: int, out=None):
+        out = out if out is not None else sys.stderr   # at call time: a redirect is followed
         self.total, self.out, self.tty = total, out, out.isatty()
         self._shown = 0    # length of the progress line on the terminal now
 

@@ -151,12 +151,14 @@ def build_parser() -> argparse.ArgumentParser:
     from gcs_cli.compare import add_compare_command
     from gcs_cli.mission import add_mission_command
     from gcs_cli.plan import add_plan_command
+    from gcs_cli.sweep_cli import add_sweep_command
     from gcs_cli.trial_view import add_trial_view_commands
     add_campaign_commands(sub, tsub, common)
     add_trial_view_commands(tsub)
     add_plan_command(sub, common)
     add_mission_command(sub, common)
     add_compare_command(sub, common)
+    add_sweep_command(sub)
     return ap
 
 
@@ -168,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
-    args = ap.parse_args(argv)
+    from gcs_cli.sweep_cli import argv_with_action
+    args = ap.parse_args(argv_with_action(list(sys.argv[1:] if argv is None else argv)))
     try:
         code = args.fn(args)
         sys.stdout.flush()   # a reader gone shows here, not at the interpreter's exit

@@ -33,9 +33,16 @@ class Spawned:
         return self.plant.gcs_url
 
 
+# The CPU the next spawned pair is pinned to (None: the last one of this process's CPUs). A
+# sweep worker sets it (gcs_cli/sweep_worker.py) so that each worker's pair has its own core.
+pin_cpu: int | None = None
+
+
 def _cpu_args() -> list[str]:
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-    return ["--cpu", str(cpus[-1])] if len(cpus) > 1 else []
+    if len(cpus) <= 1:
+        return []
+    return ["--cpu", str(pin_cpu if pin_cpu in cpus else cpus[-1])]
 
 
 @contextlib.contextmanager

@@ -7,7 +7,7 @@ Layout of a store directory (default ``./gcs-trials/``; ``--store DIR`` or env `
     learners/<campaign_id>/iter_<k>.json       the learner's memory after iteration k
     plots/<campaign_id>/*.png                  gcs_cli/plots.py
 
-Schema (version 1, created on open; table ``schema_version`` holds the version)::
+Schema (version 2, created on open; table ``schema_version`` holds the version)::
 
     campaigns(id INTEGER PK, created_utc TEXT ISO 8601 'Z', name, status running|done|failed|
               interrupted, pid, host, trajectory_json, controller, gains_json, scenario, seed,
@@ -16,6 +16,14 @@ Schema (version 1, created on open; table ``schema_version`` holds the version):
                interrupted, started_utc, finished_utc, sim_start_s, sim_end_s, tlog_path,
                learner_path, reason, UNIQUE(campaign_id, k))
     metrics(iteration_id -> iterations, name, value REAL, PRIMARY KEY(iteration_id, name))
+    sweeps(id TEXT PK, created_utc, description, status running|done|failed|interrupted, pid,
+           host, study_json, digest, points_planned, wall_s)           (version 2: studies)
+    sweep_points(sweep_id -> sweeps, idx, params_json, status pending|done|failed|interrupted,
+                 reason, campaign_id -> campaigns, worker, wall_s, finished_utc,
+                 PRIMARY KEY(sweep_id, idx))
+
+A version 1 store (before studies, `gcs sweep`) is migrated in place on open: the two sweep
+tables are added and the version set to 2; nothing else changes. A newer version is refused.
 
 Metric names are those of docs/protocol.md ("Results of an iteration": RMSE_POS, RMSE_ATT,
 EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. Trajectory parameters (the
@@ -46,7 +54,7 @@ from typing import Any, Iterator, Mapping, NamedTuple
 
 from gcs_cli.args import EXIT_USAGE, FilesError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 DEFAULT_STORE_DIR = "gcs-trials"
 STORE_ENV = "GCS_STORE"
 DB_NAME = "trials.db"
@@ -76,7 +84,20 @@ CREATE TABLE IF NOT EXISTS metrics (
     iteration_id INTEGER NOT NULL REFERENCES iterations(id) ON DELETE CASCADE,
     name TEXT NOT NULL, value REAL,
     PRIMARY KEY (iteration_id, name));
+CREATE TABLE IF NOT EXISTS sweeps (
+    id TEXT PRIMARY KEY, created_utc TEXT NOT NULL, description TEXT NOT NULL DEFAULT '',
+    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
+    pid INTEGER, host TEXT, study_json TEXT NOT NULL, digest TEXT NOT NULL,
+    points_planned INTEGER NOT NULL, wall_s REAL);
+CREATE TABLE IF NOT EXISTS sweep_points (
+    sweep_id TEXT NOT NULL REFERENCES sweeps(id) ON DELETE CASCADE,
+    idx INTEGER NOT NULL, params_json TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('pending', 'done', 'failed', 'interrupted')),
+    reason TEXT, campaign_id INTEGER REFERENCES campaigns(id), worker TEXT, wall_s REAL,
+    finished_utc TEXT,
+    PRIMARY KEY (sweep_id, idx));
 """
+MIGRATIONS = {1: "the sweep tables (gcs sweep) added"}   # version -> what moving on from it did
 
 
 class StoreError(FilesError):
@@ -242,6 +263,8 @@ class Store:
             row = db.execute("SELECT version FROM schema_version").fetchone()
             if row is None:
                 db.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
+            elif row[0] in MIGRATIONS:   # older: the tables above were just added
+                db.execute("UPDATE schema_version SET version = ?", (SCHEMA_VERSION,))
             elif row[0] != SCHEMA_VERSION:
                 raise StoreError(f"{self.root / DB_NAME} has schema version {row[0]}, this gcs "
                                  f"reads version {SCHEMA_VERSION}: use a matching gcs version or "
@@ -276,6 +299,7 @@ class Store:
         rows = self._db.execute("SELECT id, pid FROM campaigns WHERE status = 'running' AND "
                                 "host = ?", (host,)).fetchall()
         dead = [(cid, pid) for cid, pid in rows if pid is None or not pid_alive(pid)]
+        self._recover_sweeps(host)
         if not dead:
             return []
         with self._write() as db:
@@ -287,24 +311,41 @@ class Store:
                            "status = 'running'", (cid,))
         return [cid for cid, _ in dead]
 
+    def _recover_sweeps(self, host: str) -> None:
+        """Studies still running whose GCS process ended: interrupted (their unfinished points
+        stay pending, so the next `gcs sweep` of the id flies them)."""
+        rows = self._db.execute("SELECT id, pid FROM sweeps WHERE status = 'running' AND "
+                                "host = ?", (host,)).fetchall()
+        dead = [sid for sid, pid in rows if pid is None or not pid_alive(pid)]
+        if dead:
+            with self._write() as db:
+                db.executemany("UPDATE sweeps SET status = 'interrupted' WHERE id = ?",
+                               [(sid,) for sid in dead])
+
     # ---- writes (the campaign runner) ----------------------------------------------------------
     def create_campaign(self, config: CampaignConfig) -> int:
         """Record a new running campaign of this process; returns its id."""
         if config.iterations_planned < 0:
             raise StoreError(f"iterations_planned={config.iterations_planned} must be >= 0")
+        with self._write() as db:
+            return self._insert_campaign(db, config, "running")
+
+    @staticmethod
+    def _insert_campaign(db: sqlite3.Connection, config: CampaignConfig, status: str,
+                         wall_s: float | None = None, sim_s: float | None = None) -> int:
+        """One campaigns row of this process (inside the caller's transaction); its id."""
         spec, full = typed_trajectory(config.trajectory_spec, config.config)
-        row = (utc_now(), config.name, "running", os.getpid(), socket.gethostname(),
+        row = (utc_now(), config.name, status, os.getpid(), socket.gethostname(),
                json.dumps(spec), config.controller,
                json.dumps(dict(config.gains)), config.scenario, config.seed, config.airframe,
                config.reset_mode, int(config.iterations_planned), json.dumps(full),
-               config.note)
-        with self._write() as db:
-            cur = db.execute(
-                "INSERT INTO campaigns (created_utc, name, status, pid, host, trajectory_json, "
-                "controller, gains_json, scenario, seed, airframe, reset_mode, "
-                "iterations_planned, config_json, note) VALUES "
-                "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
-            return int(cur.lastrowid)
+               config.note, wall_s, sim_s)
+        cur = db.execute(
+            "INSERT INTO campaigns (created_utc, name, status, pid, host, trajectory_json, "
+            "controller, gains_json, scenario, seed, airframe, reset_mode, "
+            "iterations_planned, config_json, note, wall_s, sim_s) VALUES "
+            "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
+        return int(cur.lastrowid)
 
     def begin_iteration(self, campaign_id: int, k: int, sim_start_s: float) -> int:
         """Record iteration k of the campaign as running (committed at once); returns its id.

@@ -45,7 +45,7 @@ def test_round_trip(tmp_path):
         assert db.execute("SELECT tlog_path FROM iterations WHERE k = 0").fetchone()[0] == \
             f"tlogs/{cid}/iter_0.tlog"   # relative: the store can be moved
         assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-        assert db.execute("SELECT version FROM schema_version").fetchall() == [(1,)]
+        assert db.execute("SELECT version FROM schema_version").fetchall() == [(2,)]
 
 
 def test_state_errors(tmp_path):
