@@ -211,6 +211,11 @@ def draws(random: dict[str, dict], samples: int, seed: int) -> list[dict[str, fl
     return out
 
 
+def _param_defs() -> dict:
+    from offboard import params as P
+    return {p.name: p for p in P.OFFBOARD_PARAMS}
+
+
 def point_spec(values: dict[str, Any], study_id: str = "", index: int = 0):
     """The CampaignSpec of one point's values (base and varied, flattened); UsageError naming
     the dimension when a value does not fit."""
@@ -230,6 +235,10 @@ def point_spec(values: dict[str, Any], study_id: str = "", index: int = 0):
             if not isinstance(v, (int, float)) or isinstance(v, bool):
                 raise UsageError(f"{k}: {v!r} is not a number")
             gains[k[5:]] = float(v)
+            d = _param_defs().get(k[5:])
+            if d is not None and not d.min <= float(v) <= d.max:
+                raise UsageError(f"{k}: {v!r} out of the parameter's range [{d.min:g}, "
+                                 f"{d.max:g}] (`offboard --list-params`)")
     iterations = values.get("iterations", 1)
     if not isinstance(iterations, int) or isinstance(iterations, bool):
         raise UsageError(f"iterations: {iterations!r} must be an integer")
