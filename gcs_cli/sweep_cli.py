@@ -80,6 +80,16 @@ def cmd_sweep_run(args) -> int:
         if any((args.traj, args.controller, args.grid)):
             raise UsageError("a study file and --traj/--controller/--grid: give one of the two")
         study = sweep_file.load(args.file)
+        if args.samples is not None:   # a smaller (or larger) Monte Carlo of the same file
+            if not study.random or args.samples < 1:
+                raise UsageError(f"--samples {args.samples}: for a study with [random] "
+                                 "dimensions, at least 1")
+            head = {"id": f"{study.id}-n{args.samples}", "description": study.description,
+                    "seed": study.seed, "samples": args.samples, "tlogs": study.tlogs,
+                    "metric": study.metric}
+            study = sweep_file.from_dict({"study": head, "base": study.base,
+                                          "grid": study.grid, "random": study.random},
+                                         str(args.file))
         if args.id:
             study.id = sweep_file.check_id(args.id, "--id")
     else:
@@ -268,6 +278,8 @@ def add_sweep_command(sub) -> None:
                    "offboard pair each (default: this machine's cores)")
     r.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="an existing Dask cluster's "
                    "scheduler instead of a local one")
+    r.add_argument("--samples", type=int, metavar="N", help="N random draws instead of the "
+                   "file's (a study of its own: the id gets -nN)")
     r.add_argument("--retry-failed", action="store_true", help="fly the failed points again")
     r.add_argument("--top", type=int, default=20, metavar="N", help="rows of the table (20)")
     g = r.add_argument_group("a grid from flags (instead of a file)")
