@@ -61,6 +61,11 @@ class SitlPlant:
     stderr_file: Path
 
     @property
+    def root(self) -> Path:
+        """The vehicle's root directory (--root): its flight logs under log/ (docs/logs.md)."""
+        return self.log_file.with_suffix(".root")
+
+    @property
     def mavsdk_url(self) -> str:
         """MAVSDK connection URL on the API link, as for PX4 SITL's udpin://0.0.0.0:14540."""
         return f"udpin://127.0.0.1:{self.api_remote_port}"
@@ -181,6 +186,8 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
             "--gcs-bind", str(gcs_bind), "--gcs-remote", f"127.0.0.1:{gcs_remote}",
             "--api-bind", str(api_bind), "--api-remote", f"127.0.0.1:{api_remote}",
             "--log-file", str(log_file)]
+    if "--root" not in extra_args:   # the vehicle's files beside its log, not in the user's home
+        args += ["--root", str(log_dir / f"{tag}.root")]
     for flag, value in (("--airframe", airframe), ("--scenario", scenario), ("--seed", seed),
                         ("--speed-factor", speed_factor)):
         if value is not None:

@@ -76,6 +76,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="home position (default PX4 SIH's 47.397742,8.545594,489.4)")
     ap.add_argument("--state-log", metavar="FILE",
                     help="write the binary state log (docs/architecture.md) to FILE")
+    ap.add_argument("--root", metavar="DIR",
+                    help="the vehicle's root directory: flight logs (log/YYYY-MM-DD/HH_MM_SS.ulg,"
+                         " one per armed flight) and the files MAVLink FTP serves (default "
+                         "~/.local/state/sitl-plant/rootfs/N, $XDG_STATE_HOME if set; "
+                         "docs/logs.md)")
     ap.add_argument("--duration", type=float, metavar="S",
                     help="stop after S seconds of wall time (default: run until signalled)")
     ap.add_argument("--cpu", type=int, metavar="N",
@@ -104,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
                       lockstep_timeout_s=args.lockstep_timeout, gcs_bind=args.gcs_bind,
                       gcs_remote=args.gcs_remote, api_bind=args.api_bind,
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
-                      duration_s=args.duration,
+                      duration_s=args.duration, root=args.root,
                       lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
     if not pin_to_cpu("sitl-plant", args.cpu):
         return 2

@@ -33,6 +33,8 @@ from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
 from sitl_plant.firmware.payload_component import PayloadComponent
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
+from sitl_plant.firmware.ulog import default_root
+from sitl_plant.firmware.vehicle_files import VehicleFiles
 from sitl_plant.vehicle_actions import VehicleActions
 from mavcore.wire import PAYLOAD_COMPID, PLANT_COMPID
 
@@ -62,6 +64,7 @@ class PlantConfig:
     state_log: str | None = None
     duration_s: float | None = None
     lockstep_wait_s: float = 0.0   # > 0: start paused at t = 0, waiting for a lockstep peer
+    root: str | None = None        # the vehicle's root directory (logs, FTP); None: default_root
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -90,6 +93,8 @@ class Plant(VehicleActions, ClosedLoop):
                             physics_rate_hz=cfg.physics_rate_hz,
                             control_rate_hz=cfg.control_rate_hz)
         self.geo = Geo(*cfg.home)
+        # flight logs, log download, MAVLink FTP (docs/logs.md)
+        self.files = VehicleFiles(self, cfg.root or default_root(cfg.instance))
         self.links: list[Link] = []
         self.streams: dict[str, StreamSet] = {}
         for name, (bind, remote) in cfg.endpoints().items():
@@ -156,6 +161,7 @@ class Plant(VehicleActions, ClosedLoop):
         (one id, chunk_seq 0, 1, ...) that ground stations join, as PX4 sends it
         (mavcore/statustext.py)."""
         log.info("STATUSTEXT %d %s", severity, text)
+        self.files.text(severity, text)
         self._send_text(self.links, severity, text)
 
     def say(self, link: Link, severity: int, text: str) -> None:
@@ -223,6 +229,7 @@ class Plant(VehicleActions, ClosedLoop):
         if cap and wall >= self._next_flush_s:
             self._next_flush_s = wall + TELEMETRY_FLUSH_S
         self.param_protocol.pump()
+        self.files.update()
 
     def wait_for_lockstep_peer(self) -> None:
         """Hold sim time at 0 until a peer enables lockstep (so a lockstep run is deterministic
@@ -273,6 +280,7 @@ class Plant(VehicleActions, ClosedLoop):
                 wall0, sim0 = now, self.sim_us
 
     def close(self) -> None:
+        self.files.close()
         for link in self.links:
             link.close()
         if self.state_log is not None:

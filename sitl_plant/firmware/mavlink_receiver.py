@@ -32,6 +32,7 @@ from mavcore.params.protocol import ParamRejected
 from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
     TorqueSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS
+from sitl_plant.firmware.vehicle_files import MESSAGES as VEHICLE_FILE_MESSAGES
 
 if TYPE_CHECKING:
     from mavcore.link import Link
@@ -69,6 +70,7 @@ class MavlinkReceiver:
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
             "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
         }
+        self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, plant.files.handle))
         # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
         self.commands = {
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self.cmd_arm_disarm,
