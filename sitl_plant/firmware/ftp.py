@@ -103,6 +103,7 @@ def param_pck(params, with_defaults: bool) -> bytes:
 class Session:
     def __init__(self, f, size: int, writable: bool):
         self.f, self.size, self.writable = f, size, writable
+        self.number = 0
         self.burst = None             # (link, seq, offset, end, packet size, target sys, comp)
 
 
@@ -171,7 +172,9 @@ class FtpServer:
                                                          payload.ljust(PAYLOAD_LEN, b"\0")))
 
     def _session(self, session: int) -> Session:
-        if session != 0 or self.session is None:
+        """The open session. Its number is not checked: PX4 checks it only when no file is
+        open (``_workBurst``, ``_workWrite``), and MAVProxy numbers its sessions itself."""
+        if self.session is None:
             raise FtpError(ERR_INVALID_SESSION, 0)
         return self.session
 
@@ -274,6 +277,7 @@ class FtpServer:
         if offset >= s.size:
             raise FtpError(ERR_EOF, 0)
         packet = size if 0 < size <= MAX_DATA else MAX_DATA
+        s.number = session
         s.burst = (link, seq + 1, offset, min(s.size, offset + BURST_BYTES), packet,
                    (msg.get_srcSystem(), msg.get_srcComponent()))
         return None
@@ -369,7 +373,7 @@ class FtpServer:
             chunk = s.f.read(min(packet, end - offset))
             offset += len(chunk)
             done = offset >= end or not chunk
-            self._reply(link, None, seq, 0, ACK, BURST, chunk, offset - len(chunk),
+            self._reply(link, None, seq, s.number, ACK, BURST, chunk, offset - len(chunk),
                         burst_complete=1 if done else 0, target=target)
             seq += 1
             if done:
