@@ -1,0 +1,192 @@
+"""MAVLink FTP on the vehicle's root: PX4's answers (mavlink_ftp.cpp) and path safety, on the
+server directly (unit), and random or malformed FTP payloads against a running plant, which
+must keep answering and never touch a file outside its root."""
+from __future__ import annotations
+
+import os
+import random
+import struct
+import time
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_plant.firmware import ftp as F
+from sitl_plant.firmware.ftp import FtpServer, param_pck, px4_crc32
+from sitl_plant.closed_loop import plant_params
+from mavcore.model.airframe import load_airframe
+
+
+class _Msg:
+    def __init__(self, payload: bytes, target_system: int = 1):
+        self.payload = payload
+        self.target_system = target_system
+
+    def get_srcSystem(self):
+        return 255
+
+    def get_srcComponent(self):
+        return 190
+
+
+class _Link:
+    """Collects the FTP payloads the server sends (a unit test's stand-in for a Link)."""
+
+    def __init__(self):
+        self.mav = mavlink.MAVLink(None, 1, 1)
+        self.sent = []
+
+    def send(self, msg):
+        self.sent.append(bytes(msg.payload))
+
+
+def _req(server, link, opcode, data=b"", offset=0, session=0, size=None, seq=7):
+    link.sent.clear()
+    payload = F.HEADER.pack(seq, session, opcode, len(data) if size is None else size, 0, 0,
+                            0, offset) + data
+    server.handle(_Msg(payload.ljust(F.PAYLOAD_LEN, b"\0")), link)
+    while server.busy:
+        server.pump()
+    out = []
+    for p in link.sent:
+        seq_, sess, op, size_, req, bc, _pad, ofs = F.HEADER.unpack_from(p)
+        out.append((op, req, p[12:12 + size_], ofs, bc, seq_))
+    return out
+
+
+@pytest.fixture
+def server(tmp_path):
+    root = tmp_path / "root"
+    (root / "log" / "2024-01-01").mkdir(parents=True)
+    (root / "log" / "2024-01-01" / "10_00_00.ulg").write_bytes(bytes(range(256)) * 10)
+    (tmp_path / "secret.txt").write_text("outside")
+    return FtpServer(root, 1, plant_params(load_airframe("x500"))), _Link(), tmp_path
+
+
+def test_list_open_read_burst_crc_as_px4(server):
+    srv, link, _ = server
+    [(op, req, data, _o, _b, seq)] = _req(srv, link, F.LIST, b"/log")
+    assert (op, req, data, seq) == (F.ACK, F.LIST, b"D2024-01-01\0", 8)
+    [(op, _r, data, *_)] = _req(srv, link, F.LIST, b"/fs/microsd/log/2024-01-01")
+    assert data == b"F10_00_00.ulg\t2560\0"
+    [(op, _r, data, *_)] = _req(srv, link, F.LIST, b"/log", offset=1)
+    assert (op, data) == (F.NAK, bytes([F.ERR_EOF]))
+    [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, b"/log/2024-01-01/10_00_00.ulg")
+    assert (op, struct.unpack("<I", data)[0]) == (F.ACK, 2560)
+    [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, b"/log/2024-01-01/10_00_00.ulg")
+    assert (op, data) == (F.NAK, bytes([F.ERR_NO_SESSIONS]))
+    [(op, _r, data, ofs, *_)] = _req(srv, link, F.READ, offset=239, size=239)
+    assert (op, data, ofs) == (F.ACK, (bytes(range(256)) * 10)[239:478], 239)
+    burst = _req(srv, link, F.BURST, offset=0, size=239)
+    assert b"".join(d for *_x, d, _o, _b, _s in [(b[0], b[1], b[2], b[3], b[4], b[5])
+                                                 for b in burst]) == bytes(range(256)) * 10
+    assert burst[-1][4] == 1 and all(b[4] == 0 for b in burst[:-1])
+    assert [b[5] for b in burst] == list(range(8, 8 + len(burst)))
+    [(op, _r, data, *_)] = _req(srv, link, F.READ, offset=2560, size=239)
+    assert (op, data) == (F.NAK, bytes([F.ERR_EOF]))
+    assert _req(srv, link, F.TERMINATE)[0][0] == F.ACK
+    [(op, _r, data, *_)] = _req(srv, link, F.READ, offset=0, size=10)
+    assert (op, data) == (F.NAK, bytes([F.ERR_INVALID_SESSION]))
+    [(op, _r, data, *_)] = _req(srv, link, F.CRC32, b"/log/2024-01-01/10_00_00.ulg")
+    assert struct.unpack("<I", data)[0] == px4_crc32(bytes(range(256)) * 10)
+    [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, b"/no/such/file")
+    assert (op, data) == (F.NAK, bytes([F.ERR_FILE_NOT_FOUND]))
+    [(op, _r, data, *_)] = _req(srv, link, 99)
+    assert (op, data) == (F.NAK, bytes([F.ERR_UNKNOWN_COMMAND]))
+    [(op, _r, data, *_)] = _req(srv, link, F.LIST, b"", size=240)
+    assert (op, data) == (F.NAK, bytes([F.ERR_INVALID_DATA_SIZE]))
+
+
+def test_px4_crc32_is_crc32part():
+    # NuttX crc32part with initial 0 and no final xor; zlib's CRC-32 of "123456789" is
+    # 0xcbf43926 with both inversions, so without them it is its own value over ~0 start
+    assert px4_crc32(b"") == 0
+    assert px4_crc32(b"123456789") == px4_crc32(b"56789", px4_crc32(b"1234"))
+
+
+def test_write_create_remove_inside_the_root(server):
+    srv, link, tmp = server
+    assert _req(srv, link, F.CREATE, b"/new.txt")[0][0] == F.ACK
+    assert _req(srv, link, F.WRITE, b"hello", offset=0)[0][0] == F.ACK
+    assert _req(srv, link, F.TERMINATE)[0][0] == F.ACK
+    assert (tmp / "root" / "new.txt").read_bytes() == b"hello"
+    [(op, _r, data, *_)] = _req(srv, link, F.CREATE, b"/new.txt")
+    assert (op, data) == (F.NAK, bytes([F.ERR_FILE_EXISTS]))
+    assert _req(srv, link, F.REMOVE, b"/new.txt")[0][0] == F.ACK
+    assert not (tmp / "root" / "new.txt").exists()
+
+
+@pytest.mark.parametrize("path", [b"../secret.txt", b"/log/../../secret.txt",
+                                  b"/fs/microsd/../secret.txt", b"log/2024-01-01/../../../secret.txt"])
+def test_dot_dot_cannot_leave_the_root(server, path):
+    srv, link, tmp = server
+    for opcode in (F.OPEN_RO, F.LIST, F.REMOVE, F.CRC32, F.CREATE):
+        [(op, _r, data, *_)] = _req(srv, link, opcode, path)
+        assert (op, data) == (F.NAK, bytes([F.ERR_FILE_PROTECTED])), (opcode, path)
+    assert (tmp / "secret.txt").read_text() == "outside"
+
+
+def test_absolute_paths_are_inside_the_root(server):
+    srv, link, tmp = server
+    absolute = str(tmp / "secret.txt").encode()
+    [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, absolute)   # root + that path: absent
+    assert (op, data) == (F.NAK, bytes([F.ERR_FILE_NOT_FOUND]))
+    [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, b"/etc/passwd")
+    assert (op, data) == (F.NAK, bytes([F.ERR_FILE_NOT_FOUND]))
+
+
+def test_symlinks_out_of_the_root_are_refused_and_not_listed(server):
+    srv, link, tmp = server
+    os.symlink(tmp / "secret.txt", tmp / "root" / "link.txt")
+    os.symlink(tmp, tmp / "root" / "outdir")
+    for path in (b"/link.txt", b"/outdir/secret.txt"):
+        [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, path)
+        assert (op, data) == (F.NAK, bytes([F.ERR_FILE_PROTECTED])), path
+    [(op, _r, data, *_)] = _req(srv, link, F.LIST, b"/")
+    assert b"link" not in data and b"outdir" not in data and b"Dlog\0" in data
+    [(op, _r, data, *_)] = _req(srv, link, F.REMOVE, b"/outdir/secret.txt")
+    assert op == F.NAK and (tmp / "secret.txt").exists()
+
+
+def test_param_pck_decodes_with_mavproxys_decoder(server):
+    from MAVProxy.modules.lib.param_ftp import ftp_param_decode
+    srv, _link, _ = server
+    params = srv.params
+    params.set("MIS_TAKEOFF_ALT", 4.0)
+    for with_defaults in (False, True):
+        pdata = ftp_param_decode(param_pck(params, with_defaults))
+        got = {n.decode(): v for n, v, _t in pdata.params}
+        assert set(got) == set(params.names)
+        assert got["MIS_TAKEOFF_ALT"] == 4.0 and got["MAV_SYS_ID"] == 1
+    assert dict((n.decode(), v) for n, v, _t in pdata.defaults)["MIS_TAKEOFF_ALT"] == 2.5
+
+
+def test_ftp_fuzz_never_stops_the_plant_or_leaves_its_root(sitl_plant, mavlink_peer, tmp_path):
+    peer = mavlink_peer(sitl_plant.gcs_url)
+    rng = random.Random(12)
+    outside = set(os.listdir(tmp_path))
+    names = [b"../x", b"/../../etc/passwd", b"/log", b"@PARAM/param.pck", b"\xff\xfe",
+             b"/" * 200, b"a\0b", b"", b"/log/../..", b"./././"]
+    for i in range(400):
+        if i % 2:
+            payload = bytes(rng.getrandbits(8) for _ in range(rng.randrange(0, 252)))
+        else:
+            name = rng.choice(names)
+            payload = F.HEADER.pack(rng.randrange(65536), rng.randrange(3), rng.randrange(20),
+                                    rng.choice((len(name), 255, 0)), 0, 0, 0,
+                                    rng.choice((0, 1, 2**32 - 1))) + name
+        peer.mav.file_transfer_protocol_send(0, 1, 1, payload[:251].ljust(251, b"\0"))
+        if i % 50 == 0:
+            time.sleep(0.01)
+    # still alive and answering FTP as before
+    peer.mav.file_transfer_protocol_send(
+        0, 1, 1, (F.HEADER.pack(1, 0, F.RESET, 0, 0, 0, 0, 0)).ljust(251, b"\0"))
+    peer.mav.file_transfer_protocol_send(
+        0, 1, 1, (F.HEADER.pack(2, 0, F.LIST, 4, 0, 0, 0, 0) + b"/log").ljust(251, b"\0"))
+    reply = peer.wait("FILE_TRANSFER_PROTOCOL", 5.0,
+                      lambda m: F.HEADER.unpack_from(bytes(m.payload))[0] == 3)
+    assert reply is not None and F.HEADER.unpack_from(bytes(reply.payload))[2] == F.ACK
+    assert peer.wait("HEARTBEAT", 3.0) is not None
+    assert sitl_plant.process.poll() is None
+    new_outside = set(os.listdir(tmp_path)) - outside
+    assert not new_outside, new_outside
