@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from gcs_cli.args import EXIT_FILES, EXIT_INTERRUPTED, exit_code, exit_codes_text, mode_name
 from gcs_cli.connection import DEFAULT_URL, GcsError, mavlink
@@ -91,6 +92,18 @@ def cmd_param(args) -> int:
     return 0
 
 
+def cmd_param_file(args) -> int:
+    from gcs_cli import param_file
+    vehicle = _connect(args)
+    if args.param_command == "save":
+        n = param_file.save(vehicle, args.file)
+        print(f"saved {n} parameters to {args.file}")
+    else:
+        diff = param_file.load(vehicle, args.file, args.dry_run)
+        print(f"{'would set' if args.dry_run else 'set'} {len(diff)} parameters from {args.file}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="gcs", description=__doc__.split("\n\n")[0].replace("\n", " "),
@@ -145,6 +158,17 @@ def build_parser() -> argparse.ArgumentParser:
         if pname == "list":
             q.add_argument("--filter", metavar="TEXT", help="only names containing TEXT")
         q.set_defaults(fn=cmd_param)
+    for pname, text in (("save", "save the plant's parameters to FILE (.params: QGroundControl, "
+                                 ".parm: MAVProxy)"),
+                        ("load", "load FILE (.params or .parm): every entry checked first, the "
+                                 "diff shown, then the changes set")):
+        q = psub.add_parser(pname, parents=[common], help=text)
+        q.add_argument("file", type=Path, help="parameter file")
+        if pname == "load":
+            q.add_argument("--dry-run", action="store_true", help="check and show the diff only")
+        q.set_defaults(fn=cmd_param_file)
+    from gcs_cli.log_cli import add_log_commands
+    add_log_commands(sub, common)
     p = sub.add_parser("trial", help="ILC campaigns: run, list, show, compare, export")
     tsub = p.add_subparsers(dest="trial_command", required=True, metavar="ACTION")
     from gcs_cli.campaign_cli import add_campaign_commands

@@ -48,6 +48,22 @@ ERR_FAIL, ERR_FAIL_ERRNO, ERR_INVALID_DATA_SIZE, ERR_INVALID_SESSION, ERR_NO_SES
 
 NUTTX_PREFIX = "/fs/microsd"
 PARAM_PCK = "@PARAM/param.pck"
+PARAM_METADATA = "etc/extras/parameters.json.xz"   # PX4's component metadata path (mftp://)
+
+
+def param_metadata(params) -> bytes:
+    """PX4's parameter metadata (``parameters.json.xz``: version, parameters with name, type,
+    default, min, max, units, shortDesc), lzma-compressed, as ground stations fetch it."""
+    import json
+    import lzma
+    entries = []
+    for name in params.names:
+        d = params.defs[name]
+        entries.append({"name": name, "type": "Int32" if d.type == "INT32" else "Float",
+                        "default": d.default, "min": d.min, "max": d.max, "units": d.unit,
+                        "shortDesc": d.description, "rebootRequired": d.reboot_required})
+    return lzma.compress(json.dumps({"version": 1, "parameters": entries}).encode(),
+                         format=lzma.FORMAT_XZ)
 
 
 class FtpError(Exception):
@@ -226,8 +242,15 @@ class FtpServer:
 
     def _virtual(self, data: bytes) -> bytes | None:
         text = data.split(b"\0", 1)[0].decode("utf-8", errors="replace")
-        if text.lstrip("/").startswith(PARAM_PCK) and self.params is not None:
+        if self.params is None:
+            return None
+        path = text.lstrip("/")
+        if path.startswith(NUTTX_PREFIX.lstrip("/")):
+            path = path[len(NUTTX_PREFIX):].lstrip("/")
+        if path.startswith(PARAM_PCK):
             return param_pck(self.params, "withdefaults=1" in text)
+        if path == PARAM_METADATA:
+            return param_metadata(self.params)
         return None
 
     def op_open_ro(self, session, offset, size, data, link, seq, msg):
