@@ -70,7 +70,7 @@ class MavlinkReceiver:
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
             "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
         }
-        self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, plant.files.handle))
+        self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, self.vehicle_files))
         # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
         self.commands = {
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self.cmd_arm_disarm,
@@ -91,6 +91,10 @@ class MavlinkReceiver:
             CMD_LOCKSTEP: self.cmd_lockstep,
             CMD_SIM_INFO: self.cmd_sim_info,
         }
+
+    def vehicle_files(self, msg, link) -> None:
+        """LOG_* and FILE_TRANSFER_PROTOCOL: the vehicle's files (firmware/vehicle_files.py)."""
+        self.p.files.handle(msg, link)
 
     # ---- dispatch ---------------------------------------------------------------------------
     def handle(self, msg, link: "Link") -> None:
