@@ -178,13 +178,18 @@ def test_ftp_fuzz_never_stops_the_plant_or_leaves_its_root(sitl_plant, mavlink_p
         peer.mav.file_transfer_protocol_send(0, 1, 1, payload[:251].ljust(251, b"\0"))
         if i % 50 == 0:
             time.sleep(0.01)
-    # still alive and answering FTP as before
-    peer.mav.file_transfer_protocol_send(
-        0, 1, 1, (F.HEADER.pack(1, 0, F.RESET, 0, 0, 0, 0, 0)).ljust(251, b"\0"))
-    peer.mav.file_transfer_protocol_send(
-        0, 1, 1, (F.HEADER.pack(2, 0, F.LIST, 4, 0, 0, 0, 0) + b"/log").ljust(251, b"\0"))
-    reply = peer.wait("FILE_TRANSFER_PROTOCOL", 5.0,
-                      lambda m: F.HEADER.unpack_from(bytes(m.payload))[0] == 3)
+    # still alive and answering FTP as before (asked up to three times: the fuzz's own
+    # answers may still be in flight)
+    reply = None
+    for seq in (1000, 2000, 3000):
+        peer.mav.file_transfer_protocol_send(
+            0, 1, 1, (F.HEADER.pack(seq, 0, F.RESET, 0, 0, 0, 0, 0)).ljust(251, b"\0"))
+        peer.mav.file_transfer_protocol_send(0, 1, 1, (F.HEADER.pack(
+            seq + 1, 0, F.LIST, 4, 0, 0, 0, 0) + b"/log").ljust(251, b"\0"))
+        reply = peer.wait("FILE_TRANSFER_PROTOCOL", 3.0,
+                          lambda m, s=seq: F.HEADER.unpack_from(bytes(m.payload))[0] == s + 2)
+        if reply is not None:
+            break
     assert reply is not None and F.HEADER.unpack_from(bytes(reply.payload))[2] == F.ACK
     assert peer.wait("HEARTBEAT", 3.0) is not None
     assert sitl_plant.process.poll() is None
