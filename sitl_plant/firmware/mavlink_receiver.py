@@ -32,6 +32,7 @@ from mavcore.params.protocol import ParamRejected
 from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
     TorqueSetpoint, TrajectorySetpoint
 from sitl_plant.firmware.telemetry import BUILDERS
+from sitl_plant.firmware.vehicle_files import MESSAGES as VEHICLE_FILE_MESSAGES
 
 if TYPE_CHECKING:
     from mavcore.link import Link
@@ -69,6 +70,7 @@ class MavlinkReceiver:
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
             "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
         }
+        self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, self.vehicle_files))
         # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
         self.commands = {
             mavlink.MAV_CMD_COMPONENT_ARM_DISARM: self.cmd_arm_disarm,
@@ -89,6 +91,10 @@ class MavlinkReceiver:
             CMD_LOCKSTEP: self.cmd_lockstep,
             CMD_SIM_INFO: self.cmd_sim_info,
         }
+
+    def vehicle_files(self, msg, link) -> None:
+        """LOG_* and FILE_TRANSFER_PROTOCOL: the vehicle's files (firmware/vehicle_files.py)."""
+        self.p.files.handle(msg, link)
 
     # ---- dispatch ---------------------------------------------------------------------------
     def handle(self, msg, link: "Link") -> None:
