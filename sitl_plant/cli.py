@@ -76,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="home position (default PX4 SIH's 47.397742,8.545594,489.4)")
     ap.add_argument("--state-log", metavar="FILE",
                     help="write the binary state log (docs/architecture.md) to FILE")
+    ap.add_argument("--dataman", metavar="FILE",
+                    help="keep missions, fences and rally points in FILE across restarts (PX4 "
+                         "SITL's dataman file; default: in memory, lost on restart)")
     ap.add_argument("--duration", type=float, metavar="S",
                     help="stop after S seconds of wall time (default: run until signalled)")
     ap.add_argument("--cpu", type=int, metavar="N",
@@ -105,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
                       gcs_remote=args.gcs_remote, api_bind=args.api_bind,
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration,
-                      lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
+                      lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0,
+                      dataman=args.dataman)
     if not pin_to_cpu("sitl-plant", args.cpu):
         return 2
     try:

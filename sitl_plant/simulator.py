@@ -34,6 +34,7 @@ from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
 from sitl_plant.firmware.payload_component import PayloadComponent
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.vehicle_actions import VehicleActions
+from sitl_plant.mission_system import MissionSystem
 from mavcore.wire import PAYLOAD_COMPID, PLANT_COMPID
 
 log = logging.getLogger("sitl_plant")
@@ -62,6 +63,7 @@ class PlantConfig:
     state_log: str | None = None
     duration_s: float | None = None
     lockstep_wait_s: float = 0.0   # > 0: start paused at t = 0, waiting for a lockstep peer
+    dataman: str | None = None     # keep missions, fences and rally points in this file
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -102,6 +104,7 @@ class Plant(VehicleActions, ClosedLoop):
         self.payload_component = PayloadComponent(self)
         if self.payload is not None:   # component 169 exists only with a payload
             self.router.also_own.add(PAYLOAD_COMPID)
+        self.missions = MissionSystem(self, cfg.dataman)   # before the receiver: its handlers
         self.receiver = MavlinkReceiver(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
@@ -204,6 +207,7 @@ class Plant(VehicleActions, ClosedLoop):
         wall = time.monotonic()
         factor = self.speed_factor
         cap = factor > 1.05 or (factor == 0.0 and self.lockstep.active)   # faster than real time
+        self.missions.tick()    # mission events, geofence, transfer retries (mission_system)
         c = self.commander
         hb_state = (c.mode, c.armed, c.failsafe, c.terminated)
         if hb_state != self._hb_state:  # a change is announced at once, at its sim time
@@ -236,6 +240,7 @@ class Plant(VehicleActions, ClosedLoop):
                     link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
                 next_hb = now + 1.0
             self.param_protocol.pump()
+            self.missions.protocol.pump()
             self.poll(min(0.1, next_hb - now))
         if self.running and not self.lockstep.active:
             self.notify(C.SEVERITY_WARNING, "No lockstep peer: running in real time")

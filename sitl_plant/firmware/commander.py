@@ -57,6 +57,8 @@ class Commander:
         self.has_flown = False
         self._failsafe_hold_until_us: int | None = None
         self.mode_changed = False  # set on every change; the simulator clears it
+        # why Mission mode cannot run ("" if it can): the plant's MissionRunner.problem
+        self.mission_problem: Callable[[], str] = lambda: "no mission available"
 
     # --- what the heartbeat shows -------------------------------------------------------
     def system_status(self, view: VehicleView) -> int:
@@ -95,7 +97,7 @@ class Commander:
         if mode is Mode.AUTO_RTL and not view.home_ok:
             return "no home position"
         if mode is Mode.AUTO_MISSION:
-            return "no mission available"
+            return self.mission_problem()
         if mode in (Mode.AUTO_FOLLOW_TARGET, Mode.AUTO_PRECLAND, Mode.AUTO_READY):
             return "mode not available in this simulator"
         return ""

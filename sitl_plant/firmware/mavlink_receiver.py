@@ -63,7 +63,7 @@ class MavlinkReceiver:
             "COMMAND_LONG": self.command_long, "COMMAND_INT": self.command_int,
             "SET_MODE": self.set_mode, "PARAM_REQUEST_LIST": self.param_request_list,
             "PARAM_REQUEST_READ": self.param_request_read, "PARAM_SET": self.param_set,
-            "MISSION_REQUEST_LIST": self.mission_request_list, "PING": self.ping,
+            "PING": self.ping,
             "TIMESYNC": self.timesync, "SET_ATTITUDE_TARGET": self.set_attitude_target,
             "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
@@ -89,6 +89,9 @@ class MavlinkReceiver:
             CMD_LOCKSTEP: self.cmd_lockstep,
             CMD_SIM_INFO: self.cmd_sim_info,
         }
+        # MISSION_* (mission, fence, rally) and the mission commands: sitl_plant/mission_system.py
+        self.by_type.update(plant.missions.handlers())
+        self.commands.update(plant.missions.commands())
 
     # ---- dispatch ---------------------------------------------------------------------------
     def handle(self, msg, link: "Link") -> None:
@@ -278,10 +281,6 @@ class MavlinkReceiver:
             raise Rejected(exc.args[0]) from None
 
     # ---- misc -------------------------------------------------------------------------------
-    def mission_request_list(self, msg, link) -> None:
-        link.send(link.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0,
-                                                msg.mission_type))
-
     def ping(self, msg, link) -> None:
         if msg.target_system == 0 and msg.target_component == MAV_COMP_ID_ALL:
             link.send(link.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),

@@ -28,9 +28,14 @@ class Navigator:
         self.hold_yaw_rad = 0.0
         self.takeoff_down_m = -2.5
         self.rtl_phase = "climb"
+        self.rtl_target = (0.0, 0.0)
         self.takeoff_done = False
         self._carrot: Vec3 | None = None
         self.reposition_speed_m_s = 5.0
+        # Mission mode and rally-point RTL (sitl_plant/firmware/mission.py), set by the plant:
+        # mission: a MissionRunner; rtl_destination(pos) -> (north, east)
+        self.mission = None
+        self.rtl_destination = lambda pos: (0.0, 0.0)
 
     def enter(self, mode: Mode, state: VehicleState, takeoff_down_m: float | None = None) -> None:
         """Capture what the new mode needs from the state at entry."""
@@ -44,6 +49,9 @@ class Navigator:
                                    else state.pos_ned_m[2] - alt)
         if mode is Mode.AUTO_RTL:
             self.rtl_phase = "climb"
+            self.rtl_target = self.rtl_destination(state.pos_ned_m)
+        if mode is Mode.AUTO_MISSION and self.mission is not None:
+            self.mission.activate(state, state.pos_ned_m[2] > -0.05)
 
     def hold_at(self, pos_ned_m: Vec3, yaw_rad: float) -> None:
         self.hold_ned_m, self.hold_yaw_rad, self._carrot = pos_ned_m, yaw_rad, pos_ned_m
@@ -91,6 +99,8 @@ class Navigator:
             return None if landed else self._land()
         if mode is Mode.AUTO_RTL:
             return self._rtl(state, landed, dt_s)
+        if mode is Mode.AUTO_MISSION and self.mission is not None:
+            return self.mission.setpoint(self, state, landed, dt_s)
         if landed:
             return None  # Hold (and the rest) on the ground: stay landed at idle
         # Hold: at the hold point, or flying to it after a reposition at its speed.
@@ -111,10 +121,11 @@ class Navigator:
                 self.rtl_phase = "return"
             return self._toward(self.hold_ned_m, p["MPC_TKO_SPEED"] * 2, dt_s, pos)
         if self.rtl_phase == "return":
-            target = (0.0, 0.0, self.hold_ned_m[2])
+            dest = self.rtl_target    # home, or the closest rally point (RTL_TYPE)
+            target = (dest[0], dest[1], self.hold_ned_m[2])
             sp = self._toward(target, p["MPC_XY_CRUISE"], dt_s, pos)
-            if math.hypot(pos[0], pos[1]) < ARRIVE_M:
+            if math.hypot(pos[0] - dest[0], pos[1] - dest[1]) < ARRIVE_M:
                 self.rtl_phase = "land"
-                self.hold_ned_m = (0.0, 0.0, pos[2])
+                self.hold_ned_m = (dest[0], dest[1], pos[2])
             return sp
         return None if landed else self._land()

@@ -44,3 +44,7 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
              "peer answers (real time at 1 without a lockstep peer); --speed-factor sets it"),
 )
 
+# Mission mode, geofence and rally RTL (sitl_plant/firmware/mission_params.py)
+from sitl_plant.firmware.mission_params import MISSION_PARAMS  # noqa: E402
+
+PLANT_PARAMS = PLANT_PARAMS + MISSION_PARAMS

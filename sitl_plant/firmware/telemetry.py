@@ -49,16 +49,23 @@ DEFAULT_RATES_HZ: dict[int, tuple[float, float]] = {
     mavlink.MAVLINK_MSG_ID_VFR_HUD: (4, 4),
     mavlink.MAVLINK_MSG_ID_TIMESYNC: (10, 0),
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: (1, 1),  # the RX_REJECT counter
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: (1, 1),  # PX4's mission manager, 1 Hz per link
 }
 
-# AUTOPILOT_VERSION: only what is implemented (no mission, fence, rally, FTP).
+# AUTOPILOT_VERSION: only what is implemented (no FTP).
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
-                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                # the mission protocol, int and float, and the fence and rally lists
+                # (sitl_plant/firmware/mission_protocol.py)
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
 FLIGHT_SW_VERSION = (1 << 24) | (16 << 16) | (0 << 8) | 255   # reported as PX4 v1.16.0
 SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
            | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
@@ -333,4 +340,5 @@ BUILDERS: dict[int, Callable] = {
     mavlink.MAVLINK_MSG_ID_TIMESYNC: _timesync,
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: _named_value_int,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: lambda p, mav: p.missions.current_message(mav),
 }

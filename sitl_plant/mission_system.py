@@ -1,0 +1,172 @@
+"""Missions on the plant: the stored lists, the mission protocol, Mission mode, the geofence and
+rally-point RTL, wired to the Plant's links and commander (a member of the Plant, ``p.missions``).
+
+- sitl_plant/firmware/mission_store.py: the lists and PX4's item checks;
+- sitl_plant/firmware/mission_protocol.py: the MISSION_* transfer state machine;
+- sitl_plant/firmware/mission.py: Mission mode, stepped by the navigator every control tick;
+- sitl_plant/firmware/geofence.py: the fence, checked after every advance (sim time).
+
+Here: the commands that drive a mission (MAV_CMD_MISSION_START, MAV_CMD_DO_SET_MISSION_CURRENT,
+MAV_CMD_DO_PAUSE_CONTINUE, MISSION_SET_CURRENT), MISSION_CURRENT (1 Hz stream and at once on a
+change) and MISSION_ITEM_REACHED (at once, then again at 1 Hz, ten times, as PX4's mission
+manager), and the geofence action. Semantics: docs/missions.md.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from mavcore.px4_mode import Mode
+from sitl_plant.firmware import commander as C
+from sitl_plant.firmware.geofence import Geofence
+from sitl_plant.firmware.mission import MissionRunner, rtl_destination
+from sitl_plant.firmware.mission_protocol import MissionProtocol
+from sitl_plant.firmware.mission_store import FENCE, MISSION, MissionStore
+
+if TYPE_CHECKING:
+    from sitl_plant.simulator import Plant
+
+log = logging.getLogger("sitl_plant.mission")
+
+REACHED_REPEATS = 10          # PX4 sends the last MISSION_ITEM_REACHED another 10 times, 1 Hz
+
+
+class MissionSystem:
+    def __init__(self, plant: "Plant", dataman: str | None = None):
+        self.p = plant
+        geo = plant.geo
+        self.store = MissionStore(dataman)
+        self.runner = MissionRunner(plant.params, self.store, geo.to_local, geo.alt_m)
+        self.fence = Geofence(plant.params, self.store, geo.to_local)
+        self.protocol = MissionProtocol(self.store, plant.sysid, 1, self.flying_mission,
+                                        plant.notify, self._changed)
+        plant.navigator.mission = self.runner
+        plant.navigator.rtl_destination = lambda pos: rtl_destination(
+            plant.params, self.store, geo.to_local, self.runner.home_ned, pos)
+        plant.commander.mission_problem = self.runner.problem
+        self._reached_left = 0
+        self._next_reached_us = 0
+
+    # ---- what the protocol asks ---------------------------------------------------------------
+    def flying_mission(self) -> bool:
+        c = self.p.commander
+        return c.armed and c.mode is Mode.AUTO_MISSION and not self.runner.finished
+
+    def _changed(self, mission_type: int) -> None:
+        if mission_type == MISSION:
+            self.runner.mission_changed()
+
+    # ---- receiver dispatch (sitl_plant/firmware/mavlink_receiver.py) -------------------------
+    def handlers(self) -> dict:
+        pr = self.protocol
+        return {
+            "MISSION_COUNT": pr.handle_count,
+            "MISSION_ITEM_INT": lambda m, link: pr.handle_item(m, link, True),
+            "MISSION_ITEM": lambda m, link: pr.handle_item(m, link, False),
+            "MISSION_REQUEST_LIST": pr.handle_request_list,
+            "MISSION_REQUEST_INT": lambda m, link: pr.handle_request(m, link, True),
+            "MISSION_REQUEST": lambda m, link: pr.handle_request(m, link, False),
+            "MISSION_ACK": pr.handle_ack,
+            "MISSION_CLEAR_ALL": pr.handle_clear_all,
+            "MISSION_WRITE_PARTIAL_LIST": pr.handle_write_partial_list,
+            "MISSION_SET_CURRENT": self.mission_set_current,
+        }
+
+    def commands(self) -> dict:
+        return {
+            mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
+            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
+            mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
+        }
+
+    def mission_set_current(self, msg, link) -> None:
+        if msg.target_system != self.p.sysid:
+            return
+        if not self.runner.set_current(msg.seq):
+            self.p.notify(C.SEVERITY_CRITICAL, "WPM: WP CURR CMD: Not in list")
+        self.send_current()
+
+    def cmd_set_mission_current(self, prm, msg, link):
+        """param1: the item to continue at (PX4: DENIED when it is not in the list)."""
+        if not math.isfinite(prm[0]) or not self.runner.set_current(int(prm[0])):
+            return mavlink.MAV_RESULT_DENIED
+        self.send_current()
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def cmd_mission_start(self, prm, msg, link):
+        """param1: first item (NaN or 0: the current one), param2 last (unused)."""
+        if self.runner.problem():
+            self.p.notify(C.SEVERITY_CRITICAL, "Mission start denied: no mission available")
+            return mavlink.MAV_RESULT_DENIED
+        if math.isfinite(prm[0]) and prm[0] > 0 and not self.runner.set_current(int(prm[0])):
+            return mavlink.MAV_RESULT_DENIED
+        return self.p.request_mode(Mode.AUTO_MISSION)
+
+    def cmd_pause_continue(self, prm, msg, link):
+        """param1 0: pause (Hold), 1: continue the mission."""
+        if not math.isfinite(prm[0]):
+            return mavlink.MAV_RESULT_DENIED
+        return self.p.request_mode(Mode.AUTO_MISSION if prm[0] >= 0.5 else Mode.AUTO_LOITER)
+
+    # ---- after every advance (sim time) -------------------------------------------------------
+    def tick(self) -> None:
+        p = self.p
+        r = self.runner
+        events, r.events = r.events, []
+        for ev in events:
+            kind = ev[0]
+            if kind == "current":
+                self.send_current()
+            elif kind == "reached":
+                self._send_reached(ev[1])
+                self._reached_left = REACHED_REPEATS
+                self._next_reached_us = p.sim_us + 1_000_000
+            elif kind == "text":
+                p.notify(ev[1], ev[2])
+            elif kind == "rtl":
+                p.request_mode(Mode.AUTO_RTL)
+        if self._reached_left and p.sim_us >= self._next_reached_us and r.reached >= 0:
+            self._reached_left -= 1
+            self._next_reached_us = p.sim_us + 1_000_000
+            self._send_reached(r.reached)
+        c = p.commander
+        if self.store.count(FENCE) or p.params.values["GF_MAX_HOR_DIST"] > 0 or \
+                p.params.values["GF_MAX_VER_DIST"] > 0:
+            hit = self.fence.check(p.est.pos_ned_m, r.home_ned,
+                                   c.armed and not c.terminated and not p.landed)
+            if hit is not None:
+                self._breach(*hit)
+        self.protocol.pump()
+
+    def _breach(self, action: str, reason: str) -> None:
+        p = self.p
+        p.notify(C.SEVERITY_CRITICAL, f"Geofence breached: {reason}, action: {action}")
+        log.info("geofence breach (%s): %s", reason, action)
+        if action == "hold":
+            p.request_mode(Mode.AUTO_LOITER)
+        elif action == "return":
+            p.request_mode(Mode.AUTO_RTL)
+        elif action == "land":
+            p.request_mode(Mode.AUTO_LAND)
+        elif action == "terminate":
+            p.commander.terminate()
+
+    # ---- messages -----------------------------------------------------------------------------
+    def current_message(self, mav):
+        r, c = self.runner, self.p.commander
+        total = self.store.count(MISSION)
+        seq = r.current if total else 0
+        in_mode = c.mode is Mode.AUTO_MISSION
+        return mav.mission_current_encode(seq, total if total else 0xFFFF,
+                                          r.mission_state(in_mode), int(in_mode))
+
+    def send_current(self) -> None:
+        for link in self.p.links:
+            link.send(self.current_message(link.mav))
+
+    def _send_reached(self, seq: int) -> None:
+        for link in self.p.links:
+            link.send(link.mav.mission_item_reached_encode(seq))
