@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, fields
 
-from gcs_cli.connection import mavlink
+from gcs_cli.connection import PLANT_COMPID, mavlink
 
 MISSION, FENCE, RALLY = 0, 1, 2
 TYPE_BY_NAME = {"mission": MISSION, "fence": FENCE, "rally": RALLY}
@@ -85,7 +85,8 @@ class _Link:
                             f"of {self.timeout_s:g} s: is it connected?")
 
 
-def upload(conn, sysid: int, mission_type: int, items: list[WireItem], *, compid: int = 1,
+def upload(conn, sysid: int, mission_type: int, items: list[WireItem], *,
+        compid: int = PLANT_COMPID,
            timeout_s: float = 0.5, retries: int = 10) -> None:
     """Send items as the vehicle's list of mission_type; returns when it ACKs ACCEPTED."""
     ln = _Link(conn, sysid, compid, timeout_s, retries)
@@ -127,7 +128,8 @@ def upload(conn, sysid: int, mission_type: int, items: list[WireItem], *, compid
         send()
 
 
-def download(conn, sysid: int, mission_type: int, *, compid: int = 1, timeout_s: float = 0.5,
+def download(conn, sysid: int, mission_type: int, *,
+        compid: int = PLANT_COMPID, timeout_s: float = 0.5,
              retries: int = 10) -> list[WireItem]:
     """The vehicle's list of mission_type, item by item (MISSION_REQUEST_INT)."""
     ln = _Link(conn, sysid, compid, timeout_s, retries)
@@ -148,7 +150,8 @@ def download(conn, sysid: int, mission_type: int, *, compid: int = 1, timeout_s:
     return items
 
 
-def clear(conn, sysid: int, mission_type: int, *, compid: int = 1, timeout_s: float = 0.5,
+def clear(conn, sysid: int, mission_type: int, *,
+        compid: int = PLANT_COMPID, timeout_s: float = 0.5,
           retries: int = 10) -> None:
     ln = _Link(conn, sysid, compid, timeout_s, retries)
     send = lambda: ln.mav.mission_clear_all_send(sysid, compid, mission_type)  # noqa: E731

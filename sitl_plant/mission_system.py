@@ -49,6 +49,7 @@ class MissionSystem:
         plant.commander.mission_problem = self.runner.problem
         self._reached_left = 0
         self._next_reached_us = 0
+        self._handlers = self._make_handlers()
 
     # ---- what the protocol asks ---------------------------------------------------------------
     def flying_mission(self) -> bool:
@@ -61,6 +62,9 @@ class MissionSystem:
 
     # ---- receiver dispatch (sitl_plant/firmware/mavlink_receiver.py) -------------------------
     def handlers(self) -> dict:
+        return self._handlers
+
+    def _make_handlers(self) -> dict:
         pr = self.protocol
         return {
             "MISSION_COUNT": pr.handle_count,
@@ -73,13 +77,6 @@ class MissionSystem:
             "MISSION_CLEAR_ALL": pr.handle_clear_all,
             "MISSION_WRITE_PARTIAL_LIST": pr.handle_write_partial_list,
             "MISSION_SET_CURRENT": self.mission_set_current,
-        }
-
-    def commands(self) -> dict:
-        return {
-            mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
-            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
-            mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
         }
 
     def mission_set_current(self, msg, link) -> None:

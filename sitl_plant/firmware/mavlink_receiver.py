@@ -90,8 +90,15 @@ class MavlinkReceiver:
             CMD_SIM_INFO: self.cmd_sim_info,
         }
         # MISSION_* (mission, fence, rally) and the mission commands: sitl_plant/mission_system.py
-        self.by_type.update(plant.missions.handlers())
-        self.commands.update(plant.missions.commands())
+        for name in ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
+                     "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_CLEAR_ALL",
+                     "MISSION_WRITE_PARTIAL_LIST", "MISSION_SET_CURRENT"):
+            self.by_type[name] = self.mission_message
+        self.commands.update({
+            mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
+            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
+            mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
+        })
 
     # ---- dispatch ---------------------------------------------------------------------------
     def handle(self, msg, link: "Link") -> None:
@@ -281,6 +288,18 @@ class MavlinkReceiver:
             raise Rejected(exc.args[0]) from None
 
     # ---- misc -------------------------------------------------------------------------------
+    def mission_message(self, msg, link) -> None:
+        self.p.missions.handlers()[msg.get_type()](msg, link)
+
+    def cmd_mission_start(self, prm, msg, link):
+        return self.p.missions.cmd_mission_start(prm, msg, link)
+
+    def cmd_set_mission_current(self, prm, msg, link):
+        return self.p.missions.cmd_set_mission_current(prm, msg, link)
+
+    def cmd_pause_continue(self, prm, msg, link):
+        return self.p.missions.cmd_pause_continue(prm, msg, link)
+
     def ping(self, msg, link) -> None:
         if msg.target_system == 0 and msg.target_component == MAV_COMP_ID_ALL:
             link.send(link.mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
