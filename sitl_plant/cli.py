@@ -81,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
                          " one per armed flight) and the files MAVLink FTP serves (default "
                          "~/.local/state/sitl-plant/rootfs/N, $XDG_STATE_HOME if set; "
                          "docs/logs.md)")
+    ap.add_argument("--dataman", metavar="FILE",
+                    help="keep missions, fences and rally points in FILE across restarts (PX4 "
+                         "SITL's dataman file; default: in memory, lost on restart)")
     ap.add_argument("--duration", type=float, metavar="S",
                     help="stop after S seconds of wall time (default: run until signalled)")
     ap.add_argument("--cpu", type=int, metavar="N",
@@ -110,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
                       gcs_remote=args.gcs_remote, api_bind=args.api_bind,
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration, root=args.root,
-                      lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0)
+                      lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0,
+                      dataman=args.dataman)
     if not pin_to_cpu("sitl-plant", args.cpu):
         return 2
     try:

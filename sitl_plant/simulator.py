@@ -36,6 +36,7 @@ from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.firmware.ulog import default_root
 from sitl_plant.firmware.vehicle_files import VehicleFiles
 from sitl_plant.vehicle_actions import VehicleActions
+from sitl_plant.mission_system import MissionSystem
 from mavcore.wire import PAYLOAD_COMPID, PLANT_COMPID
 
 log = logging.getLogger("sitl_plant")
@@ -65,6 +66,7 @@ class PlantConfig:
     duration_s: float | None = None
     lockstep_wait_s: float = 0.0   # > 0: start paused at t = 0, waiting for a lockstep peer
     root: str | None = None        # the vehicle's root directory (logs, FTP); None: default_root
+    dataman: str | None = None     # keep missions, fences and rally points in this file
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -107,6 +109,7 @@ class Plant(VehicleActions, ClosedLoop):
         self.payload_component = PayloadComponent(self)
         if self.payload is not None:   # component 169 exists only with a payload
             self.router.also_own.add(PAYLOAD_COMPID)
+        self.missions = MissionSystem(self, cfg.dataman)   # before the receiver: its handlers
         self.receiver = MavlinkReceiver(self)
         self.lockstep = Lockstep(self, cfg.lockstep_timeout_s)
         self.param_protocol = ParamProtocol(self.params, lambda: self.links)
@@ -210,6 +213,7 @@ class Plant(VehicleActions, ClosedLoop):
         wall = time.monotonic()
         factor = self.speed_factor
         cap = factor > 1.05 or (factor == 0.0 and self.lockstep.active)   # faster than real time
+        self.missions.tick()    # mission events, geofence, transfer retries (mission_system)
         c = self.commander
         hb_state = (c.mode, c.armed, c.failsafe, c.terminated)
         if hb_state != self._hb_state:  # a change is announced at once, at its sim time
@@ -243,6 +247,7 @@ class Plant(VehicleActions, ClosedLoop):
                     link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
                 next_hb = now + 1.0
             self.param_protocol.pump()
+            self.missions.protocol.pump()
             self.poll(min(0.1, next_hb - now))
         if self.running and not self.lockstep.active:
             self.notify(C.SEVERITY_WARNING, "No lockstep peer: running in real time")

@@ -64,7 +64,7 @@ class MavlinkReceiver:
             "COMMAND_LONG": self.command_long, "COMMAND_INT": self.command_int,
             "SET_MODE": self.set_mode, "PARAM_REQUEST_LIST": self.param_request_list,
             "PARAM_REQUEST_READ": self.param_request_read, "PARAM_SET": self.param_set,
-            "MISSION_REQUEST_LIST": self.mission_request_list, "PING": self.ping,
+            "PING": self.ping,
             "TIMESYNC": self.timesync, "SET_ATTITUDE_TARGET": self.set_attitude_target,
             "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
@@ -91,6 +91,16 @@ class MavlinkReceiver:
             CMD_LOCKSTEP: self.cmd_lockstep,
             CMD_SIM_INFO: self.cmd_sim_info,
         }
+        # MISSION_* (mission, fence, rally) and the mission commands: sitl_plant/mission_system.py
+        for name in ("MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
+                     "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_CLEAR_ALL",
+                     "MISSION_WRITE_PARTIAL_LIST", "MISSION_SET_CURRENT"):
+            self.by_type[name] = self.mission_message
+        self.commands.update({
+            mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
+            mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
+            mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
+        })
 
     def vehicle_files(self, msg, link) -> None:
         """LOG_* and FILE_TRANSFER_PROTOCOL: the vehicle's files (firmware/vehicle_files.py)."""
@@ -284,9 +294,17 @@ class MavlinkReceiver:
             raise Rejected(exc.args[0]) from None
 
     # ---- misc -------------------------------------------------------------------------------
-    def mission_request_list(self, msg, link) -> None:
-        link.send(link.mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(), 0,
-                                                msg.mission_type))
+    def mission_message(self, msg, link) -> None:
+        self.p.missions.handlers()[msg.get_type()](msg, link)
+
+    def cmd_mission_start(self, prm, msg, link):
+        return self.p.missions.cmd_mission_start(prm, msg, link)
+
+    def cmd_set_mission_current(self, prm, msg, link):
+        return self.p.missions.cmd_set_mission_current(prm, msg, link)
+
+    def cmd_pause_continue(self, prm, msg, link):
+        return self.p.missions.cmd_pause_continue(prm, msg, link)
 
     def ping(self, msg, link) -> None:
         if msg.target_system == 0 and msg.target_component == MAV_COMP_ID_ALL:
