@@ -67,6 +67,7 @@ class BsmcGains(Gains):
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
+    torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
 
 
 def bsmc_term(e: float, ed: float, c: float, k: float, phi: float, ks: float) -> tuple[float,

@@ -65,7 +65,7 @@ from mavcore.model.payload import PayloadParams
 from .abftsmc import gamma_fts
 from .base import G_M_S2, Gains, Law, LearningController, PayloadController
 from .ftdo import Ftdo, sig
-from .funnel import transform
+from .funnel import transform, transform_log
 from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
 from .payload_cascade import PayloadCascade, _dot, _perp, model_params_of
 
@@ -101,6 +101,9 @@ class FtcGains(Gains):
     r_k2: float = 2.0
     r_k3: float = 30.0
     phi_exp: float = 0.5
+    # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
+    p_blf_log: float = 1.0
+    p_blf_inside: float = 0.9     # |e| / kappa beyond which the log transform is linear
     # funnel (004's table)
     kappa0_m: float = 0.3
     kappa_inf_m: float = 0.02
@@ -122,6 +125,7 @@ class FtcGains(Gains):
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
+    torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
 
 
 def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
@@ -176,8 +180,10 @@ class Ftc004(PayloadCascade):
         ff = self.feedforward(t)
         self.observe(t, e, ev)
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        tf = transform_log if g.p_blf_log else transform
         for i in range(3):
-            tr = transform(e[i], ev[i], kappa, kd, kdd)
+            tr = tf(e[i], ev[i], kappa, kd, kdd, g.p_blf_inside) if g.p_blf_log else \
+                tf(e[i], ev[i], kappa, kd, kdd)
             s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
                            g.p_mu_m, g.p_k1, g.p_k2, g.p_k3)
             out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]

@@ -62,9 +62,38 @@ class Transformed(NamedTuple):
     m: float
 
 
+def transform_log(e: float, e_dot: float, kappa: float, kappa_dot: float, kappa_ddot: float,
+                  inside: float = 0.9) -> Transformed:
+    """The log-type BLF transform xi = kappa atanh(e / kappa) of error e (m) at rate e_dot (m/s)
+    in the funnel kappa (module doc); beyond |e| = ``inside`` kappa continued by its tangent in
+    rho = e / kappa, xi = kappa (atanh(rho_m) + (rho - rho_m) / (1 - rho_m^2)): the gain A
+    frozen at 1 / (1 - rho_m^2), its derivatives zero (module doc)."""
+    rho = e / kappa
+    if -inside <= rho <= inside:
+        k2, e2 = kappa * kappa, e * e
+        d = k2 - e2
+        d2 = d * d
+        at = math.atanh(rho)
+        a = k2 / d
+        b = at - e * kappa / d
+        a_e = 2.0 * k2 * e / d2
+        a_k = -2.0 * kappa * e2 / d2
+        b_k = 2.0 * e2 * e / d2
+        m = a_e * e_dot * e_dot + 2.0 * a_k * e_dot * kappa_dot + b_k * kappa_dot ** 2 \
+            + b * kappa_ddot
+        return Transformed(kappa * at, a * e_dot + b * kappa_dot, a, m)
+    rm = math.copysign(inside, rho)
+    a = 1.0 / (1.0 - inside * inside)
+    at = math.atanh(rm)
+    b = at - a * rm                       # d xi / d kappa, constant out here
+    return Transformed(kappa * at + a * (e - rm * kappa), a * e_dot + b * kappa_dot, a,
+                       b * kappa_ddot)
+
+
 def transform(e: float, e_dot: float, kappa: float, kappa_dot: float, kappa_ddot: float,
               inside: float = 0.999) -> Transformed:
-    """The BLF transform of error e (m) at rate e_dot (m/s) in the funnel kappa (module doc)."""
+    """The rational BLF transform xi = kappa^2 e / (kappa^2 - e^2) of error e (m) at rate
+    e_dot (m/s) in the funnel kappa (module doc)."""
     lim = inside * kappa
     if e > lim:
         e = lim
@@ -123,4 +152,4 @@ class FunnelMonitor:
                                tuple(self.max_excess))                 # type: ignore[arg-type]
 
 
-__all__ = ["Funnel", "Transformed", "transform", "ViolationReport", "FunnelMonitor"]
+__all__ = ["Funnel", "Transformed", "transform", "transform_log", "ViolationReport", "FunnelMonitor"]

@@ -185,6 +185,8 @@ class PayloadCascade:
         f_d = (ml * a_cmd[0], ml * a_cmd[1], ml * (a_cmd[2] - G_M_S2))
         nf = _norm(f_d)
         r_d = (0.0, 0.0, 1.0) if nf < 1e-9 else (-f_d[0] / nf, -f_d[1] / nf, -f_d[2] / nf)
+        if self.rd_filter.x is None:   # starts at the cable's measured direction, at rest
+            self.rd_filter.x = list(geo["r"])
         x, v, a = self.rd_filter.update(r_d, dt)
         nx = _norm(x)   # type: ignore[arg-type]
         r_df = (0.0, 0.0, 1.0) if nx < 1e-9 else tuple(c / nx for c in x)
@@ -238,7 +240,7 @@ class PayloadCascade:
         wdot = self.attitude_accel(e_r, e_w, ff, geo, dt)  # type: ignore[arg-type]
         Jw = (J[0] * w[0], J[1] * w[1], J[2] * w[2])
         gyro = cross(w, Jw)
-        tm = self.model.max_torque_frd_nm
+        tm = tuple(g.torque_frac * t for t in self.model.max_torque_frd_nm)
         tau = tuple(clamp(J[i] * wdot[i] + gyro[i] + self.k_rot[i] * w[i], -tm[i], tm[i])
                     for i in range(3))
         self.last_torque_nm = tau                                    # type: ignore[assignment]
