@@ -1,18 +1,18 @@
 """Seed 004's payload laws, pure: the FTDO's fixed-time convergence, the funnel's transform and
 violation report, and the laws flying the pure rigid-cable model of tests/helpers/payload_model.py
-(seed004 airframe, 0.6 kg on 0.8 m): not yet the plant's payload physics."""
+(seed004 airframe, 0.6 kg on 0.8 m). The laws on the plant's payload physics:
+tests/test_payload_harness.py."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-from helpers.payload_model import delta_v_004, fly, ise_iae
+from helpers.payload_model import fly
 from mavcore.model.airframe import load_airframe
-from mavcore.model.trajectories import make_trajectory
 from offboard.controllers import make_controller
 from offboard.controllers.ftdo import Ftdo, first_order_settling_bound
-from offboard.controllers.funnel import Funnel, FunnelMonitor, transform
+from offboard.controllers.funnel import Funnel, FunnelMonitor, transform, transform_log
 from studies.harness import FunctionTrajectory
 
 AF = load_airframe("seed004")
@@ -77,6 +77,26 @@ def test_transform_derivatives_match_finite_differences():
         assert tr.a * edd + tr.m == pytest.approx(xidd, rel=1e-3)
 
 
+def test_log_transform_derivatives_match_finite_differences_and_it_is_continued_by_its_tangent():
+    f = Funnel()
+    e = lambda t: 0.2 * math.cos(1.3 * t) * math.exp(-0.5 * t)
+    h = 1e-5
+    for t in (0.1, 0.7, 2.0):
+        ed = (e(t + h) - e(t - h)) / (2 * h)
+        edd = (e(t + h) - 2 * e(t) + e(t - h)) / h ** 2
+        xi = lambda s: transform_log(e(s), 0.0, *f.at(s), inside=0.99).xi
+        tr = transform_log(e(t), ed, *f.at(t), inside=0.99)
+        assert tr.xi_dot == pytest.approx((xi(t + h) - xi(t - h)) / (2 * h), rel=1e-5)
+        assert tr.a * edd + tr.m == pytest.approx((xi(t + h) - 2 * xi(t) + xi(t - h)) / h ** 2,
+                                                  rel=1e-3)
+    k = 0.3
+    edge = transform_log(0.9 * k, 0.0, k, 0.0, 0.0, inside=0.9)
+    out = transform_log(1.5 * k, 0.0, k, 0.0, 0.0, inside=0.9)
+    assert edge.a == pytest.approx(1.0 / (1.0 - 0.81)) and out.a == edge.a   # bounded gain
+    assert out.xi == pytest.approx(edge.xi + edge.a * 0.6 * k)
+    assert transform_log(1e-4, 0.0, k, 0.0, 0.0).xi == pytest.approx(1e-4, rel=1e-6)
+
+
 def test_transform_is_the_error_near_the_centre_and_grows_at_the_wall():
     assert transform(1e-4, 0.0, 0.3, 0.0, 0.0).xi == pytest.approx(1e-4, rel=1e-6)
     assert transform(0.299, 0.0, 0.3, 0.0, 0.0).xi > 40.0
@@ -97,23 +117,13 @@ def test_monitor_reports_every_update_outside_the_funnel():
 HOVER = FunctionTrajectory(lambda t: (0.0, 0.0, -1.0))
 
 
-@pytest.mark.parametrize("name, rate_hz", [("ftc_004", 250), ("bsmc_004", 250),
-                                           ("ftc_004_att", 100)])
+@pytest.mark.parametrize("name, rate_hz", [("ftc_004", 250), ("ftc_004_att", 100)])
 def test_payload_step_settles(name, rate_hz):
-    """A 10 cm / 5 cm payload offset from a hover: it settles and stays finite. (bsmc_004_att
-    does not settle on this model's stand-in attitude loop yet: not listed until tuned.)"""
+    """A 10 cm / 5 cm payload offset from a hover: it settles and stays finite. (bsmc_004 and
+    bsmc_004_att are tuned on the plant's payload physics, with its rotor lag, and tested there:
+    tests/test_payload_harness.py.)"""
     law = make_controller(name, AF)
     run = fly(law, AF, HOVER, 5.0, rate_hz, e0=(0.1, 0.0, 0.05))
     assert run.finite
     final = max(max(abs(c) for c in e) for e in run.e[-rate_hz:])
     assert final < 0.03, final
-
-
-def test_bsmc_tracks_004s_helix_with_its_disturbance():
-    law = make_controller("bsmc_004", AF)
-    run = fly(law, AF, make_trajectory("helix"), 8.0, 250, e0=(0.25, 0.0, 0.0),
-              disturbance=delta_v_004)
-    assert run.finite
-    ise, _ = ise_iae(run, 1.0 / 250)
-    assert all(v < 0.1 for v in ise), ise
-    assert max(max(abs(c) for c in e) for e in run.e[-250:]) < 0.03

@@ -19,13 +19,13 @@ replaces sign to avoid chattering, 000 sec. 3.1). The model terms (gravity, the 
 cable's centripetal term, W x J W) are compensated exactly as in ftc004.py: the two laws differ
 only in surfaces, reaching laws, the observer and the funnel.
 
-A fair baseline (not a straw man): its linear gains equal ftc_004's gains at the origin (the
-slope of h near zero, lambda1 mu^(r-1), and k3), so both laws have the same small-signal
-bandwidth per loop; the switching gain k is larger than 004's Delta_v / m_L (0.25 + 0.33 m/s^2
-of the 0.15 N and 0.2 N components on 0.6 kg), so the surface's boundary layer is reached. What
-it lacks is what 004 adds: disturbance estimation (its constant-disturbance error is
-~ Phi d / (k c) instead of 0), the funnel and fixed-time convergence from far away. The
-funnel is still monitored (violation_report), as 004's table reports BSMC's violation.
+A fair baseline (not a straw man): its gains are tuned on the plant's payload physics for the
+least summed ISE on 004's helix from e_px(0) = 0.25 m (studies/payload_harness.py; torque mode
+and attitude mode each their own set, ATT_DEFAULTS), not copied from ftc_004; the switching gain
+k is larger than 004's Delta_v / m_L on x (0.2 N on 0.6 kg). What it lacks is what 004 adds:
+disturbance estimation (its constant-disturbance error is ~ Phi d / (k c) instead of 0), the
+funnel and fixed-time convergence from far away. The funnel is still monitored
+(violation_report), as 004's table reports BSMC's violation.
 
 Modes: ``bsmc_004`` torque mode, ``bsmc_004_att`` attitude mode (the plant's attitude cascade
 below the swing loop), as ftc_004 / ftc_004_att. Gains: docs/controllers/bsmc004.md.
@@ -45,29 +45,38 @@ V3 = tuple[float, float, float]
 
 @dataclasses.dataclass(frozen=True)
 class BsmcGains(Gains):
-    """Chosen (004 gives none): linear parts equal to ftc_004's small-signal gains."""
+    """Chosen (004 gives none): tuned for the least summed ISE on 004's helix on the plant's
+    payload physics (studies/payload_harness.py, torque mode at 100 Hz; a random search from
+    hand-set gains, docs/controllers/bsmc004.md). bsmc_004_att overlays ATT_DEFAULTS."""
 
-    p_c_1_s: float = 1.5          # ftc_004: p_lambda1 0.15 * 0.01^(-1/2) = 1.5 1/s
-    p_k_m_s2: float = 0.8         # switching gain (> 004's Delta_v / m_L ~ 0.6 m/s^2)
+    p_c_1_s: float = 2.9
+    p_k_m_s2: float = 0.8         # switching gain (> 004's Delta_v / m_L ~ 0.6 m/s^2 on x)
     p_phi_m_s: float = 0.1        # boundary layer of s (m/s)
-    p_ks_1_s: float = 1.5         # ftc_004: p_k3
-    q_c_1_s: float = 4.0          # ftc_004: q_lambda1 0.4 * 0.01^(-1/2)
-    q_k_1_s2: float = 2.0
-    q_phi_1_s: float = 0.2
-    q_ks_1_s: float = 5.0        # ftc_004: q_k3
-    r_c_1_s: float = 20.0         # ftc_004: r_lambda1 2 * 0.01^(-1/2)
-    r_k_rad_s2: float = 10.0
+    p_ks_1_s: float = 1.5
+    q_c_1_s: float = 4.4
+    q_k_1_s2: float = 0.2
+    q_phi_1_s: float = 1.76
+    q_ks_1_s: float = 3.6
+    r_c_1_s: float = 8.8          # torque mode only; bounded by the rotors' 30 ms lag at 100 Hz
+    r_k_rad_s2: float = 0.3
     r_phi_rad_s: float = 0.5
-    r_ks_1_s: float = 30.0        # ftc_004: r_k3
+    r_ks_1_s: float = 9.2
     # funnel (monitored only) and cascade, as ftc_004
     kappa0_m: float = 0.3
     kappa_inf_m: float = 0.02
     kappa_decay_1_s: float = 0.8
-    rd_filter_rad_s: float = 30.0
+    rd_filter_rad_s: float = 10.0
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
     torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
+
+
+# bsmc_004_att's own tuning (the same search with the plant's PX4-like attitude loop below the
+# swing loop, which wants a stiffer, less switching swing loop and a slower cable command)
+ATT_DEFAULTS = {"p_c_1_s": 1.7, "p_ks_1_s": 2.8, "p_k_m_s2": 0.38, "q_c_1_s": 3.1,
+                "q_ks_1_s": 9.4, "q_k_1_s2": 0.13, "q_phi_1_s": 0.06, "rd_filter_rad_s": 6.8,
+                "tilt_max_rad": 1.1}
 
 
 def bsmc_term(e: float, ed: float, c: float, k: float, phi: float, ks: float) -> tuple[float,
@@ -119,18 +128,18 @@ class Bsmc004Att(Bsmc004):
     mode = "attitude"
 
 
-def _factory(cls):
+def _factory(cls, defaults=None):
     def make(model_airframe: Any, **gains: Any):
         pm, gains = payload_model_of(gains)
         model, k_rot = model_params_of(model_airframe)
-        return cls(model, BsmcGains.build(**gains), pm, k_rot)
+        return cls(model, BsmcGains.build(**{**(defaults or {}), **gains}), pm, k_rot)
     make.__name__ = cls.name
     return make
 
 
 bsmc_004 = _factory(Bsmc004)
-bsmc_004_att = _factory(Bsmc004Att)
+bsmc_004_att = _factory(Bsmc004Att, ATT_DEFAULTS)
 
 LAWS = (Law("bsmc_004", 20, bsmc_004, (PayloadController,)),
         Law("bsmc_004_att", 21, bsmc_004_att, (PayloadController,)))
-__all__ = ["Bsmc004", "Bsmc004Att", "BsmcGains", "bsmc_term"]
+__all__ = ["Bsmc004", "Bsmc004Att", "BsmcGains", "bsmc_term", "ATT_DEFAULTS"]
