@@ -38,13 +38,14 @@ Reconstructions (004 gives the structure, not these):
 - Command limits (not in 004): |a_cmd| <= ``a_max_m_s2``, tilt <= ``tilt_max_rad``, thrust
   and torques within the model's authority.
 
-Gains: 004 gives none ("tuned to achieve satisfactory performance"). Chosen (provisional) on
-the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe, 0.6 kg on
-0.8 m) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude): the loops' linear
-slopes 1.5, 4 and 20 1/s (payload, swing, attitude), payload FTDO beta 1.5, gamma 0.5 (3, 1
-made the loop oscillate). Not yet tuned: 004's helix from e_px(0) = 0.25 m, where the funnel's
-transform near the wall (A ~ 1 / (kappa^2 - e^2)^2) still drives FTC unstable on that model
-(docs/controllers/ftc004.md, "Status").
+Gains: 004 gives none ("tuned to achieve satisfactory performance"). The defaults were chosen
+(provisional) on the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe,
+0.6 kg on 0.8 m, no rotor lag) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude).
+On the plant's payload physics (studies/payload_harness.py: elastic cable, rotors with 30 ms
+lag) ftc_004 and ftc_004_att do NOT fly 004's helix from e_px(0) = 0.25 m yet, with these or any
+gains tried (docs/controllers/ftc004.md, "Status"). Changes made on the physics: the payload
+transform is the log type by default (``p_blf_log`` 1; 0 is the rational one), continued by its
+tangent beyond ``p_blf_inside`` kappa; ``torque_frac`` bounds the torques (payload_cascade.py).
 
 Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
 attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its

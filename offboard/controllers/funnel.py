@@ -28,6 +28,13 @@ Derivatives (D = kappa^2 - e^2), for the sliding surface s = xi_dot + H(xi) and 
     A_e = 2 kappa^2 e (3 kappa^2 + e^2) / D^3,  A_k = B_e = -2 kappa e^2 (3 kappa^2 + e^2) / D^3,
     B_k = 2 e^3 (3 kappa^2 + e^2) / D^3
 
+The log transform (``transform_log``, ftc_004's default since the plant's payload physics):
+xi = kappa atanh(e / kappa), A = kappa^2 / (kappa^2 - e^2): its gain grows as 1 / D instead of
+1 / D^2 (3.3 instead of 18 at 004's e = 0.25 m, kappa = 0.3 m). Beyond |e| = ``inside`` kappa
+(0.9 by default) it is continued by its tangent in rho = e / kappa (A frozen at
+1 / (1 - inside^2), M = B kappa_ddot only): bounded where the cascade's commands saturate
+anyway, so the loop's gain does not run away at the wall (reconstruction, not in 004).
+
 Outside the funnel (|e| >= kappa, which a sampled loop can reach) the transform is not
 defined: ``transform`` evaluates it at e clipped to ``inside`` kappa (0.999 by default), so the
 law keeps pushing back with its largest effort, and the ``FunnelMonitor`` counts the update as

@@ -25,7 +25,8 @@ observer:
    thrust vector").
 2. Swing loop (004: "similar"; reconstructed): e_q = r - r_d, e_q_dot = r_dot - r_d_dot, with
    r_d, r_d_dot, r_d_ddot from a critically damped command filter on r_d (``rd_filter_rad_s``;
-   r_d depends on the feedback, whose derivatives 004 does not give). The hook returns the
+   r_d depends on the feedback, whose derivatives 004 does not give; the filter starts at the
+   measured cable direction, so the first command carries no step in e_q). The hook returns the
    cable acceleration command r_ddot_cmd; the vehicle's force perpendicular to the cable is
    u_perp = -m_Q l (I - r r^T) r_ddot_cmd, and the part along the cable sets the tension:
    r . u_Q = -((m_Q + m_L) / m_L T_d - m_Q l |r_dot|^2) (the tension equation solved for T_d).
@@ -37,7 +38,9 @@ observer:
    body axis, as Lee et al.'s SE(3) law). Attitude mode sends (f, R_d); torque mode runs the
    hook on the SO(3) errors e_R = 1/2 vee(R_d^T R - R^T R_d), e_W = W - R^T R_d W_d (W_d from
    finite differences of R_d, low-passed at ``wd_lp_hz``, as se3.py), which returns the body
-   angular acceleration command; tau = J W_dot_cmd + W x J W, clamped to the model's authority.
+   angular acceleration command; tau = J W_dot_cmd + W x J W, clamped to ``torque_frac`` of the
+   model's authority (a saturated torque makes the mixer cut the collective thrust, PX4's
+   airmode off, and the pair then drops).
    (e_R_dot = e_W is used, exact at e_R = 0: reconstruction.)
 
 The payload's state comes from ``est.payload`` (PayloadState, NED); the vehicle's from the
