@@ -38,13 +38,14 @@ Reconstructions (004 gives the structure, not these):
 - Command limits (not in 004): |a_cmd| <= ``a_max_m_s2``, tilt <= ``tilt_max_rad``, thrust
   and torques within the model's authority.
 
-Gains: 004 gives none ("tuned to achieve satisfactory performance"). Chosen (provisional) on
-the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe, 0.6 kg on
-0.8 m) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude): the loops' linear
-slopes 1.5, 4 and 20 1/s (payload, swing, attitude), payload FTDO beta 1.5, gamma 0.5 (3, 1
-made the loop oscillate). Not yet tuned: 004's helix from e_px(0) = 0.25 m, where the funnel's
-transform near the wall (A ~ 1 / (kappa^2 - e^2)^2) still drives FTC unstable on that model
-(docs/controllers/ftc004.md, "Status").
+Gains: 004 gives none ("tuned to achieve satisfactory performance"). The defaults were chosen
+(provisional) on the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe,
+0.6 kg on 0.8 m, no rotor lag) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude).
+On the plant's payload physics (studies/payload_harness.py: elastic cable, rotors with 30 ms
+lag) ftc_004 and ftc_004_att do NOT fly 004's helix from e_px(0) = 0.25 m yet, with these or any
+gains tried (docs/controllers/ftc004.md, "Status"). Changes made on the physics: the payload
+transform is the log type by default (``p_blf_log`` 1; 0 is the rational one), continued by its
+tangent beyond ``p_blf_inside`` kappa; ``torque_frac`` bounds the torques (payload_cascade.py).
 
 Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
 attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its
@@ -65,7 +66,7 @@ from mavcore.model.payload import PayloadParams
 from .abftsmc import gamma_fts
 from .base import G_M_S2, Gains, Law, LearningController, PayloadController
 from .ftdo import Ftdo, sig
-from .funnel import transform
+from .funnel import transform, transform_log
 from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
 from .payload_cascade import PayloadCascade, _dot, _perp, model_params_of
 
@@ -101,6 +102,9 @@ class FtcGains(Gains):
     r_k2: float = 2.0
     r_k3: float = 30.0
     phi_exp: float = 0.5
+    # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
+    p_blf_log: float = 1.0
+    p_blf_inside: float = 0.9     # |e| / kappa beyond which the log transform is linear
     # funnel (004's table)
     kappa0_m: float = 0.3
     kappa_inf_m: float = 0.02
@@ -122,6 +126,7 @@ class FtcGains(Gains):
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
+    torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
 
 
 def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
@@ -176,8 +181,10 @@ class Ftc004(PayloadCascade):
         ff = self.feedforward(t)
         self.observe(t, e, ev)
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        tf = transform_log if g.p_blf_log else transform
         for i in range(3):
-            tr = transform(e[i], ev[i], kappa, kd, kdd)
+            tr = tf(e[i], ev[i], kappa, kd, kdd, g.p_blf_inside) if g.p_blf_log else \
+                tf(e[i], ev[i], kappa, kd, kdd)
             s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
                            g.p_mu_m, g.p_k1, g.p_k2, g.p_k3)
             out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
