@@ -157,6 +157,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_plan_command(sub, common)
     add_mission_command(sub, common)
     add_compare_command(sub, common)
+    from gcs_cli.reproduce import add_reproduce_command
+    add_reproduce_command(sub)
     return ap
 
 

@@ -1,0 +1,267 @@
+"""The rows of `gcs reproduce`: what each flies, what it measures, how it is flown and read back.
+
+A **row** is one campaign of `gcs trial run` (gcs_cli/campaign.py): plant + offboard spawned in
+lockstep, the plant's sim reset before each iteration, every message in the iteration's tlog,
+the offboard's NAMED_VALUE_FLOAT results in the store. Nothing is flown in-process: the numbers
+are those a person gets with the row's own command (``Row.command``), which the report prints
+beside it. A **table** is a paper's table (or a figure's numbers) as rows x columns; a column
+reads one measure of one iteration k (``Column``), and each row carries the paper's value per
+column where the paper prints one.
+
+Measures of an iteration (``measures``): the offboard's metrics (RMSE_POS, RMSE_ATT, EMAX_POS,
+the attitude-axis SET_/OVS_/IAE_ R P Y, ...) and, from its tlog, EX / EY / EZ (max |error| per
+axis, m: LOCAL_POSITION_NED at 50 Hz of sim time against the reference), RX / RY / RZ (RMSE per
+axis, m) and PHI / THETA / PSI (max |angle - reference heading| in degrees, ATTITUDE at 50 Hz;
+the reference's roll and pitch are taken as 0, as on 001's take-off).
+
+Each row has its own store directory (``<out>/store/<row id>``), so rows can fly in parallel
+(``--jobs``) without sharing a database or a spawn's log directory.
+"""
+from __future__ import annotations
+
+import dataclasses
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+PAPER_FILES = {"000": "000_5314f29cf5a23bf2.txt", "001": "001_2e913792265e8f5d.txt",
+               "002": "002_012cba0d8ba4afb8.txt", "003": "003_9f1fad7e7b3396e8.txt",
+               "004": "004_cf4a66b9fcae3b79.txt"}
+TLOG_MEASURES = ("EX", "EY", "EZ", "RX", "RY", "RZ", "PHI", "THETA", "PSI")
+
+
+@dataclass(frozen=True)
+class Column:
+    """One cell of a row: measure ``measure`` of iteration ``k`` (None: the last flown)."""
+
+    name: str
+    measure: str
+    k: int | None = None
+    fmt: str = ".3f"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One campaign. ``gains`` by the law's field names (tuples allowed: they become the
+    offboard parameters of each element); ``quick`` overrides for --quick (iterations,
+    traj_set entries); ``paper`` column name -> the paper's value (number or text)."""
+
+    id: str
+    label: str
+    traj: str
+    controller: str
+    airframe: str
+    scenario: str
+    iterations: int = 1
+    traj_set: dict = field(default_factory=dict)
+    gains: dict = field(default_factory=dict)
+    rate_hz: float = 100.0
+    seed: int | None = None
+    quick_iterations: int | None = None
+    quick_set: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
+    setting: str = ""
+    deviation: str = ""
+    pending: str = ""       # not flown yet: why (e.g. its issue is being merged)
+
+    def flown(self, quick: bool) -> "Row":
+        """The row as --quick flies it (or as given)."""
+        if not quick:
+            return self
+        return dataclasses.replace(self, iterations=self.quick_iterations or self.iterations,
+                                   traj_set={**self.traj_set, **self.quick_set})
+
+    def gain_params(self) -> dict[str, float]:
+        """The gains as offboard parameters (PDI_KP0 = 0.1, ...)."""
+        from offboard.params import LAW_SLOTS
+        out: dict[str, float] = {}
+        for name, value in self.gains.items():
+            slots = [s for s in LAW_SLOTS if s.owner == self.controller and s.field == name]
+            if not slots:
+                raise ValueError(f"{self.id}: {self.controller} has no gain {name!r}")
+            for s in slots:
+                v = value[s.index] if s.index is not None else value
+                out[s.pdef.name] = float(v)
+        return out
+
+    def spec(self):
+        from gcs_cli.campaign import CampaignSpec
+        return CampaignSpec(traj=self.traj, traj_set=dict(self.traj_set),
+                            controller=self.controller, gains=self.gain_params(),
+                            iterations=self.iterations, scenario=self.scenario, seed=self.seed,
+                            airframe=self.airframe, reset="sim", rate_hz=self.rate_hz,
+                            name=f"reproduce {self.id}: {self.label}")
+
+    def command(self, store: str) -> str:
+        """The `gcs` command that flies this row alone (as it was flown here)."""
+        sets = "".join(f" --set {k}={_num(v)}" for k, v in self.traj_set.items())
+        gains = "".join(f" --gain {k}={_num(v)}" for k, v in self.gain_params().items())
+        seed = f" --seed {self.seed}" if self.seed is not None else ""
+        return (f"gcs trial run --traj {self.traj}{sets} --controller {self.controller}{gains}"
+                f" --iterations {self.iterations} --airframe {self.airframe} --scenario "
+                f"{self.scenario}{seed} --rate-hz {_num(self.rate_hz)} --reset sim --spawn "
+                f"--fly-infeasible --store {store}")
+
+
+def _num(v: Any) -> str:
+    return format(v, "g") if isinstance(v, float) else str(v)
+
+
+@dataclass(frozen=True)
+class Table:
+    """A paper's table (or a figure's numbers) as rows x columns."""
+
+    paper: str
+    key: str                  # short id, unique within the paper (file names, CSV)
+    title: str
+    columns: tuple[Column, ...]
+    rows: tuple[Row, ...]
+    note: str = ""            # the setting shared by the rows and the paper's own statement
+    plot: str = "error"       # error (|e| vs time), attitude (angle vs time), none
+    rank: str = ""            # a column to rank the rows by (lowest first), below the table
+
+
+@dataclass
+class RowResult:
+    row: Row
+    iterations: list[dict] = field(default_factory=list)   # k -> measures
+    failed: str = ""
+    wall_s: float = 0.0
+    store: str = ""
+    campaign: int | None = None
+    traces: dict = field(default_factory=dict)     # for the plots: t_s, value (last iteration)
+
+    def value(self, col: Column) -> float:
+        if not self.iterations:
+            return math.nan
+        if col.k is None:
+            its = self.iterations[-1]
+        elif col.k < len(self.iterations):
+            its = self.iterations[col.k]
+        else:
+            return math.nan
+        return float(its.get(col.measure, math.nan))
+
+
+def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
+    """EX..RZ, PHI, THETA, PSI of one iteration from its tlog, with the traces; for an attitude
+    test SET, OVS, IAE_AX (the stepped axis's metrics) and EATT_MAX / EATT_END (max |error| of
+    that axis from 3 s after the step on, once it has settled, mean error over the last second, rad)."""
+    import numpy as np
+    from gcs_cli.connection import PLANT_COMPID, GcsError
+    from gcs_cli.plots import iteration_track
+    from gcs_cli.tlog import read_tlog
+    out: dict[str, float] = {}
+    trace: dict = {}
+    attitude = row.traj.startswith("att_")
+    axis = ("roll", "pitch", "yaw").index(row.traj_set.get("axis", "roll")) if attitude else 0
+    if attitude:
+        letter = "RPY"[axis]
+        for name, key in (("SET", "SET_"), ("OVS", "OVS_"), ("IAE_AX", "IAE_")):
+            out[name] = float(it.metrics.get(key + letter, math.nan))
+    try:
+        tr = iteration_track(campaign, it, traj)
+    except GcsError:   # a failed iteration has no track: its cells are '-'
+        return out, trace
+    err = tr.pos_ned_m - tr.ref_ned_m
+    for i, a in enumerate("XYZ"):
+        out[f"E{a}"] = float(np.max(np.abs(err[:, i])))
+        out[f"R{a}"] = float(np.sqrt(np.mean(err[:, i] ** 2)))
+    trace["t_s"], trace["err_m"] = tr.t_s.tolist(), tr.err_m.tolist()
+    start = it.sim_start_s
+    rows = [(m.time_boot_ms / 1000.0 - start, m.roll, m.pitch, m.yaw)
+            for m in (r.msg for r in read_tlog(it.tlog_path, "ATTITUDE"))
+            if m.get_srcComponent() == PLANT_COMPID]
+    rows = [r for r in rows if 0.0 <= r[0] <= traj.duration_s]
+    if rows:
+        def wrap(a):
+            return (a + math.pi) % (2 * math.pi) - math.pi
+        out["PHI"] = math.degrees(max(abs(r[1]) for r in rows))
+        out["THETA"] = math.degrees(max(abs(r[2]) for r in rows))
+        out["PSI"] = math.degrees(max(abs(wrap(r[3] - traj.sample(r[0]).yaw_rad))
+                                      for r in rows))
+        trace["att_t_s"] = [r[0] for r in rows]
+        trace["att_rad"] = [r[1:] for r in rows]
+        if attitude:
+            ref = [traj.attitude(r[0], 1.0).euler_rad[axis] for r in rows]
+            e = [wrap(r[1 + axis] - x) for r, x in zip(rows, ref)]
+            t0 = float(row.traj_set.get("t0_s", 1.0))
+            after = [abs(x) for r, x in zip(rows, e) if r[0] >= t0 + 3.0]
+            last = [x for r, x in zip(rows, e) if r[0] >= rows[-1][0] - 1.0]
+            out["EATT_MAX"] = max(after) if after else math.nan
+            out["EATT_END"] = sum(last) / len(last) if last else math.nan
+            trace["att_ref"] = ref
+    return out, trace
+
+
+def fly_row(row: Row, store_dir: Path, needs: set[str]) -> RowResult:
+    """Fly one row (spawned, lockstep) into its own store; the measures of every iteration."""
+    import time
+    from gcs_cli import campaign as C
+    from gcs_cli.connection import GcsError
+    from gcs_cli.store import Store
+    res = RowResult(row, store=str(store_dir))
+    if row.pending:
+        res.failed = f"pending: {row.pending}"
+        return res
+    t0 = time.monotonic()
+    store = Store.open(store_dir)
+    try:
+        try:
+            res.campaign = C.run(row.spec(), store, None, True, out=io.StringIO())
+        except GcsError as exc:
+            res.failed = str(exc).splitlines()[0]
+            cids = [c.id for c in store.campaigns()]
+            res.campaign = cids[-1] if cids else None
+        if res.campaign is not None:
+            camp = store.campaign(res.campaign)
+            traj = row.spec().trajectory()
+            its = [it for it in store.iterations(res.campaign) if it.status == "done"]
+            for n, it in enumerate(its):
+                m = dict(it.metrics)
+                extra, trace = _tlog_measures(store, camp, it, traj, row)
+                m.update(extra)
+                if n == len(its) - 1:
+                    res.traces = trace
+                res.iterations.append(m)
+    finally:
+        store.close()
+        res.wall_s = time.monotonic() - t0
+    return res
+
+
+def run_rows(rows: list[Row], out_dir: Path, jobs: int, needs: Callable[[Row], set[str]],
+             on_done: Callable[[int, int, RowResult], None],
+             store_root: Path | None = None) -> list[RowResult]:
+    """Fly the rows (``jobs`` at a time), calling on_done(i, n, result) as each finishes.
+
+    Ctrl-C: with one job the running campaign marks itself interrupted (the store keeps every
+    finished iteration) and KeyboardInterrupt propagates; with several, the rows in flight end
+    their campaign first and nothing new starts."""
+    results: list[RowResult | None] = [None] * len(rows)
+    store_root = store_root or out_dir / "store"
+    if jobs <= 1:
+        for i, row in enumerate(rows):
+            results[i] = fly_row(row, store_root / row.id, needs(row))
+            on_done(i, len(rows), results[i])
+        return results   # type: ignore[return-value]
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+    pool = ThreadPoolExecutor(max_workers=jobs)
+    futures = {}
+    try:
+        for i, row in enumerate(rows):
+            futures[pool.submit(fly_row, row, store_root / row.id, needs(row))] = i
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for f in done:
+                i = futures[f]
+                results[i] = f.result()
+                on_done(i, len(rows), results[i])
+    except KeyboardInterrupt:
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+    return results   # type: ignore[return-value]
