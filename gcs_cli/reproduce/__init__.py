@@ -71,17 +71,16 @@ def cmd_reproduce(args) -> int:
           f"each a spawned plant + offboard in lockstep; report in {out}", flush=True)
     t0 = time.monotonic()
 
-    def on_done(i: int, n: int, res) -> None:
-        what = res.failed or (f"{len(res.iterations)} iteration(s)")
-        print(f"  [{sum(1 for _ in done) + 1}/{n}] {res.row.id}: {what} ({res.wall_s:.1f} s)",
-              flush=True)
+    def on_done(res) -> None:
         done.append(res)
+        what = res.failed or (f"{len(res.iterations)} iteration(s)")
+        print(f"  [{len(done)}/{len(rows)}] {res.row.id}: {what} ({res.wall_s:.1f} s)",
+              flush=True)
     done: list = []
     # the store directory for the rows' commands, as given (relative stays relative)
     store_text = str(store)
     try:
-        results = run_rows(rows, out, args.jobs, lambda r: set(), on_done,
-                           store_root=store)
+        results = run_rows(rows, args.jobs, on_done, store)
     except KeyboardInterrupt:
         print(f"gcs reproduce: interrupted after {len(done)} of {len(rows)} rows; every "
               f"finished iteration is in the stores under {store}", file=sys.stderr)

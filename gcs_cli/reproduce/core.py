@@ -196,8 +196,20 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
     return out, trace
 
 
-def fly_row(row: Row, store_dir: Path, needs: set[str]) -> RowResult:
-    """Fly one row (spawned, lockstep) into its own store; the measures of every iteration."""
+def _reset_learner(url: str) -> None:
+    """A fresh learner in the shared offboard (the same law keeps its memory across LOADs)."""
+    from gcs_cli.connection import OFFBOARD_COMPID, connect
+    from mavcore.wire import ACT_RESET_LEARNER, CMD_TRIAL
+    vehicle = connect(url, timeout_s=5.0)
+    try:
+        vehicle.command(CMD_TRIAL, ACT_RESET_LEARNER, compid=OFFBOARD_COMPID)
+    finally:
+        vehicle.close()
+
+
+def fly_row(row: Row, store_dir: Path, url: str | None = None) -> RowResult:
+    """Fly one row in lockstep into its own store (spawned for it, or on the shared pair at
+    url); the measures of every iteration."""
     import time
     from gcs_cli import campaign as C
     from gcs_cli.connection import GcsError
@@ -210,7 +222,9 @@ def fly_row(row: Row, store_dir: Path, needs: set[str]) -> RowResult:
     store = Store.open(store_dir)
     try:
         try:
-            res.campaign = C.run(row.spec(), store, None, True, out=io.StringIO())
+            if url is not None:
+                _reset_learner(url)
+            res.campaign = C.run(row.spec(), store, url, url is None, out=io.StringIO())
         except GcsError as exc:
             res.failed = str(exc).splitlines()[0]
             cids = [c.id for c in store.campaigns()]
@@ -232,36 +246,73 @@ def fly_row(row: Row, store_dir: Path, needs: set[str]) -> RowResult:
     return res
 
 
-def run_rows(rows: list[Row], out_dir: Path, jobs: int, needs: Callable[[Row], set[str]],
-             on_done: Callable[[int, int, RowResult], None],
-             store_root: Path | None = None) -> list[RowResult]:
-    """Fly the rows (``jobs`` at a time), calling on_done(i, n, result) as each finishes.
+def fly_group(rows: list[Row], store_root: Path, on_done, stop) -> list[RowResult]:
+    """Rows of one airframe and scenario on one spawned plant + offboard, one after the other
+    (a campaign each, the learner reset between them); a pair that a row leaves failed is
+    replaced by a fresh one for the next row."""
+    from gcs_cli.connection import GcsError
+    from gcs_cli.spawn import spawned
+    out: list[RowResult] = []
+    todo = [r for r in rows if not r.pending]
+    for r in rows:
+        if r.pending:
+            out.append(fly_row(r, store_root / r.id))
+            on_done(out[-1])
+    while todo and not stop():
+        first = todo[0]
+        try:
+            with spawned(first.airframe, first.scenario, first.seed,
+                         log_dir=store_root / "logs" / first.id) as sp:
+                while todo and not stop():
+                    row = todo.pop(0)
+                    res = fly_row(row, store_root / row.id, sp.gcs_url)
+                    out.append(res)
+                    on_done(res)
+                    if res.failed:
+                        break   # a fresh pair for the next row
+        except GcsError as exc:
+            row = todo.pop(0)
+            out.append(RowResult(row, failed=str(exc).splitlines()[0]))
+            on_done(out[-1])
+    return out
 
-    Ctrl-C: with one job the running campaign marks itself interrupted (the store keeps every
-    finished iteration) and KeyboardInterrupt propagates; with several, the rows in flight end
-    their campaign first and nothing new starts."""
-    results: list[RowResult | None] = [None] * len(rows)
-    store_root = store_root or out_dir / "store"
+
+def run_rows(rows: list[Row], jobs: int, on_done: Callable[[RowResult], None],
+             store_root: Path) -> list[RowResult]:
+    """Fly the rows, grouped by (airframe, scenario, seed): one spawned pair per group, ``jobs``
+    groups at a time; on_done(result) as each row finishes.
+
+    Ctrl-C: the running campaigns mark themselves interrupted (the store keeps every finished
+    iteration), no new row starts, and KeyboardInterrupt propagates."""
+    import threading
+    groups: dict[tuple, list[Row]] = {}
+    for r in rows:
+        groups.setdefault((r.airframe, r.scenario, r.seed), []).append(r)
+    stop = threading.Event()
+    lock = threading.Lock()
+
+    def done(res: RowResult) -> None:
+        with lock:
+            on_done(res)
+    order = sorted(groups.values(), key=lambda g: -sum(r.iterations for r in g))
+    results: list[RowResult] = []
     if jobs <= 1:
-        for i, row in enumerate(rows):
-            results[i] = fly_row(row, store_root / row.id, needs(row))
-            on_done(i, len(rows), results[i])
-        return results   # type: ignore[return-value]
-    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-    pool = ThreadPoolExecutor(max_workers=jobs)
-    futures = {}
-    try:
-        for i, row in enumerate(rows):
-            futures[pool.submit(fly_row, row, store_root / row.id, needs(row))] = i
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-            for f in done:
-                i = futures[f]
-                results[i] = f.result()
-                on_done(i, len(rows), results[i])
-    except KeyboardInterrupt:
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-    return results   # type: ignore[return-value]
+        for g in order:
+            results += fly_group(g, store_root, done, stop.is_set)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(fly_group, g, store_root, done, stop.is_set) for g in order]
+            try:
+                for f in futures:
+                    while True:
+                        try:
+                            results += f.result(timeout=0.5)
+                            break
+                        except TimeoutError:
+                            continue
+            except KeyboardInterrupt:
+                stop.set()
+                raise
+    by_id = {r.row.id: r for r in results}
+    return [by_id[r.id] for r in rows if r.id in by_id]
