@@ -37,7 +37,7 @@ OFB_CTRL_VALUES = {
     "ab_abftsmc": 0, "ab_position": 1, "backstepping_002": 2, "baseline_pid": 3,
     "baseline_se3": 4, "ibs_003": 5, "pd_ilc": 6, "se3_torque": 7, "sm_ailc": 8,
     "sm_ailc_torque": 9, "smb_002": 10, "smb_ft_002": 11, "smb_pf_002": 12, "smc": 13,
-    "smc_003": 14, "smc_torque": 15, "spd_ilc": 16, "stsmc_003": 17,
+    "smc_003": 14, "smc_torque": 15, "spd_ilc": 16, "stsmc_003": 17, "lqr": 23,
 }
 ATTITUDE_LAWS = {"backstepping_002", "smb_002", "smb_ft_002", "smb_pf_002"}
 LEARNING_LAWS = {"pd_ilc", "spd_ilc", "sm_ailc", "sm_ailc_torque"}

@@ -31,6 +31,7 @@ OTHER_AIRFRAME_LAWS = {"ab_abftsmc": "test_controllers_003.py", "smc_003": "test
                        "ibs_003": "test_controllers_003.py", "stsmc_003": "test_controllers_003.py"}
 OTHER_AIRFRAME_LAWS.update({n: "test_controllers_002*.py" for n in CONTROLLERS
                             if n.endswith("_002")})
+OTHER_AIRFRAME_LAWS["lqr"] = "test_gcs_reproduce.py"   # 001's Table 3 baseline (seed001)
 SEED000_LAWS = sorted(set(CONTROLLERS) - set(OTHER_AIRFRAME_LAWS))
 
 

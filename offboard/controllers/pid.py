@@ -6,11 +6,13 @@ reference velocity), PID on velocity -> acceleration setpoint (plus the referenc
 D on the measured velocity derivative; thrust vector f = m (a_sp - g e3) in NED, attitude from
 its direction (PX4 bodyzToAttitude) with the reference heading, tilt-limited. Gains are PX4's
 MPC_* defaults (acceleration units, so they carry over between airframes) except the horizontal
-ones, tuned for tracking (PX4's are set for stick flying, ~1 rad/s): MPC_XY_P 0.95 -> 2.0,
-MPC_XY_VEL_P_ACC 1.8 -> 4.0, MPC_XY_VEL_D_ACC 0.2 -> 0 (D acts on the *measured* velocity
+ones, tuned for tracking (PX4's are set for stick flying, ~1 rad/s): MPC_XY_P 0.95 -> 1.5,
+MPC_XY_VEL_P_ACC 1.8 -> 3.0, MPC_XY_VEL_D_ACC 0.2 -> 0 (D acts on the *measured* velocity
 derivative, so on a reference that accelerates it takes back part of the acceleration
 feed-forward: a lag). Default 1 m circle (x500, calm, one iteration, in the harness): RMSE
-0.194 m with PX4's gains, 0.092 m with D = 0 alone, 0.023 m tuned; baseline_se3 0.042 m.
+0.194 m with PX4's gains, 0.092 m with D = 0 alone, 0.040 m tuned; baseline_se3 0.042 m.
+Stiffer (2.0 / 4.0: 0.023 m) overshoots a 1 m step by 90 % on seed000's slow attitude loop;
+1.5 / 3.0 keeps it at 10 % (the law is also the offboard's hold law, offboard/node.py).
 
 Not a seed law: the baseline every seed law is compared against. Deviations from PX4: the
 collective is |f| in newtons (the offboard node normalises it with its airframe model instead of
@@ -30,9 +32,9 @@ from mavcore.model.control_math import thrust_vector_attitude
 
 @dataclasses.dataclass(frozen=True)
 class PidGains(Gains):
-    xy_pos_p_1_s: float = 2.0         # MPC_XY_P (PX4 0.95; tuned, see the module docstring)
+    xy_pos_p_1_s: float = 1.5         # MPC_XY_P (PX4 0.95; tuned, see the module docstring)
     z_pos_p_1_s: float = 1.0          # MPC_Z_P
-    xy_vel_p_1_s: float = 4.0         # MPC_XY_VEL_P_ACC (PX4 1.8; tuned)
+    xy_vel_p_1_s: float = 3.0         # MPC_XY_VEL_P_ACC (PX4 1.8; tuned)
     xy_vel_i_1_s2: float = 0.4        # MPC_XY_VEL_I_ACC
     xy_vel_d: float = 0.0             # MPC_XY_VEL_D_ACC (PX4 0.2; tuned: 0, see the docstring)
     z_vel_p_1_s: float = 4.0          # MPC_Z_VEL_P_ACC

@@ -1,0 +1,130 @@
+"""`gcs reproduce` (gcs_cli/reproduce/): the papers' tables flown over the link.
+
+The link-level test flies a reduced subset of `gcs reproduce all --quick` (one row of each of
+000 Table 4, 001 Table 3, 002 Table 4 and 003 Case 1, spawned plant + offboard in lockstep; the
+whole --quick run is about two minutes, too long for the suite): the report folder has every
+paper's page, the CSV and the PNGs, the flown rows have numbers and their command, 004 says it is
+pending. The structure test then compares each committed page of docs/reproduction/ with the
+fresh run's page (headings, table heads, row labels and ids), so the pages cannot rot.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_cli.reproduce import PAPERS, tables_of
+from gcs_cli.reproduce.report import structure
+
+ROOT = Path(__file__).resolve().parent.parent
+ONLY = ("000-feasible-pid", "001-t3-q6", "002-t4-smbpf-roll", "003-case1-ababftsmc")
+
+
+def gcs(*args: str, timeout_s: float, cwd=None) -> subprocess.CompletedProcess:
+    try:
+        return subprocess.run([sys.executable, "-m", "gcs_cli.cli", *args], capture_output=True,
+                              text=True, timeout=timeout_s, cwd=cwd)
+    except subprocess.TimeoutExpired as exc:
+        pytest.fail(f"gcs {args[:3]} did not finish within {timeout_s} s: {exc.stdout!r}",
+                    pytrace=False)
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    run = gcs("reproduce", "all", "--quick", "--only", ",".join(ONLY), "--jobs", "2", "--out",
+              "rep", "--store", "store", timeout_s=240, cwd=out)
+    assert run.returncode == 0, run.stderr[-3000:] + run.stdout[-3000:]
+    return out, run
+
+
+def test_quick_subset_flies_and_writes_the_report(quick_run):
+    out, run = quick_run
+    rep = out / "rep"
+    for p in PAPERS:
+        assert (rep / f"seed{p}.md").is_file(), p
+    with open(rep / "cells.csv") as f:
+        cells = list(csv.DictReader(f))
+    flown = {c["row"]: c for c in cells if c["row"] in ONLY and c["column"] and c["ours"]}
+    assert set(flown) == set(ONLY), sorted(flown)
+    for row in ONLY:
+        values = [float(c["ours"]) for c in cells if c["row"] == row and c["column"] and c["ours"]]
+        assert values and all(math.isfinite(v) for v in values), row
+        assert all(c["status"] == "done" for c in cells if c["row"] == row)
+    # the PID baseline tracks 000's feasible lemniscate (it is no straw man), below 0.25 m
+    pid = [c for c in cells if c["row"] == "000-feasible-pid" and c["column"] == "pos k=0"][0]
+    assert float(pid["ours"]) < 0.25, pid
+    # the printed table: ours [the paper's]
+    assert "[0.0802]" in run.stdout and "[1.2]" in run.stdout, run.stdout[-2000:]
+    pages = {p: (rep / f"seed{p}.md").read_text() for p in PAPERS}
+    for row in ONLY:
+        page = pages[row[:3]]
+        assert f"`{row}`" in page and f"--store store/{row}" in page, row
+    assert "pending: the payload (issue 13) is being merged" in pages["004"]
+    assert "not flown (--only)" in pages["003"]      # the rows left out are named
+    for png in ("000-table4", "001-table3", "002-table4", "003-case1"):
+        assert (rep / "png" / f"{png}.png").stat().st_size > 1000, png
+    # each row's own store holds its campaign
+    assert (out / "store" / "001-t3-q6" / "trials.db").is_file()
+
+
+@pytest.mark.parametrize("paper", PAPERS)
+def test_committed_page_has_the_structure_of_a_fresh_run(quick_run, paper):
+    out, _ = quick_run
+    committed = ROOT / "docs" / "reproduction" / f"seed{paper}.md"
+    assert committed.is_file(), f"{committed.name} missing: run `gcs reproduce all` and commit"
+    fresh = (out / "rep" / f"seed{paper}.md").read_text()
+    assert structure(committed.read_text()) == structure(fresh)
+
+
+@pytest.mark.parametrize("args, words", [
+    (("reproduce", "005"), "unknown paper"),
+    (("reproduce", "all", "--only", "nosuch-row"), "no such row"),
+    (("reproduce", "000", "--jobs", "0"), "--jobs"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, words):
+    run = gcs(*args, "--out", str(tmp_path / "rep"), timeout_s=60)
+    assert run.returncode == 2, run.stderr
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], lines
+    assert not (tmp_path / "rep").exists()   # nothing written
+
+
+def test_every_row_is_a_valid_campaign_with_its_command():
+    ids = []
+    for p in PAPERS:
+        for t in tables_of(p):
+            assert t.columns and t.rows, (p, t.key)
+            for r in t.rows:
+                ids.append(r.id)
+                if r.pending:
+                    continue
+                r.spec().validate()
+                cmd = r.command("S")
+                assert cmd.startswith("gcs trial run ") and f"--controller {r.controller}" in cmd
+                for name, value in r.gain_params().items():
+                    assert f"--gain {name}=" in cmd
+    # an id names one row (a row shown in two tables is the same campaign)
+    assert len(set(ids)) >= 80
+
+
+def test_lqr_gain_on_the_linearised_model_grows_with_q():
+    from mavcore.model.airframe import load_airframe
+    from offboard.controllers import REGISTRY, make_controller
+    from offboard.controllers.base import ModelParams
+    from offboard.controllers.lqr import lqr_gain
+    assert REGISTRY["lqr"].ofb_ctrl == 23
+    model = ModelParams.of(load_airframe("seed001"))
+    kz = []
+    for q in (1e6, 1e7, 1e8):
+        K = lqr_gain(model, q, 5e5)
+        assert K.shape == (4, 12)
+        kz.append(-K[0, 2])   # thrust per metre of altitude error (NED: down)
+    assert kz[0] > 0 and kz[0] < kz[1] < kz[2], kz
+    ctrl = make_controller("lqr", load_airframe("seed001"), q_exp=6.0)
+    assert np.isfinite(np.array(ctrl.K)).all()
