@@ -183,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_mission_command(sub, common)
     add_compare_command(sub, common)
     add_sweep_command(sub)
+    from gcs_cli.reproduce import add_reproduce_command
+    add_reproduce_command(sub)
     return ap
 
 

@@ -40,6 +40,7 @@ OFB_CTRL_VALUES = {
     "sm_ailc_torque": 9, "smb_002": 10, "smb_ft_002": 11, "smb_pf_002": 12, "smc": 13,
     "smc_003": 14, "smc_torque": 15, "spd_ilc": 16, "stsmc_003": 17,
     "ftc_004": 18, "ftc_004_att": 19, "bsmc_004": 20, "bsmc_004_att": 21, "ftc_ilc_004": 22,
+    "lqr": 23,
 }
 ATTITUDE_LAWS = {"backstepping_002", "smb_002", "smb_ft_002", "smb_pf_002"}
 LEARNING_LAWS = {"pd_ilc", "spd_ilc", "sm_ailc", "sm_ailc_torque", "ftc_ilc_004"}

@@ -33,6 +33,7 @@ OTHER_AIRFRAME_LAWS.update({n: "test_controllers_002*.py" for n in CONTROLLERS
                             if n.endswith("_002")})
 OTHER_AIRFRAME_LAWS.update({n: "test_controllers_004.py" for n in CONTROLLERS
                             if n.endswith(("_004", "_004_att"))})
+OTHER_AIRFRAME_LAWS["lqr"] = "test_gcs_reproduce.py"   # 001's Table 3 baseline (seed001)
 SEED000_LAWS = sorted(set(CONTROLLERS) - set(OTHER_AIRFRAME_LAWS))
 
 
