@@ -37,6 +37,10 @@ RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 DEFAULT_AIRFRAME, DEFAULT_SCENARIO = "x500", "calm"   # the plant's own defaults
 SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as the peer)
 UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
+# START again when the offboard has said nothing for this long (wall s; it sends IN_PROGRESS
+# every 0.5 s while it flies), at most MAX_RESTARTS times per iteration
+RESTART_S = 3.0
+MAX_RESTARTS = 5
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
 
@@ -119,19 +123,21 @@ class Progress:
 def sim_info(vehicle: Vehicle) -> dict | None:
     """What the vehicle says it simulates (wire.CMD_SIM_INFO): {"airframe": str, "scenario":
     str, "seed": int | None, "lockstep": bool}; None for a vehicle that does not answer it
-    (PX4 itself, or a plant of another build)."""
-    if vehicle.command(CMD_SIM_INFO) != mavlink.MAV_RESULT_ACCEPTED:
-        return None
-    texts = [t for c, t in vehicle.command_texts if c == PLANT_COMPID]
-    if not texts:    # the text comes before the ack, but give a reordered datagram a moment
-        texts = [vehicle.recv_text(0.3, lambda m: m.get_srcComponent() == PLANT_COMPID)]
-    for text in reversed(texts):
-        info = parse_sim_info(text)
-        if info is not None:
-            seed = info["seed"]
-            return {"airframe": info["airframe"], "scenario": info["scenario"],
-                    "seed": int(seed) if seed.lstrip("-").isdigit() else None,
-                    "lockstep": info["lockstep"] == "1"}
+    (PX4 itself, or a plant of another build). An ACCEPTED whose text was lost on the way (a
+    lossy link) is asked again, up to three times."""
+    for _ in range(3):
+        if vehicle.command(CMD_SIM_INFO) != mavlink.MAV_RESULT_ACCEPTED:
+            return None
+        texts = [t for c, t in vehicle.command_texts if c == PLANT_COMPID]
+        if not texts:    # the text comes before the ack, but give a reordered datagram a moment
+            texts = [vehicle.recv_text(0.3, lambda m: m.get_srcComponent() == PLANT_COMPID)]
+        for text in reversed(texts):
+            info = parse_sim_info(text)
+            if info is not None:
+                seed = info["seed"]
+                return {"airframe": info["airframe"], "scenario": info["scenario"],
+                        "seed": int(seed) if seed.lstrip("-").isdigit() else None,
+                        "lockstep": info["lockstep"] == "1"}
     return None
 
 
@@ -250,33 +256,52 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
 
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
                   timeout_s: float) -> tuple[int, dict[str, float], str]:
-    """START iteration k and follow it to its final ack; every message goes to tlog."""
+    """START iteration k and follow it to its final ack; every message goes to tlog.
+
+    Over a lossy link (docs/reliability.md) START is sent again, with MAVLink's confirmation
+    count, when the offboard has said nothing for RESTART_S, and when its final ack counts more
+    results (result_param2) than arrived: the offboard answers a retransmission of the START it
+    is flying with IN_PROGRESS and one of the START it has flown with its result again, so an
+    iteration is flown once whatever was lost."""
     vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
     metrics: dict[str, float] = {}
     reason = ""
-    deadline = time.monotonic() + timeout_s
-    started = False
+    now = time.monotonic()
+    deadline = now + timeout_s
+    confirmation, heard = 0, now
+
+    def again() -> None:
+        nonlocal confirmation, heard
+        confirmation += 1
+        heard = time.monotonic()
+        vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID,
+                             confirmation=confirmation)
+
     while time.monotonic() < deadline:
         m = vehicle.conn.recv_match(blocking=True, timeout=0.2)
+        if time.monotonic() - heard > RESTART_S and confirmation < MAX_RESTARTS:
+            again()
         if m is None:
-            if not started and time.monotonic() > deadline - timeout_s + 3.0:
-                vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode,
-                                     compid=OFFBOARD_COMPID)
-                deadline = time.monotonic() + timeout_s
             continue
         if m.get_type() == "BAD_DATA":
             continue
         tlog.write(m)
         mtype, comp = m.get_type(), m.get_srcComponent()
+        if comp == OFFBOARD_COMPID and mtype in ("COMMAND_ACK", "NAMED_VALUE_FLOAT"):
+            heard = time.monotonic()   # the trial's own answers (not its 1 Hz heartbeat)
         if mtype == "NAMED_VALUE_FLOAT" and comp == OFFBOARD_COMPID:
             metrics[m.name] = m.value
         elif mtype == "STATUSTEXT" and comp == OFFBOARD_COMPID:
             reason = vehicle.text_of(m)     # a long reason comes in chunks
         elif mtype == "COMMAND_ACK" and m.command == CMD_TRIAL and comp == OFFBOARD_COMPID:
             if m.result == mavlink.MAV_RESULT_IN_PROGRESS:
-                started = True
                 progress.update(k, m.progress)
                 deadline = time.monotonic() + timeout_s
+                continue
+            expected = getattr(m, "result_param2", 0) or 0
+            if m.result == mavlink.MAV_RESULT_ACCEPTED and \
+                    len(metrics.keys() - {"T_RUN0"}) < expected and confirmation < MAX_RESTARTS:
+                again()   # some of the results were lost on the way: ask for them again
                 continue
             return m.result, metrics, reason
     vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)

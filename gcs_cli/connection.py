@@ -59,9 +59,12 @@ class Vehicle:
         sends a text longer than 50 characters in chunks: mavcore/statustext.py)."""
         return self.texts.add_message(msg)[0]
 
-    def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID) -> None:
+    def send_command(self, command: int, *params: float, compid: int = PLANT_COMPID,
+                     confirmation: int = 0) -> None:
+        """COMMAND_LONG; confirmation counts the retransmissions of one command (MAVLink's
+        command protocol: 0 the first, +1 each resend)."""
         p = list(params) + [0.0] * (7 - len(params))
-        self.conn.mav.command_long_send(self.sysid, compid, command, 0, *p)
+        self.conn.mav.command_long_send(self.sysid, compid, command, confirmation & 0xFF, *p)
 
     def command(self, command: int, *params: float, compid: int = PLANT_COMPID,
                 timeout_s: float = 3.0, retries: int = 3, on_progress=None) -> int:

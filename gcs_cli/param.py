@@ -72,8 +72,13 @@ def _unknown(vehicle: Vehicle, name: str, compid: int,
                              f"{did_you_mean(name, known)}")
 
 
+# Requests are sent again when no answer comes (MAVLink's parameter protocol: PARAM_REQUEST_READ
+# and PARAM_SET are idempotent), so a lossy link costs a retry, not the command
+PARAM_ATTEMPTS = 5
+
+
 def get(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
-    for _ in range(3):
+    for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
         try:
             m = _wait_value_or_error(vehicle, name, compid, 1.0)
@@ -104,12 +109,17 @@ def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float
 
 
 def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_COMPID):
-    """Set by name; the type comes from the vehicle's current value (as MAVProxy does)."""
-    vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
-    try:
-        current = _wait_value_or_error(vehicle, name, compid, 1.5)
-    except UnknownParamError:
-        raise _unknown(vehicle, name, compid) from None
+    """Set by name; the type comes from the vehicle's current value (as MAVProxy does).
+    Both the read and the set are sent again (PARAM_ATTEMPTS times) while nothing answers."""
+    current = None
+    for _ in range(PARAM_ATTEMPTS):
+        vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
+        try:
+            current = _wait_value_or_error(vehicle, name, compid, 1.0)
+        except UnknownParamError:
+            raise _unknown(vehicle, name, compid) from None
+        if current is not None:
+            break
     if current is None:
         raise ParamError(f"no answer for parameter {name} from component {compid}")
     ptype = current.param_type
@@ -123,17 +133,18 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
         raise BadValueError(f"{name} is {'an integer' if ptype == INT32 else 'a number'}; "
                             f"got {value!r}") from None
     wire = struct.unpack("<f", struct.pack("<i", number))[0] if ptype == INT32 else number
-    vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)
     last = None
-    deadline = time.monotonic() + 2.0
-    while time.monotonic() < deadline:   # a late echo of the earlier read may come first
-        m = _wait_value_or_error(vehicle, name, compid, deadline - time.monotonic())
-        if m is None:
-            break
-        last = _value(m)
-        if (last == number if ptype == INT32 else
-                abs(last - number) <= 1e-6 * max(1.0, abs(number))):
-            return last
+    for _ in range(PARAM_ATTEMPTS):
+        vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)
+        deadline = time.monotonic() + 1.0
+        while time.monotonic() < deadline:   # a late echo of the earlier read may come first
+            m = _wait_value_or_error(vehicle, name, compid, deadline - time.monotonic())
+            if m is None:
+                break
+            last = _value(m)
+            if (last == number if ptype == INT32 else
+                    abs(last - number) <= 1e-6 * max(1.0, abs(number))):
+                return last
     if last is None:
         raise ParamError(f"no confirmation for {name}")
     raise ParamError(f"{name} is still {last} (the vehicle did not take {number})")

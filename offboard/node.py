@@ -45,6 +45,9 @@ from mavcore.px4_mode import Mode
 from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFFBOARD_COMPID,
                           PAYLOAD_COMPID, PLANT_COMPID)
 
+# A trial reset (31010, 31013) not acked within this wall time is asked again (a lost request or
+# ack): the reset is idempotent and its trial starts from the same state whenever it lands.
+RESET_RETRY_S = 0.3
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
 ATT_MASK = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
@@ -97,8 +100,13 @@ class OffboardNode(TrialProtocol):
         self._run_started = None
         self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
         self._pld: PayloadAccumulator | None = None     # payload metrics of the current RUN
+        self._last_setpoint: bytes | None = None        # the newest setpoint frame sent
+        self.repeats = 0                                # setpoints sent again (lockstep)
+        self._reset_sent = 0.0                          # wall time of the newest reset request
+        self._reset_acks: set[int] = set()              # its parts (31010, 31013) not yet acked
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
+        self.finished = None   # (k, values, text, ms) of the last finished iteration
         self.law: Law | None = None        # the registry's record of self.controller
         self.build()
         if cfg.memory:
@@ -132,6 +140,7 @@ class OffboardNode(TrialProtocol):
         if old is not None and old_law is law and law.learning:   # same law: keep its memory
             controller.learner.set_state(old.learner.state())
         self.controller, self.law, self.trajectory = controller, law, trajectory
+        self.finished = None   # a result to send again belongs to what was built before
         self.hold_law = make_controller(HOLD_LAW, self.model)
         self.runner = TrialRunner(trajectory, v["OFB_SETTLE_TOL"], v["OFB_APPR_SPD"],
                                   v["OFB_APPR_TO"], v["OFB_EBOUND"])
@@ -170,8 +179,10 @@ class OffboardNode(TrialProtocol):
         for data, text_id, seq in statustext.split(text, self._text_id):
             self.link.send(self.link.mav.statustext_encode(severity, data, text_id, seq))
 
-    def ack(self, target: tuple[int, int], command: int, result: int, progress: int = 0) -> None:
-        self.link.send(self.link.mav.command_ack_encode(command, result, progress, 0, *target))
+    def ack(self, target: tuple[int, int], command: int, result: int, progress: int = 0,
+            result_param2: int = 0) -> None:
+        self.link.send(self.link.mav.command_ack_encode(command, result, progress,
+                                                        result_param2, *target))
 
     def plant_command(self, command: int, *p: float) -> None:
         p = list(p) + [0.0] * (7 - len(p))
@@ -191,18 +202,27 @@ class OffboardNode(TrialProtocol):
         if out.clamped:
             self.clamped += 1
         if isinstance(out, AttitudeOut):   # every tick: packed by mavfast, byte-identical
-            self.link.send_own_frame(pack_set_attitude_target(
+            frame = pack_set_attitude_target(
                 mav, (stamp_us // 1000) & 0xFFFFFFFF, self.sysid, PLANT_COMPID, ATT_MASK,
-                out.q_wxyz, 0.0, 0.0, out.yaw_rate_ff_rad_s, out.thrust_norm))
+                out.q_wxyz, 0.0, 0.0, out.yaw_rate_ff_rad_s, out.thrust_norm)
         else:
-            self.link.send(mav.set_actuator_control_target_encode(
+            frame = mav.set_actuator_control_target_encode(
                 stamp_us, 0, self.sysid, PLANT_COMPID,
-                [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0]))
+                [*out.torque_norm_frd, out.thrust_norm, 0, 0, 0, 0]).pack(mav)
+        self.link.send_own_frame(frame)
+        self._last_setpoint = frame   # answered again if this period's state comes again
         return out.clamped
 
     # ---- the tick -----------------------------------------------------------------------------
     def on_odometry(self, msg: OdometryFrame) -> None:
         if msg.time_usec <= self.last_stamp_us:   # the stream and lockstep copies of one state
+            if msg.time_usec == self.last_stamp_us and self.cfg.lockstep and \
+                    self._last_setpoint is not None:
+                # the plant sent this period's state again (our setpoint, or its state, was
+                # lost): the same setpoint again, not a new tick (docs/reliability.md)
+                self.link.send_bytes(self._last_setpoint)
+                self.repeats += 1
+                self.last_odom_wall = time.monotonic()   # the plant is there, waiting for us
             return
         q = (msg.q1, msg.q2, msg.q3, msg.q4)
         vel_ned = rotate_frd_to_ned(q, (msg.vx, msg.vy, msg.vz))   # PX4: velocity in BODY_FRD
@@ -245,7 +265,9 @@ class OffboardNode(TrialProtocol):
                 self._pld = PayloadAccumulator.for_law(ctrl) if self.law.payload else None
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
-        elif step.want_reset:
+        elif step.want_reset or (step.phase is Phase.RESET and
+                                 time.monotonic() - self._reset_sent > RESET_RETRY_S):
+            step = step._replace(want_reset=True)   # (again: the request or its ack was lost)
             # This setpoint is flown for the first period after the plant's reset: compute it
             # for the reset state itself, from a fresh hold law, so every trial starts alike.
             s = self.trajectory.sample(0.0)
@@ -266,8 +288,11 @@ class OffboardNode(TrialProtocol):
         if step.want_reset:   # before the setpoint, so the plant applies it this period
             s = self._reset_to    # on the reference: its position, heading, velocity at t = 0
             self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
+            self._reset_acks = {CMD_RESET}   # RUN begins once every part is acked
             if any(s.acc_ned_m_s2):   # and already tilted into its acceleration
                 self.plant_command(CMD_RESET_ACC, *s.acc_ned_m_s2)
+                self._reset_acks.add(CMD_RESET_ACC)
+            self._reset_sent = time.monotonic()
         if self.send_command(cmd, stamp_us) and step.learning:
             runner.metrics.saturations += 1
         if step.want_offboard and not offboard:
@@ -311,21 +336,29 @@ class OffboardNode(TrialProtocol):
         self._save_memory()
         att = self._att.result() if self._att is not None else None
         pld = self._pld.result() if self._pld is not None else None
-        for name, value in {**metrics.as_named_values(),
-                            **(att.as_named_values() if att else {}),
-                            **(pld.as_named_values() if pld else {}),
-                            **self._law_funnel_report()}.items():
-            self.link.send(self.link.mav.named_value_float_encode(
-                (self.last_stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
+        values = {**metrics.as_named_values(), **(att.as_named_values() if att else {}),
+                  **(pld.as_named_values() if pld else {}), **self._law_funnel_report()}
         if report is not None:
-            self.link.send(self.link.mav.named_value_float_encode(
-                (self.last_stamp_us // 1000) & 0xFFFFFFFF, b"LRN_DU",
-                math.sqrt(sum(u * u for u in report.update_rms))))
-        self.notify(f"iter {metrics.iteration}: rmse {metrics.rmse_pos_m:.3f} m, max "
-                    f"{metrics.max_err_pos_m:.3f} m")
-        if self.start_request is not None:
-            self.ack(self.start_request, CMD_TRIAL, mavlink2.MAV_RESULT_ACCEPTED, 100)
+            values["LRN_DU"] = math.sqrt(sum(u * u for u in report.update_rms))
+        text = (f"iter {metrics.iteration}: rmse {metrics.rmse_pos_m:.3f} m, max "
+                f"{metrics.max_err_pos_m:.3f} m")
+        # kept for a ground station that lost some of it on the way (trial_protocol: a START
+        # of the same iteration sent again is answered with this again, not flown again)
+        self.finished = (metrics.iteration, values, text, (self.last_stamp_us // 1000)
+                         & 0xFFFFFFFF)
+        self._send_result(self.start_request)
         self.start_request = None
+
+    def _send_result(self, target) -> None:
+        """The finished iteration's NAMED_VALUE_FLOATs, its STATUSTEXT and the final ACCEPTED,
+        whose result_param2 is the number of values sent (so a receiver knows it has all)."""
+        k, values, text, stamp_ms = self.finished
+        for name, value in values.items():
+            self.link.send(self.link.mav.named_value_float_encode(stamp_ms, name.encode(),
+                                                                  value))
+        self.notify(text)
+        if target is not None:
+            self.ack(target, CMD_TRIAL, mavlink2.MAV_RESULT_ACCEPTED, 100, len(values))
 
     def _law_funnel_report(self) -> dict[str, float]:
         """A payload law's own funnel report (per NED axis: ticks outside +-kappa(t), largest

@@ -21,7 +21,8 @@ from pymavlink.dialects.v20.common import (MAV_RESULT_ACCEPTED, MAV_RESULT_DENIE
 from offboard.payload_link import tracked
 from offboard.trial import START_FLY_BACK, START_NOW, START_SIM_RESET, Phase
 from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START, ACT_STATUS,
-                          CMD_LOCKSTEP, CMD_RESET, CMD_TRIAL, MAV_RESULT_CANCELLED)
+                          CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL,
+                          MAV_RESULT_CANCELLED)
 
 log = logging.getLogger("offboard")
 
@@ -70,8 +71,19 @@ class TrialProtocol:
                         MAV_SEVERITY_ERROR)
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
             return
-        if self.start_request is not None or self.runner.phase in (Phase.RUN, Phase.APPROACH,
-                                                                    Phase.SWITCH, Phase.RESET):
+        flying = self.start_request is not None or self.runner.phase in (
+            Phase.RUN, Phase.APPROACH, Phase.SWITCH, Phase.RESET)
+        if flying and self.runner.iteration == int(k):
+            # the START being flown, again (a duplicated datagram, or the ground station's
+            # retransmission after a lost ack; docs/reliability.md): say so and fly on
+            self.start_request = sender
+            self.ack(sender, CMD_TRIAL, MAV_RESULT_IN_PROGRESS, 0)
+            return
+        if getattr(msg, "confirmation", 0) > 0 and self.finished is not None and \
+                self.finished[0] == int(k):
+            self._send_result(sender)     # a retransmission of one flown already: its result
+            return
+        if flying:
             self.notify("start refused: an iteration is running (abort it first)",
                         MAV_SEVERITY_WARNING)
             self.ack(sender, CMD_TRIAL, MAV_RESULT_TEMPORARILY_REJECTED)
@@ -102,17 +114,22 @@ class TrialProtocol:
         self.runner.begin(int(k), int(mode), est.t_s,
                           tracked(est) if self.law.payload else est)
         self._run_started = None
+        self.finished = None   # a retransmission of this START must not get the last result
         self.start_request = sender
         self.ack(sender, CMD_TRIAL, MAV_RESULT_IN_PROGRESS, 0)
         self._next_progress = time.monotonic() + 0.5
 
     def on_plant_ack(self, msg) -> None:
-        if msg.command == CMD_RESET:
+        if msg.command in (CMD_RESET, CMD_RESET_ACC) and self.runner.phase is Phase.RESET:
             if msg.result == MAV_RESULT_ACCEPTED:
-                self.runner.reset_done(self.est.t_s if self.est else 0.0)
-            else:
+                self._reset_acks.discard(msg.command)
+                if not self._reset_acks:   # every part of this reset is done
+                    self.runner.reset_done(self.est.t_s if self.est else 0.0)
+            elif msg.command == CMD_RESET or msg.result != MAV_RESULT_TEMPORARILY_REJECTED:
                 self.runner.abort()
-                self._fail(f"the plant refused the reset (result {msg.result})")
+                self._fail(f"the plant refused the reset (command {msg.command}, result "
+                           f"{msg.result})")
+            # 31013 TEMPORARILY_REJECTED: it came before its 31010 (reordered): asked again
         elif msg.command == CMD_LOCKSTEP:
             self.lockstep_on = msg.result == MAV_RESULT_ACCEPTED
             if self.lockstep_on:

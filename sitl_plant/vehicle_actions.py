@@ -33,6 +33,8 @@ class VehicleActions:
         return result
 
     def offboard_setpoint(self, sp, stamp_us: int) -> None:
+        if self.lockstep.stale(stamp_us):   # a period already flown: late or repeated
+            return
         ClosedLoop.offboard_setpoint(self, sp, stamp_us)
         self.lockstep.setpoint_arrived(stamp_us)
 
@@ -80,6 +82,12 @@ class VehicleActions:
         """Place the vehicle level at pos_ned_m with heading yaw_rad and velocity vel_ned_m_s
         (rotors at hover speed above ground; on the ground at rest): a trial starts
         (ClosedLoop.restart: healthy, the scenario's faults re-armed, its clock at 0)."""
+        key = (tuple(pos_ned_m), yaw_rad, tuple(vel_ned_m_s))
+        if self.sim_us == self.reset_us and key == getattr(self, "_last_reset", None):
+            # the same reset again within its period (a duplicated or retried datagram): it is
+            # done already, and doing it again would undo a 31013 that came in between
+            return mavlink.MAV_RESULT_ACCEPTED
+        self._last_reset = key
         self.restart(start_state(self.model, pos_ned_m, yaw_rad, vel_ned_m_s))
         self.navigator.hold_at(self.state.pos_ned_m, yaw_rad)   # the payload's: the vehicle's
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
@@ -90,6 +98,12 @@ class VehicleActions:
         """After a reset in the air: tilt the vehicle and set its rotors so that it is already
         accelerating at acc_ned_m_s2 (the reference's flat-output attitude and thrust), as if
         it had been flying the reference (MAV_CMD_USER_4, docs/architecture.md "Reset")."""
+        if self.lockstep.active and self.sim_us != self.reset_us:
+            # in lockstep it belongs to a reset of this very period: one that came first (its
+            # datagrams reordered on the way) would tilt a state the reset then replaces
+            self.notify(C.SEVERITY_WARNING, "Reset acceleration refused: no reset in this "
+                        "lockstep period (send 31013 right after its 31010)")
+            return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         state = accelerating(self.model, self.state, acc_ned_m_s2)
         if state is None:   # on the ground, upside down or beyond the motors' thrust
             return mavlink.MAV_RESULT_DENIED

@@ -37,6 +37,11 @@ STOP_SLICE_S = 0.02
 # that falls this far behind its wall schedule (s) starts it again from now instead of catching
 # up in a burst.
 RESYNC_S = 0.25
+# Loss tolerance (docs/reliability.md): while the period's setpoint has not come, the period's
+# state is sent again every RESEND_S of wall time (the same stamp and state: the peer answers a
+# repeat with its setpoint for that stamp again, so a lost datagram in either direction costs
+# one resend, never the iteration); the timeout still ends lockstep when the peer is gone.
+RESEND_S = 0.05
 
 
 class Lockstep:
@@ -51,6 +56,7 @@ class Lockstep:
         self.periods = 0
         self._anchor: tuple[float, int, float] | None = None   # (wall s, sim µs, factor)
         self._sent = False          # the lockstep ODOMETRY of waiting_for_us has gone out
+        self.resends = 0            # periods' states sent again (a lost or late datagram)
 
     def enable(self, link: "Link", period_us: int) -> None:
         if self.active and self.link is link:
@@ -92,6 +98,18 @@ class Lockstep:
         if t is not None and (stamp_us == t or stamp_us // 1000 == t // 1000):
             self.arrived = True
 
+    def stale(self, stamp_us: int) -> bool:
+        """A setpoint stamped for a period already flown (late, repeated or reordered on the
+        way): flying it now would change the result, so the caller drops it."""
+        t = self.waiting_for_us
+        return self.active and t is not None and 0 <= stamp_us and stamp_us // 1000 < t // 1000
+
+    def _send_state(self) -> None:
+        p = self.plant
+        if p.payload is not None:   # the payload's first: a peer has both on the vehicle's
+            p.payload_component.send(self.link)
+        self.link.send_own_frame(odometry_frame(p, self.link.mav))
+
     def cycle(self) -> None:
         """One lockstep period: send the state, wait for its setpoint, advance."""
         p = self.plant
@@ -106,17 +124,22 @@ class Lockstep:
                     return
             else:
                 self._anchor = None   # unpaced; pacing again starts a new schedule
-            if p.payload is not None:   # the payload's first: a peer has both on the vehicle's
-                p.payload_component.send(self.link)
-            self.link.send_own_frame(odometry_frame(p, self.link.mav))
+            self._send_state()
             self._sent = True
-            self._deadline = time.monotonic() + self.timeout_s
+            now = time.monotonic()
+            self._deadline = now + self.timeout_s
+            self._resend_at = now + RESEND_S
         while not self.arrived and self.active and p.running:
-            remaining = self._deadline - time.monotonic()
+            now = time.monotonic()
+            remaining = self._deadline - now
             if remaining <= 0:
                 self.disable(f"no setpoint for {self.timeout_s:g} s")
                 return
-            p.poll(min(remaining, STOP_SLICE_S))  # SIGINT must not wait for the timeout
+            if now >= self._resend_at:
+                self._send_state()
+                self.resends += 1
+                self._resend_at = now + RESEND_S
+            p.poll(min(remaining, self._resend_at - now, STOP_SLICE_S))  # SIGINT: no waiting
         if not self.active or not self.arrived:
             return
         p.advance_to(self.waiting_for_us + self.period_us)

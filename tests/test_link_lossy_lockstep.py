@@ -1,0 +1,65 @@
+"""A lockstep campaign through lossy links gives the lossless run's numbers (docs/reliability.md):
+the plant <-> offboard link and the plant <-> GCS link each pass through the project's
+impairment relay (mavcore/impair.py: seeded loss, duplication, reordering), and every metric of
+every iteration equals the run without impairment, learning included."""
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+from helpers.process import gcs
+from mavcore.impair import Impairment, ImpairProxy
+from mavcore.spawn import free_udp_ports, start_offboard, stop_process
+
+TRIAL = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
+         "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible",
+         "--iterations", 2, "--set", "duration_s=4", "--reset", "sim", "--no-plots"]
+LOSSY_API = Impairment(drop=0.1, duplicate=0.05, reorder=0.05)
+LOSSY_GCS = Impairment(drop=0.05, duplicate=0.02, reorder=0.02)
+
+
+def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impairment):
+    """A plant and an offboard whose links run through two relays; a campaign over them.
+    Returns ([(k, metrics)], the API relay's counters)."""
+    plant = sitl_plant_factory(airframe="seed000", scenario="seed000_lemniscate_feasible")
+    offboard_port, gcs_port = free_udp_ports(2)
+    relays = [ImpairProxy(("127.0.0.1", plant.api_remote_port), ("127.0.0.1", offboard_port),
+                          api, api, seed=1),
+              ImpairProxy(("127.0.0.1", plant.gcs_remote_port), ("127.0.0.1", gcs_port),
+                          gcs_imp, gcs_imp, seed=2)]
+    threads = [threading.Thread(target=r.run, daemon=True) for r in relays]
+    for t in threads:
+        t.start()
+    relay_b = relays[0].sock_b.getsockname()[1]
+    off = start_offboard(tmp_path / name, plant, ["--lockstep", "--bind", str(offboard_port),
+                                                 "--plant", f"127.0.0.1:{relay_b}"])
+    try:
+        store = tmp_path / name / "store"
+        out = gcs(*TRIAL, "--connect", f"udpin:127.0.0.1:{gcs_port}", "--store", store,
+                  timeout_s=150.0)
+        assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+        doc = gcs("trial", "export", 1, "--format", "json", "--store", store)
+        assert doc.returncode == 0, doc.stderr
+        import json
+        runs = [(it["k"], it["metrics"]) for it in json.loads(doc.stdout)["iterations"]]
+    finally:
+        stop_process(off.process)
+        for r in relays:
+            r.stop()
+        for t in threads:
+            t.join(2.0)
+        for r in relays:
+            r.close()
+    return runs, relays[0].stats
+
+
+def test_a_lossy_lockstep_campaign_equals_the_lossless_one(sitl_plant_factory, tmp_path):
+    clean, _ = _fly(sitl_plant_factory, tmp_path, "clean", Impairment(), Impairment())
+    lossy, stats = _fly(sitl_plant_factory, tmp_path, "lossy", LOSSY_API, LOSSY_GCS)
+    assert len(clean) == 2 and all(m for _, m in clean)
+    # the relay did lose, duplicate and reorder datagrams of the lockstep exchange ...
+    assert stats["a_to_b"].dropped > 20 and stats["b_to_a"].dropped > 20
+    assert stats["a_to_b"].duplicated > 5 and stats["b_to_a"].reordered > 5
+    # ... and every number of every iteration is the lossless run's
+    assert lossy == clean
