@@ -77,7 +77,8 @@ def _unknown(vehicle: Vehicle, name: str, compid: int,
 PARAM_ATTEMPTS = 5
 
 
-def get(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
+def _read(vehicle: Vehicle, name: str, compid: int):
+    """The PARAM_VALUE of name (PARAM_REQUEST_READ, sent again while nothing answers)."""
     for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
         try:
@@ -85,8 +86,12 @@ def get(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
         except UnknownParamError:
             raise _unknown(vehicle, name, compid) from None
         if m is not None:
-            return _value(m)
+            return m
     raise ParamError(f"no answer for parameter {name} from component {compid}")
+
+
+def get(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
+    return _value(_read(vehicle, name, compid))
 
 
 def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float | int:
@@ -111,17 +116,7 @@ def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float
 def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_COMPID):
     """Set by name; the type comes from the vehicle's current value (as MAVProxy does).
     Both the read and the set are sent again (PARAM_ATTEMPTS times) while nothing answers."""
-    current = None
-    for _ in range(PARAM_ATTEMPTS):
-        vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
-        try:
-            current = _wait_value_or_error(vehicle, name, compid, 1.0)
-        except UnknownParamError:
-            raise _unknown(vehicle, name, compid) from None
-        if current is not None:
-            break
-    if current is None:
-        raise ParamError(f"no answer for parameter {name} from component {compid}")
+    current = _read(vehicle, name, compid)
     ptype = current.param_type
     try:
         number = float(value)
