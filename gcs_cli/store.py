@@ -5,16 +5,17 @@ Layout of a store directory (default ``./gcs-trials/``; ``--store DIR`` or env `
     trials.db                                  the database below (WAL journal)
     tlogs/<campaign_id>/iter_<k>.tlog          MAVLink telemetry of iteration k (gcs_cli/tlog.py)
     learners/<campaign_id>/iter_<k>.json       the learner's memory after iteration k
+    logs/<time>/plant*.root/log/.../*.ulg      a spawned vehicle's flight logs (ULog, docs/logs.md)
     plots/<campaign_id>/*.png                  gcs_cli/plots.py
 
-Schema (version 2, created on open; table ``schema_version`` holds the version)::
+Schema (version 3, created on open; table ``schema_version`` holds the version)::
 
     campaigns(id INTEGER PK, created_utc TEXT ISO 8601 'Z', name, status running|done|failed|
               interrupted, pid, host, trajectory_json, controller, gains_json, scenario, seed,
               airframe, reset_mode, iterations_planned, config_json, wall_s, sim_s, note)
     iterations(id INTEGER PK, campaign_id -> campaigns, k, status running|done|failed|
                interrupted, started_utc, finished_utc, sim_start_s, sim_end_s, tlog_path,
-               learner_path, reason, UNIQUE(campaign_id, k))
+               learner_path, reason, ulog_path, UNIQUE(campaign_id, k))
     metrics(iteration_id -> iterations, name, value REAL, PRIMARY KEY(iteration_id, name))
     sweeps(id TEXT PK, created_utc, description, status running|done|failed|interrupted, pid,
            host, study_json, digest, points_planned, wall_s)           (version 2: studies)
@@ -22,8 +23,18 @@ Schema (version 2, created on open; table ``schema_version`` holds the version):
                  reason, campaign_id -> campaigns, worker, wall_s, finished_utc,
                  PRIMARY KEY(sweep_id, idx))
 
-A version 1 store (before studies, `gcs sweep`) is migrated in place on open: the two sweep
-tables are added and the version set to 2; nothing else changes. A newer version is refused.
+``ulog_path`` (version 3) is the vehicle's flight log the iteration was flown in: PX4 and the
+plant log from arming to disarming, so one .ulg holds every iteration of a campaign, and
+``sim_start_s`` .. ``sim_end_s`` (the vehicle's clock, the ULog's timestamps) find the
+iteration in it. For a spawned plant it is the file itself (inside the store, kept relative);
+for a connected vehicle the file on the vehicle as an ``mftp://[;comp=1]/log/...`` URI (the
+MAVLink component-metadata notation of a file served over MAVLink FTP): it is still being
+written while the vehicle stays armed, so it is not copied; ``gcs log download`` fetches it
+after landing. NULL: not known (a vehicle without FTP, a store written before version 3).
+
+Older stores are migrated in place on open: version 1 (before studies, `gcs sweep`) gets the
+two sweep tables, versions 1 and 2 the column ``iterations.ulog_path`` (NULL in the rows they
+hold), and the version is set to 3; nothing else changes. A newer version is refused.
 
 Metric names are those of docs/protocol.md ("Results of an iteration": RMSE_POS, RMSE_ATT,
 EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. Trajectory parameters (the
@@ -54,7 +65,7 @@ from typing import Any, Iterator, Mapping, NamedTuple
 
 from gcs_cli.args import EXIT_USAGE, FilesError
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 DEFAULT_STORE_DIR = "gcs-trials"
 STORE_ENV = "GCS_STORE"
 DB_NAME = "trials.db"
@@ -79,6 +90,7 @@ CREATE TABLE IF NOT EXISTS iterations (
     status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
     started_utc TEXT NOT NULL, finished_utc TEXT,
     sim_start_s REAL, sim_end_s REAL, tlog_path TEXT, learner_path TEXT, reason TEXT,
+    ulog_path TEXT,
     UNIQUE (campaign_id, k));
 CREATE TABLE IF NOT EXISTS metrics (
     iteration_id INTEGER NOT NULL REFERENCES iterations(id) ON DELETE CASCADE,
@@ -97,7 +109,11 @@ CREATE TABLE IF NOT EXISTS sweep_points (
     finished_utc TEXT,
     PRIMARY KEY (sweep_id, idx));
 """
-MIGRATIONS = {1: "the sweep tables (gcs sweep) added"}   # version -> what moving on from it did
+# version -> what moving on from it did (tables: CREATE IF NOT EXISTS; columns: _COLUMNS)
+MIGRATIONS = {1: "the sweep tables (gcs sweep) added",
+              2: "iterations.ulog_path (the vehicle's flight log) added"}
+_COLUMNS = (("iterations", "ulog_path", "TEXT"),)   # added after version 1: ALTER TABLE if absent
+MFTP = "mftp://"
 
 
 class StoreError(FilesError):
@@ -184,6 +200,7 @@ class IterationRecord(NamedTuple):
     learner_path: Path | None   # absolute
     reason: str | None
     metrics: dict               # name -> float (NaN where the value is undefined)
+    ulog_path: Path | str | None = None   # absolute Path, or an mftp:// URI on the vehicle
 
 
 def utc_now() -> str:
@@ -260,6 +277,10 @@ class Store:
             for stmt in _SCHEMA.split(";"):
                 if stmt.strip():
                     db.execute(stmt)
+            for table, column, ctype in _COLUMNS:   # a table of an older version lacks it
+                have = {r[1] for r in db.execute(f"PRAGMA table_info({table})")}
+                if column not in have:
+                    db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {ctype}")
             row = db.execute("SELECT version FROM schema_version").fetchone()
             if row is None:
                 db.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
@@ -368,19 +389,21 @@ class Store:
     def finish_iteration(self, iteration_id: int, metrics: Mapping[str, float],
                          tlog_path: str | os.PathLike | None,
                          learner_path: str | os.PathLike | None, sim_end_s: float,
-                         sim_start_s: float | None = None) -> None:
+                         sim_start_s: float | None = None,
+                         ulog_path: str | os.PathLike | None = None) -> None:
         """Mark the iteration done with its metrics and files, in one transaction. sim_start_s,
         when given, replaces the one of begin_iteration (the offboard reports when its RUN
-        phase began only at the end). NaN times are stored as unknown (NULL)."""
+        phase began only at the end). NaN times are stored as unknown (NULL). ulog_path: the
+        vehicle's flight log (a local file, or an ``mftp://`` URI of a file on the vehicle)."""
         with self._write() as db:
             self._require_running(db, iteration_id)
             db.execute("UPDATE iterations SET status = 'done', finished_utc = ?, sim_end_s = ?, "
-                       "tlog_path = ?, learner_path = ?, sim_start_s = COALESCE(?, sim_start_s) "
-                       "WHERE id = ?",
+                       "tlog_path = ?, learner_path = ?, sim_start_s = COALESCE(?, sim_start_s), "
+                       "ulog_path = ? WHERE id = ?",
                        (utc_now(), _nan_to_none(sim_end_s), self._rel(tlog_path),
                         self._rel(learner_path),
                         None if sim_start_s is None else _nan_to_none(sim_start_s),
-                        iteration_id))
+                        self._rel(ulog_path), iteration_id))
             db.executemany("INSERT OR REPLACE INTO metrics VALUES (?, ?, ?)",
                            [(iteration_id, str(n), _nan_to_none(v)) for n, v in metrics.items()])
 
@@ -440,6 +463,8 @@ class Store:
     def _rel(self, path: str | os.PathLike | None) -> str | None:
         if path is None:
             return None
+        if isinstance(path, str) and path.startswith(MFTP):
+            return path          # a file on the vehicle
         p = Path(path).absolute()
         try:
             return str(p.relative_to(self.root.absolute()))
@@ -448,6 +473,9 @@ class Store:
 
     def _abs(self, stored: str | None) -> Path | None:
         return None if stored is None else (self.root / stored).absolute()
+
+    def _file_or_uri(self, stored: str | None) -> Path | str | None:
+        return stored if stored is not None and stored.startswith(MFTP) else self._abs(stored)
 
     # ---- reads ---------------------------------------------------------------------------------
     _CAMPAIGN_COLS = ("id, created_utc, name, status, pid, host, trajectory_json, controller, "
@@ -483,7 +511,7 @@ class Store:
         try:
             rows = self._db.execute(
                 "SELECT id, campaign_id, k, status, started_utc, finished_utc, sim_start_s, "
-                "sim_end_s, tlog_path, learner_path, reason FROM iterations "
+                "sim_end_s, tlog_path, learner_path, reason, ulog_path FROM iterations "
                 "WHERE campaign_id = ? ORDER BY k", (int(campaign_id),)).fetchall()
             metrics: dict[int, dict] = {r[0]: {} for r in rows}
             for iid, name, value in self._db.execute(
@@ -492,5 +520,5 @@ class Store:
                 metrics[iid][name] = math.nan if value is None else float(value)
         finally:
             self._db.execute("COMMIT")
-        return [IterationRecord(*r[:8], self._abs(r[8]), self._abs(r[9]), r[10], metrics[r[0]])
-                for r in rows]
+        return [IterationRecord(*r[:8], self._abs(r[8]), self._abs(r[9]), r[10], metrics[r[0]],
+                                self._file_or_uri(r[11])) for r in rows]

@@ -45,7 +45,7 @@ def test_round_trip(tmp_path):
         assert db.execute("SELECT tlog_path FROM iterations WHERE k = 0").fetchone()[0] == \
             f"tlogs/{cid}/iter_0.tlog"   # relative: the store can be moved
         assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-        assert db.execute("SELECT version FROM schema_version").fetchall() == [(2,)]
+        assert db.execute("SELECT version FROM schema_version").fetchall() == [(3,)]
 
 
 def test_state_errors(tmp_path):
@@ -74,6 +74,43 @@ def test_state_errors(tmp_path):
             store.finish_campaign(cid, "running", 0, 0)
     with pytest.raises(GcsError):   # StoreError is a GcsError: the CLI prints it as one line
         Store.open(tmp_path / "absent", create=False)
+
+
+def test_iterations_reference_the_vehicles_flight_log(tmp_path):
+    """A spawned plant's .ulg inside the store (kept relative, so the store can be moved) or a
+    connected vehicle's file as an mftp:// URI, read back as such."""
+    root = tmp_path / "s"
+    uri = "mftp://[;comp=1]/log/2026-12-17/08_15_02.ulg"
+    with Store.open(root) as store:
+        cid = store.create_campaign(config(iterations=3))
+        ulg = root / "logs" / "x" / "plant0-1.root" / "log" / "2026-12-17" / "08_15_02.ulg"
+        for k, ref in enumerate((ulg, uri, None)):
+            iid = store.begin_iteration(cid, k, 10.0 * k)
+            store.finish_iteration(iid, {}, None, None, 10.0 * k + 4, ulog_path=ref)
+    shutil.move(root, tmp_path / "moved")
+    with Store.open(tmp_path / "moved", create=False) as store:
+        its = store.iterations(cid)
+        assert its[0].ulog_path == (tmp_path / "moved" / ulg.relative_to(root)).absolute()
+        assert its[1].ulog_path == uri and its[2].ulog_path is None
+
+
+def test_a_version_2_store_is_migrated_in_place(tmp_path):
+    """Before the flight-log column: the column is added (NULL in the rows already there), the
+    rows and their files stay, the version becomes 3."""
+    with Store.open(tmp_path) as store:
+        cid = build_campaign(store, iterations=1)
+    db = sqlite3.connect(tmp_path / "trials.db")
+    db.execute("ALTER TABLE iterations DROP COLUMN ulog_path")
+    db.execute("UPDATE schema_version SET version = 2")
+    db.commit()
+    db.close()
+    with Store.open(tmp_path) as store:
+        assert store._db.execute("SELECT version FROM schema_version").fetchall() == [(3,)]
+        (it,) = store.iterations(cid)
+        assert it.ulog_path is None and it.tlog_path.is_file() and it.metrics["RMSE_POS"] > 0
+        iid = store.begin_iteration(cid, 1, 30.0)
+        store.finish_iteration(iid, {}, None, None, 34.0, ulog_path="mftp://[;comp=1]/log/a.ulg")
+        assert store.iterations(cid)[1].ulog_path == "mftp://[;comp=1]/log/a.ulg"
 
 
 def test_other_schema_version_is_refused(tmp_path):
