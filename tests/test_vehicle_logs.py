@@ -115,6 +115,28 @@ def test_mavsdk_log_files_and_ftp_get_the_log(sitl_plant, python_client, tmp_pat
     assert got["day_files"] == {ulg.name: size}
 
 
+def test_grpc_mavsdk_log_files_and_ftp_get_the_log(sitl_plant, grpc_client, tmp_path):
+    """MAVSDK's C++ (the gRPC wrapper's mavsdk_server) as against PX4: LogFiles lists and
+    downloads the log, Ftp lists the log directory and downloads the file (burst read)."""
+    from pyulog import ULog
+    ulg = armed_flight(sitl_plant)
+    proc = grpc_client("log_files_ftp.py", sitl_plant.mavsdk_url, str(tmp_path),
+                       timeout_s=120.0)
+    assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr[-3000:]}"
+    lines = proc.stdout.strip().splitlines()
+    assert lines[-1] == "PASS"
+    got = json.loads(lines[-2])
+    size = ulg.stat().st_size
+    assert [(e["id"], e["size"]) for e in got["entries"]] == [(0, size)]
+    assert got["log_dirs"] == [ulg.parent.name]
+    assert got["day_files"] == [ulg.name]
+    for downloaded in (got["downloaded"], got["ftp_downloaded"]):
+        assert Path(downloaded).read_bytes() == ulg.read_bytes()          # byte-exact
+    log = ULog(got["downloaded"])
+    assert "vehicle_attitude" in {d.name for d in log.data_list}
+    assert log.msg_info_dict["sys_name"] == "PX4"
+
+
 @pytest.fixture
 def mavproxy_on(tmp_path):
     sessions = []
