@@ -94,6 +94,8 @@ def cmd_param(args) -> int:
 
 def cmd_param_file(args) -> int:
     from gcs_cli import param_file
+    if args.param_command == "load":
+        param_file.parse(args.file)   # an unreadable or malformed file: said before connecting
     vehicle = _connect(args)
     if args.param_command == "save":
         n = param_file.save(vehicle, args.file)

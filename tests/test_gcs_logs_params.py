@@ -1,19 +1,39 @@
 """`gcs log list|download|show` and `gcs param save|load` on a running plant, as processes:
 downloads byte-exact (and resumed from a partial file), summaries and plots of a .ulg, parameter
 files in QGroundControl's and MAVProxy's formats, refusals naming each bad entry (exit codes of
-gcs_cli/args.py)."""
+gcs_cli/args.py).
+
+Kept short: the plants run at SIM_SPEED_FAC 4 (heartbeats, which every `gcs` waits for at
+connect, come four times a second of wall time), the flight lasts a quarter of a wall second
+(one sim second), and the checks that need no vehicle run beside the ones that do."""
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from gcs_cli.args import EXIT_FILES, EXIT_USAGE
 from helpers.flight_log import armed_flight
 from helpers.process import gcs
 
+SPEED = 4.0
 
-def test_gcs_log_list_download_resume_show(sitl_plant, tmp_path):
-    ulg = armed_flight(sitl_plant)
-    url = ["--connect", sitl_plant.gcs_url]
+
+def offline(*commands):
+    """Start `gcs` commands that need no vehicle in threads; their results, in order, from
+    `.result()` of what this returns."""
+    pool = ThreadPoolExecutor(len(commands))
+    futures = [pool.submit(gcs, *c) for c in commands]
+    pool.shutdown(wait=False)
+    return futures
+
+
+def test_gcs_log_list_download_resume_show(sitl_plant_factory, tmp_path):
+    plant = sitl_plant_factory(speed_factor=SPEED)
+    ulg = armed_flight(plant, seconds=1.0 / SPEED)
+    url = ["--connect", plant.gcs_url]
+    (tmp_path / "junk.ulg").write_bytes(b"not a ulog")
+    missing, junk = offline(("log", "show", tmp_path / "none.ulg"),
+                            ("log", "show", tmp_path / "junk.ulg"))
     listed = gcs("log", "list", *url)
     assert listed.returncode == 0, listed.stderr
     assert f"  0  " in listed.stdout and str(ulg.stat().st_size) in listed.stdout
@@ -29,15 +49,15 @@ def test_gcs_log_list_download_resume_show(sitl_plant, tmp_path):
     assert shown.returncode == 0, shown.stderr
     assert "vehicle_attitude " in shown.stdout and "Disarmed by external command" in shown.stdout
     assert (tmp_path / "p.png").stat().st_size > 10_000
-    missing = gcs("log", "show", tmp_path / "none.ulg")
+    missing, junk = missing.result(), junk.result()
     assert missing.returncode == EXIT_FILES and "no such file" in missing.stderr
-    (tmp_path / "junk.ulg").write_bytes(b"not a ulog")
-    junk = gcs("log", "show", tmp_path / "junk.ulg")
     assert junk.returncode == EXIT_USAGE and "not a ULog" in junk.stderr
 
 
-def test_gcs_param_save_and_load_qgc_and_mavproxy_files(sitl_plant, tmp_path):
-    url = ["--connect", sitl_plant.gcs_url]
+def test_gcs_param_save_and_load_qgc_and_mavproxy_files(sitl_plant_factory, tmp_path):
+    plant = sitl_plant_factory(speed_factor=SPEED)
+    url = ["--connect", plant.gcs_url]
+    (absent,) = offline(("param", "load", tmp_path / "none.params", *url))
     qgc, parm = tmp_path / "vehicle.params", tmp_path / "vehicle.parm"
     for path in (qgc, parm):
         saved = gcs("param", "save", path, *url)
@@ -54,7 +74,7 @@ def test_gcs_param_save_and_load_qgc_and_mavproxy_files(sitl_plant, tmp_path):
     assert "line 2: MIS_TAKOFF_ALT: no such parameter" in refused.stderr
     assert "line 3: MAV_SYS_ID = '1.5': not an integer" in refused.stderr
     assert "line 4: BAT_LOW_THR = 7: out of range" in refused.stderr
-    assert "MIS_TAKEOFF_ALT = 2.5" in gcs("param", "get", "MIS_TAKEOFF_ALT", *url).stdout
+    # nothing was loaded: the next load's diff starts from the saved 2.5, not the file's 3.5
 
     text = qgc.read_text().replace("MIS_TAKEOFF_ALT\t2.5\t", "MIS_TAKEOFF_ALT\t3.5\t")
     qgc.write_text(text)
@@ -62,5 +82,5 @@ def test_gcs_param_save_and_load_qgc_and_mavproxy_files(sitl_plant, tmp_path):
     assert loaded.returncode == 0, loaded.stderr
     assert "MIS_TAKEOFF_ALT  2.5 -> 3.5" in loaded.stdout and "set 1 parameters" in loaded.stdout
     assert "MIS_TAKEOFF_ALT = 3.5" in gcs("param", "get", "MIS_TAKEOFF_ALT", *url).stdout
-    absent = gcs("param", "load", tmp_path / "none.params", *url)
+    absent = absent.result()
     assert absent.returncode == EXIT_FILES and "cannot read" in absent.stderr
