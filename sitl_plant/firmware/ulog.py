@@ -18,7 +18,10 @@ has a clock).
 
 Cost: topics are packed with precompiled structs into a buffer that goes to the file in chunks
 of at least CHUNK_BYTES (PX4 writes from a ring buffer in its own thread); the hot path per
-lockstep period is one due-time comparison while armed and nothing while disarmed.
+lockstep period is two comparisons while armed (the next due time of any topic, the parameter
+store's version) and one while disarmed; only a period in which topics are due (every 20 ms of
+sim time: one lockstep period in two at 100 Hz, one in five at 250 Hz) packs them
+(docs/benchmarks.md has what it costs).
 """
 from __future__ import annotations
 
@@ -135,16 +138,19 @@ def _disturbance(p):
 
 
 def topics() -> list[Topic]:
-    """The logged topics: PX4's names, fields and default intervals (logged_topics.cpp) for what
-    the plant has; the first field of each is its uint64_t timestamp."""
+    """The logged topics: PX4's names, fields and intervals of its default logging profile
+    (src/modules/logger/logged_topics.cpp, add_default_topics) for what the plant has; the
+    first field of each is its uint64_t timestamp. Where PX4 logs a topic at every update
+    (sensor_combined, vehicle_status) the plant logs it at 20 and 200 ms; its own topics at
+    20 ms, as PX4 SITL logs its ground truth (10-100 ms)."""
     return [
         Topic("vehicle_attitude", "uint64_t timestamp;uint64_t timestamp_sample;float[4] q;"
-              "float[4] delta_q_reset;uint8_t quat_reset_counter", 20_000,
+              "float[4] delta_q_reset;uint8_t quat_reset_counter", 50_000,
               lambda p: (p.sim_us, *p.est.q_wxyz, 0.0, 0.0, 0.0, 0.0, 0)),
         Topic("vehicle_local_position", "uint64_t timestamp;uint64_t timestamp_sample;"
               "bool xy_valid;bool z_valid;bool v_xy_valid;bool v_z_valid;float x;float y;"
               "float z;float vx;float vy;float vz;float heading;double ref_lat;double ref_lon;"
-              "float ref_alt;float dist_bottom;bool dist_bottom_valid", 20_000, _local_position),
+              "float ref_alt;float dist_bottom;bool dist_bottom_valid", 100_000, _local_position),
         Topic("vehicle_global_position", "uint64_t timestamp;uint64_t timestamp_sample;"
               "double lat;double lon;float alt", 200_000, _global_position),
         Topic("vehicle_angular_velocity", "uint64_t timestamp;uint64_t timestamp_sample;"
@@ -155,18 +161,18 @@ def topics() -> list[Topic]:
               lambda p: (*p.est.omega_frd_rad_s, p.control_dt_us, 0, *p.specific_force_frd,
                          p.control_dt_us)),
         Topic("actuator_motors", "uint64_t timestamp;uint64_t timestamp_sample;"
-              "uint16_t reversible_flags;float[12] control", 20_000,
+              "uint16_t reversible_flags;float[12] control", 100_000,
               lambda p: (p.sim_us, 0, *p.motor_cmd, *(NAN,) * 8)),
         Topic("actuator_outputs", "uint64_t timestamp;uint32_t noutputs;float[16] output",
               100_000, lambda p: (4, *(1000.0 + 1000.0 * u if p.commander.armed else 900.0
                                        for u in p.motor_cmd), *(0.0,) * 12)),
         Topic("vehicle_attitude_setpoint", "uint64_t timestamp;float yaw_sp_move_rate;"
-              "float[4] q_d;float[3] thrust_body", 20_000,
+              "float[4] q_d;float[3] thrust_body", 50_000,
               lambda p: (0.0, *p.attitude_target[0], 0.0, 0.0, -p.attitude_target[1])),
         Topic("vehicle_rates_setpoint", "uint64_t timestamp;float roll;float pitch;float yaw;"
               "float[3] thrust_body", 20_000, _rates_sp),
         Topic("trajectory_setpoint", "uint64_t timestamp;float[3] position;float[3] velocity;"
-              "float[3] acceleration;float[3] jerk;float yaw;float yawspeed", 100_000,
+              "float[3] acceleration;float[3] jerk;float yaw;float yawspeed", 200_000,
               _trajectory_sp),
         Topic("vehicle_status", "uint64_t timestamp;uint64_t armed_time;uint8_t arming_state;"
               "uint8_t nav_state;bool failsafe;uint8_t vehicle_type;uint8_t hil_state;"
@@ -235,9 +241,10 @@ class ULogFile:
                            for t in log_topics]
 
     def data(self, topic: Topic, timestamp_us: int, values: tuple) -> None:
-        self.buf += self._data_head[topic.msg_id]
-        self.buf += topic.struct.pack(timestamp_us, *values)
-        if len(self.buf) >= CHUNK_BYTES:
+        buf = self.buf
+        buf += self._data_head[topic.msg_id]
+        buf += topic.struct.pack(timestamp_us, *values)
+        if len(buf) >= CHUNK_BYTES:
             self.flush()
 
     def raw(self, message: bytes) -> None:
@@ -278,6 +285,7 @@ class FlightLogger:
         self._param_version = -1
         self._params: dict[str, float] = {}
         self.files: list[Path] = []      # every log written by this process, oldest first
+        self._next_us = 0                # the earliest next_us of the topics
 
     def _params_now(self) -> list[tuple[str, str, float]]:
         store = self.p.params
@@ -301,6 +309,7 @@ class FlightLogger:
         self._param_version = p.params.version
         for t in self.topics:
             t.next_us = p.sim_us
+        self._next_us = p.sim_us
         self.files.append(path)
         log.info("flight log %s", path)
 
@@ -327,7 +336,9 @@ class FlightLogger:
         if not armed:
             self.stop()
             return
-        self.sample()
+        p = self.p
+        if p.sim_us >= self._next_us or p.params.version != self._param_version:
+            self.sample()
 
     def sample(self, force: bool = False) -> None:
         p, f = self.p, self.current
@@ -338,12 +349,20 @@ class FlightLogger:
                 if self._params.get(name) != value:
                     self._params[name] = value
                     f.raw(param_entry(name, ptype, value))
+        buf, heads = f.buf, f._data_head     # ULogFile.data, inlined: the hot loop
+        next_us = None
         for t in self.topics:
-            if now >= t.next_us:   # on a fixed grid of sim time from arming
-                t.next_us = now - (now - t.next_us) % t.interval_us + t.interval_us
-                f.data(t, now, t.sample(p))
-            elif force:
-                f.data(t, now, t.sample(p))
+            due = t.next_us
+            if now >= due or force:   # on a fixed grid of sim time from arming
+                if now >= due:
+                    due = t.next_us = now - (now - due) % t.interval_us + t.interval_us
+                buf += heads[t.msg_id]
+                buf += t.struct.pack(now, *t.sample(p))
+            if next_us is None or due < next_us:
+                next_us = due
+        self._next_us = next_us
+        if len(buf) >= CHUNK_BYTES:
+            f.flush()
 
     def close(self) -> None:
         self.stop()

@@ -54,7 +54,8 @@ class VehicleFiles:
 
     def update(self) -> None:
         self.flight_log.update()
-        self.pump()
+        if self.logs.busy or self.ftp.busy:
+            self.pump()
 
     def text(self, severity: int, text: str) -> None:
         self.flight_log.text(severity, text)
