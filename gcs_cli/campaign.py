@@ -3,7 +3,9 @@
 For each iteration the GCS tells the offboard computer (compid 191, docs/protocol.md) to START
 iteration k from the start state (fly back and settle, or the plant's sim reset), records every
 message it receives meanwhile in the iteration's .tlog, collects the NAMED_VALUE_FLOAT metrics,
-and commits the iteration to the store in one transaction. With --spawn (the default when
+and commits the iteration to the store in one transaction, with the vehicle's flight log it was
+flown in (`flight_log`: the .ulg of a spawned plant, or the file's mftp:// URI on a connected
+vehicle; gcs_cli/store.py says why it is not copied). With --spawn (the default when
 nothing answers) it starts plant and offboard in lockstep itself and stops them afterwards.
 
 The store records what the vehicle says it flies (airframe, scenario, seed: wire.CMD_SIM_INFO),
@@ -248,6 +250,35 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     raise GcsError("takeoff did not complete (no Hold within 60 s)")
 
 
+def _log_order(name: str) -> tuple[str, int]:
+    """PX4's and the plant's HH_MM_SS.ulg, then HH_MM_SS_1.ulg, ... (a second flight in the
+    same second): in the order they were written."""
+    stem = name.rsplit(".", 1)[0]
+    head, _sep, n = stem[8:].partition("_")
+    return (stem[:8] + head, int(n) if n.isdigit() else 0)
+
+
+def flight_log(vehicle: Vehicle, root: Path | None) -> Path | str | None:
+    """The vehicle's log of the flight under way (armed: PX4 logs from arming to disarming, one
+    .ulg, docs/logs.md): the newest under log/. root: a spawned plant's root directory (the file
+    is read there); None: ask the vehicle over MAVLink FTP and return the file's
+    ``mftp://[;comp=1]/log/...`` URI. None when it has none (or no FTP)."""
+    if root is not None:
+        logs = [(p.parent.name, _log_order(p.name), p) for p in Path(root).glob("log/*/*.ulg")]
+        return max(logs)[2] if logs else None
+    from gcs_cli.ftp_client import FtpError, list_directory
+    try:
+        days = sorted(n for kind, n, _ in list_directory(vehicle, "/log") if kind == "D")
+        for day in reversed(days):
+            files = [n for kind, n, _ in list_directory(vehicle, f"/log/{day}")
+                     if kind == "F" and n.endswith(".ulg")]
+            if files:
+                return f"mftp://[;comp={PLANT_COMPID}]/log/{day}/{max(files, key=_log_order)}"
+    except FtpError:
+        pass
+    return None
+
+
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
                   timeout_s: float) -> tuple[int, dict[str, float], str]:
     """START iteration k and follow it to its final ack; every message goes to tlog."""
@@ -293,7 +324,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
     spec.validate()
     stack = contextlib.ExitStack()
     with stack:
-        memory = None
+        memory = root = None
         if spawn:
             from gcs_cli.spawn import spawned
             log_dir = Path(store.root) / "logs" / time.strftime("%Y%m%d-%H%M%S")
@@ -306,6 +337,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             sp = stack.enter_context(spawned(spec.airframe, spec.scenario, spec.seed,
                                              ["--memory", str(memory)], log_dir=log_dir))
             connect_url = sp.gcs_url
+            root = sp.plant.root
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
         vehicle = connect(connect_url, timeout_s=5.0)
         stack.callback(vehicle.close)
@@ -330,6 +362,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         _record_payload(vehicle, spec.controller)
         start = spec.trajectory().start_sample()
         _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
+        ulog = flight_log(vehicle, root)      # armed: the flight's log is open now
         cid = store.create_campaign(_campaign_config(spec, spawn))
         progress = Progress(spec.iterations)
         wall0 = time.monotonic()
@@ -357,7 +390,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                                              if n not in NOT_METRICS}, tlog_path, learner_path,
                                        sim_start_s=metrics.get("T_RUN0", math.nan),
                                        sim_end_s=metrics.get("T_RUN0", math.nan)
-                                       + metrics.get("DUR", math.nan))
+                                       + metrics.get("DUR", math.nan), ulog_path=ulog)
                 sim_total_s += metrics.get("DUR", 0.0)
                 progress.done(k, f"RMSE {metrics.get('RMSE_POS', math.nan):.3f} m, max "
                               f"{metrics.get('EMAX_POS', math.nan):.3f} m")

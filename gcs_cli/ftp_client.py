@@ -1,6 +1,7 @@
-"""A small MAVLink FTP client (read one file), as MAVSDK's and MAVProxy's ftp plugins read
-them: OpenFileRO, ReadFile at increasing offsets (each retried on silence), TerminateSession.
-Opcodes and payload: mavlink.io "File Transfer Protocol", PX4 mavlink_ftp.h."""
+"""A small MAVLink FTP client (read one file, list a directory), as MAVSDK's and MAVProxy's ftp
+plugins do: OpenFileRO, ReadFile at increasing offsets (each retried on silence),
+TerminateSession; ListDirectory from entry index 0 until the server's EOF. Opcodes and payload:
+mavlink.io "File Transfer Protocol", PX4 mavlink_ftp.h."""
 from __future__ import annotations
 
 import struct
@@ -9,7 +10,7 @@ import time
 from gcs_cli.connection import GcsError, Vehicle
 
 HEADER = struct.Struct("<HBBBBBBI")
-OPEN_RO, READ, TERMINATE, ACK, NAK = 4, 5, 1, 128, 129
+LIST, OPEN_RO, READ, TERMINATE, ACK, NAK = 3, 4, 5, 1, 128, 129
 ERRORS = {1: "failed", 2: "failed (errno)", 3: "invalid data size", 4: "invalid session",
           5: "no sessions available", 6: "end of file", 7: "unknown command",
           8: "file exists", 9: "file protected", 10: "file not found"}
@@ -68,3 +69,29 @@ def read_file(vehicle: Vehicle, path: str) -> bytes:
         except FtpError:
             pass
     return bytes(out)
+
+
+def list_directory(vehicle: Vehicle, path: str) -> list[tuple[str, str, int | None]]:
+    """The entries of the directory at path on the vehicle, as (kind, name, size): kind "D"
+    (directory, size None) or "F" (file, its size in bytes); PX4's skipped entries ("S") left
+    out. Raises FtpError naming the path when the server refuses it."""
+    out: list[tuple[str, str, int | None]] = []
+    seq, index = 0, 0
+    while True:
+        body, err = _request(vehicle, seq, LIST, path.encode(), offset=index)
+        seq += 2
+        if body is None:
+            if err == 6 and index > 0:     # end of the directory
+                return out
+            raise FtpError(f"{path}: {ERRORS.get(err, f'error {err}')}")
+        entries = [e for e in body.split(b"\0") if e]
+        if not entries:
+            return out
+        for e in entries:
+            kind, rest = chr(e[0]), e[1:].decode(errors="replace")
+            if kind == "D":
+                out.append(("D", rest, None))
+            elif kind == "F":
+                name, _tab, size = rest.partition("\t")
+                out.append(("F", name, int(size) if size.isdigit() else None))
+        index += len(entries)

@@ -135,6 +135,20 @@ def _file_cell(path: Path | None) -> str:
     return str(path) if path.is_file() else f"{path} (missing)"
 
 
+def _ulog_cell(it: IterationRecord) -> str:
+    """The flight log an iteration was flown in, and where in it (the ULog's timestamps are the
+    vehicle's sim time, as sim_start_s .. sim_end_s)."""
+    if it.ulog_path is None:
+        return "-"
+    span = ""
+    if it.sim_start_s is not None and it.sim_end_s is not None:
+        span = f" (t = {it.sim_start_s:.2f} .. {it.sim_end_s:.2f} s)"
+    if isinstance(it.ulog_path, str):    # on the vehicle
+        return (f"{it.ulog_path}{span} on the vehicle: `gcs log download` after landing, "
+                "`gcs log show FILE.ulg`")
+    return _file_cell(it.ulog_path) + span
+
+
 def cmd_show(args) -> int:
     with _open(args) as store:
         c = store.campaign(args.id)
@@ -153,6 +167,7 @@ def cmd_show(args) -> int:
             for it in iterations:
                 print(f"  k={it.k}  tlog {_file_cell(it.tlog_path)}")
                 print(f"  {' ' * len(str(it.k))}    learner {_file_cell(it.learner_path)}")
+                print(f"  {' ' * len(str(it.k))}    ulog {_ulog_cell(it)}")
         if args.plot:
             from gcs_cli.plots import plot_campaign
             paths = plot_campaign(store, args.id, args.out_dir, paper=args.paper,
@@ -211,7 +226,7 @@ def export_csv(c: CampaignRecord, iterations: Sequence[IterationRecord]) -> str:
     w.writerow(["campaign_id", "name", "controller", "scenario", "trajectory", "airframe",
                 "seed", "reset_mode", "k", "status", "started_utc", "finished_utc",
                 "sim_start_s", "sim_end_s", *names, "reason", "tlog_path", "learner_path",
-                "trajectory_spec", "gains"])
+                "trajectory_spec", "gains", "ulog_path"])
     for it in iterations:
         w.writerow([c.id, c.name, c.controller, c.scenario, c.trajectory_kind, c.airframe,
                     c.seed, c.reset_mode, it.k, it.status, it.started_utc, it.finished_utc or "",
@@ -219,7 +234,7 @@ def export_csv(c: CampaignRecord, iterations: Sequence[IterationRecord]) -> str:
                     *(_num(it.metrics.get(n)) for n in names), it.reason or "",
                     it.tlog_path or "", it.learner_path or "",
                     json.dumps(c.trajectory_spec, sort_keys=True),
-                    json.dumps(c.gains, sort_keys=True)])
+                    json.dumps(c.gains, sort_keys=True), it.ulog_path or ""])
     return buf.getvalue()
 
 

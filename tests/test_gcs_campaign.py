@@ -144,6 +144,25 @@ def test_every_tlog_reads_with_mavlogdump(campaign):
         assert len(lines) >= 400, (tlog, len(lines))
 
 
+def test_every_iteration_references_the_vehicles_ulog(campaign):
+    """One armed flight, one .ulg (docs/logs.md): every iteration names the spawned plant's log,
+    inside the store; pyulog reads it (the plant closed it when it was stopped) and its sim
+    time covers each iteration's run; `gcs trial show` names it."""
+    from pyulog import ULog
+    store, cid, _, doc = campaign
+    paths = {it["ulog_path"] for it in doc["iterations"]}
+    assert len(paths) == 1, paths
+    ulg = Path(paths.pop())
+    assert ulg.suffix == ".ulg" and ulg.is_file() and store.absolute() in ulg.parents, ulg
+    log = ULog(str(ulg), ["vehicle_local_position"])
+    stamps = log.get_dataset("vehicle_local_position").data["timestamp"]
+    for it in doc["iterations"]:
+        assert stamps[0] <= it["sim_start_s"] * 1e6 and it["sim_end_s"] * 1e6 <= stamps[-1], it
+    show = gcs("trial", "show", cid, "--store", store)
+    assert show.returncode == 0, show.stderr
+    assert f"ulog {ulg} (t = " in show.stdout and "(missing)" not in show.stdout, show.stdout
+
+
 def test_campaign_records_its_sim_time(campaign):
     doc = campaign[3]
     assert doc["campaign"]["wall_s"] > 0

@@ -85,8 +85,14 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
               "--scenario", SCENARIO, timeout_s=90.0)     # a flag that matches passes the check
     assert out.returncode == 0, out.stdout + out.stderr + tail(hand_started.log_file)
     assert "SIM_SPEED_FAC 1 -> 0" in out.stdout, out.stdout
-    (c,) = Store.open(store).campaigns()
+    with Store.open(store) as st:
+        (c,) = st.campaigns()
+        (it,) = st.iterations(c.id)
     assert (c.airframe, c.scenario, c.seed) == (AIRFRAME, SCENARIO, 0)
+    # the vehicle stays armed: its flight log is named on the vehicle (found over FTP), not copied
+    prefix = "mftp://[;comp=1]/log/"
+    assert isinstance(it.ulog_path, str) and it.ulog_path.startswith(prefix), it.ulog_path
+    assert (hand_started.root / "log" / it.ulog_path[len(prefix):]).is_file()
     assert _speed(url) == "SIM_SPEED_FAC = 1.0"
 
     # Ctrl-C in the middle of a long campaign: the person's speed comes back too
