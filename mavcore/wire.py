@@ -38,6 +38,14 @@ MAV_RESULT_CANCELLED = 6
 # common.xml, PX4 Commander.cpp); a number without a pymavlink name.
 FORCE_MAGIC = 21196
 
+# MAVLink common.xml's COMPONENT_METADATA message (id 397; CRC extra 182, of its fields
+# uint32_t time_boot_ms, uint32_t file_crc, char[100] uri) and COMP_METADATA_TYPE values, which
+# pymavlink 2.4.50's dialect does not have: how QGroundControl finds the parameter metadata
+# (mavcore/component_metadata.py; tests/test_wire.py pins them to a pymavlink that has them).
+MSG_ID_COMPONENT_METADATA = 397
+COMPONENT_METADATA_CRC_EXTRA = 182
+COMP_METADATA_TYPE_GENERAL, COMP_METADATA_TYPE_PARAMETER = 0, 1
+
 
 # ---- the answer to CMD_SIM_INFO --------------------------------------------------------------
 # Why a STATUSTEXT: the answer is strings of any length (an airframe or scenario may be a file

@@ -14,6 +14,9 @@ out) is refused (FileProtected) before anything is opened, so no request reads o
 it. ``@PARAM/param.pck`` is the parameter table in ArduPilot's packed format (ArduPilot
 ``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``; MAVProxy ``modules/lib/param_ftp.py``
 decodes it), which MAVProxy asks for at connect before PARAM_REQUEST_LIST.
+``/etc/extras/parameters.json.xz`` is PX4's parameter metadata and
+``/etc/extras/component_general.json.xz`` the general metadata file that points to it (what
+COMPONENT_METADATA names: mavcore/component_metadata.py), which QGroundControl reads at connect.
 """
 from __future__ import annotations
 
@@ -49,6 +52,7 @@ ERR_FAIL, ERR_FAIL_ERRNO, ERR_INVALID_DATA_SIZE, ERR_INVALID_SESSION, ERR_NO_SES
 NUTTX_PREFIX = "/fs/microsd"
 PARAM_PCK = "@PARAM/param.pck"
 PARAM_METADATA = "etc/extras/parameters.json.xz"   # PX4's component metadata path (mftp://)
+GENERAL_METADATA = "etc/extras/component_general.json.xz"   # PX4 COMPONENT_METADATA.hpp's uri
 
 
 def param_metadata(params) -> bytes:
@@ -133,6 +137,20 @@ class FtpServer:
         self.params = params
         self.session: Session | None = None
         self.on_request = on_request
+        self._metadata: dict[str, bytes] = {}     # the metadata files (the definitions are fixed)
+
+    def metadata_file(self, path: str) -> bytes:
+        """PARAM_METADATA or GENERAL_METADATA, built once: the same bytes, so the same CRC, for
+        every reader (the CRC in the general file and in COMPONENT_METADATA)."""
+        if path not in self._metadata:
+            if path == PARAM_METADATA:
+                self._metadata[path] = param_metadata(self.params)
+            else:
+                from mavcore.component_metadata import general_metadata
+                from mavcore.wire import COMP_METADATA_TYPE_PARAMETER
+                self._metadata[path] = general_metadata({COMP_METADATA_TYPE_PARAMETER: (
+                    "mftp://" + PARAM_METADATA, self.metadata_file(PARAM_METADATA))})
+        return self._metadata[path]
 
     # ---- paths ------------------------------------------------------------------------------
     def resolve(self, raw: bytes) -> str:
@@ -249,8 +267,8 @@ class FtpServer:
             path = path[len(NUTTX_PREFIX):].lstrip("/")
         if path.startswith(PARAM_PCK):
             return param_pck(self.params, "withdefaults=1" in text)
-        if path == PARAM_METADATA:
-            return param_metadata(self.params)
+        if path in (PARAM_METADATA, GENERAL_METADATA):
+            return self.metadata_file(path)
         return None
 
     def op_open_ro(self, session, offset, size, data, link, seq, msg):

@@ -31,7 +31,7 @@ from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
 from sitl_plant.firmware.setpoints import NAN, AttitudeSetpoint, RatesSetpoint, \
     TorqueSetpoint, TrajectorySetpoint
-from sitl_plant.firmware.telemetry import BUILDERS
+from sitl_plant.firmware.telemetry import BUILDERS, ON_REQUEST
 from sitl_plant.firmware.vehicle_files import MESSAGES as VEHICLE_FILE_MESSAGES
 
 if TYPE_CHECKING:
@@ -207,7 +207,7 @@ class MavlinkReceiver:
         return self._request(mavlink.MAVLINK_MSG_ID_HOME_POSITION, link)
 
     def _request(self, msg_id: int, link) -> int:
-        builder = BUILDERS.get(msg_id)
+        builder = BUILDERS.get(msg_id) or ON_REQUEST.get(msg_id)
         if builder is None:
             return mavlink.MAV_RESULT_DENIED
         link.send(builder(self.p, link.mav))

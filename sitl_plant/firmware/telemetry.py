@@ -23,6 +23,7 @@ from mavcore import fastcodec as mavfast
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from mavcore.model.rotation import rotate_ned_to_frd
 from mavcore.px4_mode import Mode
+from mavcore.wire import MSG_ID_COMPONENT_METADATA
 
 if TYPE_CHECKING:
     from sitl_plant.simulator import Plant
@@ -311,6 +312,20 @@ def _autopilot_version(p: "Plant", mav):
                                         [0] * 8, [0] * 8, 0x26ac, 0x11,
                                         0x5349544c00000000 + p.sysid)
 
+
+def _component_metadata(p: "Plant", mav):
+    """COMPONENT_METADATA as PX4's (streams/COMPONENT_METADATA.hpp): the general metadata file
+    on the vehicle's FTP and its CRC."""
+    from mavcore.component_metadata import MAVLink_component_metadata_message, file_crc
+    from sitl_plant.firmware.ftp import GENERAL_METADATA
+    data = p.files.ftp.metadata_file(GENERAL_METADATA)
+    return MAVLink_component_metadata_message(p.time_boot_ms, file_crc(data),
+                                              "mftp://" + GENERAL_METADATA)
+
+
+# Sent only when asked for (MAV_CMD_REQUEST_MESSAGE), never streamed: PX4's get_size() 0, so
+# SET_MESSAGE_INTERVAL of them is refused as for any message without a stream.
+ON_REQUEST: dict[int, Callable] = {MSG_ID_COMPONENT_METADATA: _component_metadata}
 
 BUILDERS: dict[int, Callable] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: _heartbeat,
