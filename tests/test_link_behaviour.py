@@ -25,6 +25,7 @@ CAPS_IMPLEMENTED = (MAV.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                     | MAV.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                     | MAV.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                     | MAV.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+                    | MAV.MAV_PROTOCOL_CAPABILITY_FTP      # the vehicle's files (docs/logs.md)
                     | MAV.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
 
 
@@ -35,7 +36,7 @@ def test_requested_messages_and_legacy_requests(sitl_plant, mavlink_peer):
     assert ack == 0 and version is not None
     assert version.capabilities == CAPS_IMPLEMENTED, (
         f"capabilities {version.capabilities:#x}: want exactly what is implemented "
-        f"(no MISSION, FTP, FENCE, RALLY, C_CAST): {CAPS_IMPLEMENTED:#x}")
+        f"(no MISSION, FENCE, RALLY, C_CAST): {CAPS_IMPLEMENTED:#x}")
     sw = version.flight_sw_version
     assert sw & 0xFF == MAV.FIRMWARE_VERSION_TYPE_OFFICIAL and sw >> 24 >= 1, f"{sw:#x}"
 
