@@ -32,8 +32,10 @@ def test_gcs_log_list_download_resume_show(sitl_plant_factory, tmp_path):
     ulg = armed_flight(plant, seconds=1.0 / SPEED)
     url = ["--connect", plant.gcs_url]
     (tmp_path / "junk.ulg").write_bytes(b"not a ulog")
-    missing, junk = offline(("log", "show", tmp_path / "none.ulg"),
-                            ("log", "show", tmp_path / "junk.ulg"))
+    # the vehicle's own file (closed at disarming) is what the download must give byte for byte
+    shown, missing, junk = offline(("log", "show", ulg, "--plot", tmp_path / "p.png"),
+                                   ("log", "show", tmp_path / "none.ulg"),
+                                   ("log", "show", tmp_path / "junk.ulg"))
     listed = gcs("log", "list", *url)
     assert listed.returncode == 0, listed.stderr
     assert f"  0  " in listed.stdout and str(ulg.stat().st_size) in listed.stdout
@@ -45,7 +47,7 @@ def test_gcs_log_list_download_resume_show(sitl_plant_factory, tmp_path):
     assert out.read_bytes() == ulg.read_bytes() and not part.exists()
     bad = gcs("log", "download", "7", *url)
     assert bad.returncode == EXIT_USAGE and "no log '7'" in bad.stderr
-    shown = gcs("log", "show", out, "--plot", tmp_path / "p.png")
+    shown = shown.result()
     assert shown.returncode == 0, shown.stderr
     assert "vehicle_attitude " in shown.stdout and "Disarmed by external command" in shown.stdout
     assert (tmp_path / "p.png").stat().st_size > 10_000
