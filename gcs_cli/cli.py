@@ -196,8 +196,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
+    from gcs_cli.mission_cli import argv_with_fly
     from gcs_cli.sweep_cli import argv_with_action
-    args = ap.parse_args(argv_with_action(list(sys.argv[1:] if argv is None else argv)))
+    args = ap.parse_args(argv_with_fly(argv_with_action(
+        list(sys.argv[1:] if argv is None else argv))))
     try:
         code = args.fn(args)
         sys.stdout.flush()   # a reader gone shows here, not at the interpreter's exit

@@ -1,4 +1,6 @@
-"""`gcs mission FILE.toml`: fly a scripted mission end to end over MAVLink, step by step.
+"""`gcs mission FILE.toml`: fly a scripted mission end to end over MAVLink, step by step (the
+standard steps as a MAVLink mission flown in Mission mode, the trajectories by the offboard;
+gcs_cli/mission_flight.py). The other verbs: gcs_cli/mission_cli.py.
 
 The file is validated first (gcs_cli/mission_file.py: keys, types, and each trajectory's
 feasibility on the airframe, mavcore.model.trajectories.summarize); the flight is
@@ -98,14 +100,28 @@ def _fly(vehicle: Vehicle, mission: Mission) -> int:
 
 
 def add_mission_command(subparsers, common_parent) -> argparse.ArgumentParser:
-    """Register `gcs mission` (common_parent gives --connect and --timeout)."""
+    """Register `gcs mission` (common_parent gives --connect and --timeout): `gcs mission FILE`
+    (= `gcs mission fly FILE`) and the verbs of gcs_cli/mission_cli.py."""
+    from gcs_cli.mission_cli import add_verbs
     shipped = ", ".join(sorted(p.stem for p in MISSIONS_DIR.glob("*.toml")))
-    p = subparsers.add_parser(
-        "mission", parents=[common_parent],
-        help="fly a scripted mission (TOML) end to end: takeoff, goto, trajectory, hold, ...",
+    top = subparsers.add_parser(
+        "mission", help="missions: fly a TOML mission end to end; upload, download, clear, "
+                        "start, pause, resume, status, plot (.plan, .waypoints, TOML)",
+        description="`gcs mission FILE.toml` flies a scripted mission end to end (its standard "
+                    "steps as a MAVLink mission in Mission mode, its trajectories by the "
+                    "offboard computer); the verbs work on a running vehicle's mission, fence "
+                    "and rally lists (docs/missions.md).")
+    msub = top.add_subparsers(dest="mission_command", required=True, metavar="ACTION")
+    p = msub.add_parser(
+        "fly", parents=[common_parent],
+        help="fly a scripted mission (TOML) end to end: takeoff, goto, trajectory, hold, ... "
+             "(the default action: `gcs mission FILE.toml`)",
         description="Fly a scripted mission end to end over MAVLink with progress lines and a "
                     "summary table. The whole file is checked (keys, types, trajectory "
-                    "feasibility) before anything flies. Waits are in the vehicle's sim time.",
+                    "feasibility) before anything flies. The standard steps (takeoff, goto, "
+                    "hold, land, rtl) are uploaded as a MAVLink mission the vehicle flies in "
+                    "Mission mode; a trajectory step is flown by the offboard computer. Waits "
+                    "are in the vehicle's sim time.",
         epilog=f"shipped missions (pass the name): {shipped or '-'}. Step keys: see "
                "gcs_cli/mission_file.py. Exit 0 when every step is ok, 1 when one fails (the "
                "vehicle then lands in place) or a trajectory is infeasible, 2 for a wrong file "
@@ -123,4 +139,5 @@ def add_mission_command(subparsers, common_parent) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, metavar="N", help="scenario seed for --spawn "
                    "(default: the mission's)")
     p.set_defaults(fn=cmd_mission)
-    return p
+    add_verbs(msub, common_parent)
+    return top

@@ -11,8 +11,12 @@ number (1-based, in file order) and the key, with the valid keys and a did-you-m
     seed = 1                      # optional, used with --spawn
 
     [[step]]
-    action = "takeoff"            # takeoff | goto | trajectory | hold | land | param
+    action = "takeoff"            # takeoff | goto | trajectory | hold | land | rtl | param
     altitude_m = 2.5
+
+The standard steps (takeoff, goto, hold, land, rtl) are flown by the vehicle as a MAVLink
+mission in Mission mode (consecutive ones as one mission); a trajectory is flown by the offboard
+computer, a param step set by the GCS, between them (gcs_cli/mission_flight.py).
 
 Positions are world NED about home (metres); times (timeout_s, seconds) are simulated seconds,
 read from the vehicle's time_boot_ms, so a lockstep run faster than real time waits the same.
@@ -111,6 +115,13 @@ class LandStep:
 
 
 @dataclasses.dataclass(frozen=True)
+class RtlStep:
+    """Return to launch (RTL: rally points as RTL_TYPE says), land there and wait for the
+    auto-disarm."""
+    timeout_s: float = _opt(120.0, low=0.0, strict=True, doc="sim s")
+
+
+@dataclasses.dataclass(frozen=True)
 class ParamStep:
     """Set one parameter of the plant (compid 1) or the offboard computer (compid 191)."""
     name: str = _req(doc="parameter name")
@@ -120,8 +131,11 @@ class ParamStep:
 
 ACTIONS: dict[str, type] = {"takeoff": TakeoffStep, "goto": GotoStep,
                             "trajectory": TrajectoryStep, "hold": HoldStep, "land": LandStep,
-                            "param": ParamStep}
-Step = TakeoffStep | GotoStep | TrajectoryStep | HoldStep | LandStep | ParamStep
+                            "rtl": RtlStep, "param": ParamStep}
+Step = TakeoffStep | GotoStep | TrajectoryStep | HoldStep | LandStep | RtlStep | ParamStep
+# The steps the vehicle flies as a MAVLink mission in Mission mode (gcs_cli/mission_formats.py
+# steps_to_items); the others (trajectory: the offboard's research laws; param) are the GCS's.
+STANDARD = (TakeoffStep, GotoStep, HoldStep, LandStep, RtlStep)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,18 +1,24 @@
-"""The flight behind `gcs mission`: one runner per step action, on telemetry in sim time.
+"""The flight behind `gcs mission FILE.toml`: the standard steps as MAVLink missions the vehicle
+flies in Mission mode, the research steps by the offboard computer, on telemetry in sim time.
 
-takeoff: ARM + NAV_TAKEOFF (AMSL from HOME_POSITION), done in Hold within 0.3 m of the altitude.
-goto: MAV_CMD_DO_REPOSITION (192) as COMMAND_INT (lat/lon degE7 from HOME_POSITION and the NED
-target, mavcore.geo's projection), flown by the plant in Hold at MPC_XY_CRUISE; done
-when LOCAL_POSITION_NED stays within tolerance_m for SETTLE_S. trajectory: the offboard trial
-protocol (docs/protocol.md): PARAM_SET of TRJ_KIND, <KIND>_<FIELD> (offboard.params.
-trajectory_values) and OFB_CTRL (the law's own value) on compid 191, LOAD, START k (start mode
-1 fly back, 0 now) until the final ack, metrics from NAMED_VALUE_FLOAT; then Hold. hold: Hold for
-`seconds` of sim time. land: NAV_LAND until disarmed. param: PARAM_SET with read-back.
+Standard steps (takeoff, goto, hold, land, rtl): each run of consecutive ones is one mission
+(gcs_cli/mission_formats.py steps_to_items: NAV_TAKEOFF, NAV_WAYPOINT with the goto's
+tolerance_m as acceptance radius and SETTLE_S of hold, NAV_LOITER_TIME, NAV_LAND,
+NAV_RETURN_TO_LAUNCH), uploaded with the mission protocol (gcs_cli/mission_transfer.py), started
+by the mode change to Mission (and ARM when on the ground); a step is done when the vehicle
+sends MISSION_ITEM_REACHED for its item (a land or rtl step: and when it disarmed). At the end of
+a run the vehicle is put in Hold. trajectory: the offboard trial protocol (docs/protocol.md):
+PARAM_SET of TRJ_KIND, <KIND>_<FIELD> (offboard.params.trajectory_values) and OFB_CTRL (the
+law's own value) on compid 191, LOAD, START k (start mode 1 fly back, 0 now) until the final
+ack, metrics from NAMED_VALUE_FLOAT; then Hold. param: PARAM_SET with read-back (between
+missions).
 
 Every wait is in simulated time (time_boot_ms of LOCAL_POSITION_NED, asked for at
 POSITION_RATE_HZ with SET_MESSAGE_INTERVAL), so a lockstep run faster than real time waits the
-same; a wall-clock guard catches a vehicle that stops talking. After a failure the remaining
-steps are skipped and the vehicle lands in place (an offboard iteration is aborted first).
+same; a wall-clock guard catches a vehicle that stops talking. While a step waits, a progress
+line gives the current item, the items reached and the distance to the current item. After a
+failure (a timeout, the vehicle leaving Mission mode, a refusal) the remaining steps are
+skipped and the vehicle lands in place (an offboard iteration is aborted first).
 """
 from __future__ import annotations
 
@@ -24,9 +30,9 @@ from typing import Callable, NamedTuple
 from gcs_cli import action, param
 from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, mavlink,
                                 result_name)
-from gcs_cli.mission_file import (START_MODES, GotoStep, HoldStep, LandStep, Mission,
-                                  MissionError, ParamStep, TakeoffStep, TrajectoryStep,
-                                  action_of)
+from gcs_cli.mission_file import (STANDARD, START_MODES, GotoStep, HoldStep, LandStep,
+                                  Mission, MissionError, ParamStep, RtlStep, TakeoffStep,
+                                  TrajectoryStep, action_of)
 from mavcore.statustext import Joiner
 from mavcore.wire import ACT_ABORT, ACT_LOAD, ACT_START, CMD_TRIAL
 from mavcore.px4_mode import Mode
@@ -64,6 +70,10 @@ class Monitor:
         self.named: dict[str, float] = {}    # NAMED_VALUE_FLOAT of compid 191 (metrics)
         self.trial_acks: list = []           # COMMAND_ACK of the trial protocol (31012)
         self.offboard_text = ""              # last STATUSTEXT of compid 191 (reasons)
+        self.vehicle_text = ""               # last warning STATUSTEXT of the vehicle
+        self.mission_current = None          # newest MISSION_CURRENT
+        self.on_items: set[int] = set()      # seqs seen current (ACTIVE) since track_mission()
+        self.reached: list[int] = []         # MISSION_ITEM_REACHED seqs of those, in order
         self._texts = Joiner()               # its own: Vehicle.command joins the same messages
         vehicle.conn.message_hooks.append(self._hook)
 
@@ -82,6 +92,15 @@ class Monitor:
                     Mode.from_custom_mode(msg.custom_mode)
             elif mtype == "HOME_POSITION":
                 self.home = msg
+            elif mtype == "MISSION_CURRENT":
+                self.mission_current = msg
+                if msg.mission_state == mavlink.MISSION_STATE_ACTIVE:
+                    self.on_items.add(msg.seq)
+            elif mtype == "MISSION_ITEM_REACHED":
+                # a repeat of an earlier mission's item (the vehicle repeats at 1 Hz) is not one
+                # of ours until that seq has been current in this one
+                if msg.seq in self.on_items and msg.seq not in self.reached:
+                    self.reached.append(msg.seq)
         elif comp == OFFBOARD_COMPID and mtype == "NAMED_VALUE_FLOAT":
             self.named[msg.name.rstrip("\x00")] = msg.value
         elif comp == OFFBOARD_COMPID and mtype == "COMMAND_ACK" and msg.command == CMD_TRIAL:
@@ -93,7 +112,13 @@ class Monitor:
                 return
             if comp == OFFBOARD_COMPID:
                 self.offboard_text = text
+            else:
+                self.vehicle_text = text
             self.say(f"      [{'offboard' if comp == OFFBOARD_COMPID else 'vehicle'}] {text}")
+
+    def track_mission(self) -> None:
+        """A new mission was uploaded: forget the items of the last one."""
+        self.on_items, self.reached, self.mission_current = set(), [], None
 
     def pump(self, timeout_s: float = 0.1) -> None:
         self.vehicle.conn.recv_match(blocking=True, timeout=timeout_s)
@@ -143,6 +168,7 @@ class Flight:
         self.vehicle, self.mission, self.say = vehicle, mission, say
         self.mon = Monitor(vehicle, say)
         self.iteration_running = False
+        self.segment: dict[int, tuple] = {}   # step number -> (item seq, MappedItem, count)
 
     def setup(self) -> None:
         self.vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,   # in sim time
@@ -169,52 +195,116 @@ class Flight:
                 raise MissionError(f"{where}: {step.name} is an integer parameter, value = "
                                    f"{step.value!r} is not; fix the value (nothing has flown)")
 
-    def takeoff(self, s: TakeoffStep) -> str:
-        target = s.altitude_m if s.altitude_m is not None else float(
-            param.get(self.vehicle, "MIS_TAKEOFF_ALT"))
+    # ---- the standard steps: one MAVLink mission per run of them ------------------------------
+    def begin_segment(self, steps: list[tuple[int, object]]) -> None:
+        """Upload the run of standard steps [(number, step)] as a mission and start it (Mission
+        mode, ARM on the ground)."""
+        from gcs_cli.mission_formats import steps_to_items
+        from gcs_cli.mission_transfer import MISSION, TransferError, upload
+        from mavcore.geo import Geo
+        mon, v = self.mon, self.vehicle
+        h = mon.home
+        geo = Geo(h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
+        takeoff_alt = float(param.get(v, "MIS_TAKEOFF_ALT")) if any(
+            isinstance(st, TakeoffStep) and st.altitude_m is None for _, st in steps) else 0.0
+        mapped = steps_to_items(steps, mon.position(), geo, takeoff_alt)
+        try:
+            upload(v.conn, v.sysid, MISSION, [m.item for m in mapped])
+        except TransferError as exc:
+            raise StepFailed(f"mission upload: {exc}") from None
+        mon.track_mission()
+        self.segment = {m.step: (k, m, len(mapped)) for k, m in enumerate(mapped)}
+        self.say(f"      mission of {len(mapped)} items uploaded (steps "
+                 f"{mapped[0].step}-{mapped[-1].step}); Mission mode")
+        try:
+            action.set_mode(v, "mission")
+            mon.wait(lambda: mon.mode is Mode.AUTO_MISSION, 5.0, "Mission mode")
+            if not mon.armed:
+                action.arm(v)
+        except action.ActionError as exc:
+            raise StepFailed(str(exc)) from None
+
+    def end_segment(self) -> None:
+        """The mission's last item is done: Hold where it left the vehicle (if flying)."""
+        self.segment = {}
+        if self.mon.armed:
+            action.hold(self.vehicle)
+
+    def _progress(self, k: int, m, total: int) -> str:
         mon = self.mon
-        if not mon.armed:
-            action.arm(self.vehicle)
-        # At once after arming (COM_DISARM_PRFLT disarms an idle vehicle), with the home
-        # altitude already known: action.takeoff's wait for HOME_POSITION costs sim seconds.
-        amsl = mon.home.altitude * 1e-3 + target
-        self._require(self.vehicle.command(mavlink.MAV_CMD_NAV_TAKEOFF, *([math.nan] * 6), amsl),
-                      "takeoff")
-        mon.wait(lambda: mon.mode is Mode.AUTO_LOITER and abs(-mon.pos_ned_m[2] - target) < 0.3,
-                 s.timeout_s, f"altitude {target:g} m",
-                 lambda: f"altitude {_alt(mon.pos_ned_m)}")
-        alt = -mon.pos_ned_m[2]
+        cur = mon.mission_current.seq if mon.mission_current is not None else k
+        reached = ",".join(map(str, mon.reached)) or "-"
+        return (f"item {cur + 1}/{total}, reached {reached}, "
+                f"{math.dist(mon.pos_ned_m, m.target_ned_m):.2f} m to the item")
+
+    def _fly_item(self, number: int, sim_timeout_s: float, what: str) -> float:
+        """Wait for MISSION_ITEM_REACHED of the step's item; StepFailed after sim_timeout_s or
+        when the vehicle leaves Mission mode while armed."""
+        k, m, total = self.segment[number]
+        mon = self.mon
+        rtl = m.item.command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+
+        def done() -> bool:
+            if k in mon.reached:
+                return True
+            if mon.armed and mon.mode is not Mode.AUTO_MISSION and not rtl:
+                reason = f": {mon.vehicle_text}" if mon.vehicle_text else ""
+                raise StepFailed(f"the vehicle left Mission mode for "
+                                 f"{mon.mode.label if mon.mode else '?'} at item {k}{reason}")
+            return False
+        return mon.wait(done, sim_timeout_s, what, lambda: self._progress(k, m, total))
+
+    def takeoff(self, s: TakeoffStep, number: int) -> str:
+        k, m, _ = self.segment[number]
+        target = -m.target_ned_m[2]
+        self._fly_item(number, s.timeout_s, f"altitude {target:g} m (item {k}, NAV_TAKEOFF)")
+        alt = -self.mon.pos_ned_m[2]
         return f"altitude {alt:.2f} m (target {target:g}, error {abs(alt - target):.2f} m)"
 
-    def goto(self, s: GotoStep) -> str:
-        from mavcore.geo import Geo
-        h = self.mon.home
-        target = (s.north_m, s.east_m, s.down_m)
-        lat_e7, lon_e7, alt_mm = Geo(h.latitude * 1e-7, h.longitude * 1e-7,
-                                     h.altitude * 1e-3).to_global(target)
-        yaw = math.radians(s.yaw_deg) if s.yaw_deg is not None else math.nan  # PX4: radians
-        # COMMAND_INT: lat/lon as degE7 integers (a float32 COMMAND_LONG rounds to ~0.4 m).
-        result = self._command_int(mavlink.MAV_CMD_DO_REPOSITION, -1,
-                                   mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, yaw, lat_e7,
-                                   lon_e7, alt_mm * 1e-3)
-        if result != mavlink.MAV_RESULT_ACCEPTED:
-            raise StepFailed(f"reposition refused ({result_name(result)})" + (
-                ": take off first" if result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED else ""))
+    def goto(self, s: GotoStep, number: int) -> str:
+        k, m, _ = self.segment[number]
+        target = m.target_ned_m
+        t = self._fly_item(number, s.timeout_s, f"arrival within {s.tolerance_m:g} m of "
+                           f"{_fmt_ned(target)} (item {k}, NAV_WAYPOINT)")
+        dist = math.dist(self.mon.pos_ned_m, target)
+        return f"arrival error {dist:.2f} m at {_fmt_ned(target)} (reached after {t:.1f} s)"
+
+    def hold(self, s: HoldStep, number: int) -> str:
+        k, m, _ = self.segment[number]
         mon = self.mon
+        here, drift = m.target_ned_m, [0.0]
 
-        def dist():
-            return math.dist(mon.pos_ned_m, target)
-        inside_since = [None]
+        def track():   # the drift from the hold point once within NAV_ACC_RAD of it
+            d = math.dist(mon.pos_ned_m, here)
+            drift[0] = max(drift[0], d) if d < 2.0 else drift[0]
+        mon.vehicle.conn.message_hooks.append(lambda _c, _m: track())
+        try:
+            self._fly_item(number, s.seconds + 30.0, f"{s.seconds:g} s of hold (item {k}, "
+                           "NAV_LOITER_TIME)")
+        finally:
+            mon.vehicle.conn.message_hooks.pop()
+        return f"held {s.seconds:g} s (sim) at {_fmt_ned(here)}, max drift {drift[0]:.2f} m"
 
-        def arrived() -> bool:   # within tolerance for SETTLE_S: stopped there, not passing
-            if dist() > s.tolerance_m:
-                inside_since[0] = None
-            elif inside_since[0] is None:
-                inside_since[0] = mon.sim_s
-            return inside_since[0] is not None and mon.sim_s - inside_since[0] >= SETTLE_S
-        t = mon.wait(arrived, s.timeout_s, f"arrival within {s.tolerance_m:g} m of "
-                     f"{_fmt_ned(target)}", lambda: f"{dist():.2f} m to go")
-        return f"arrival error {dist():.2f} m at {_fmt_ned(target)} (settled after {t:.1f} s)"
+    def land(self, s: LandStep, number: int | None = None) -> str:
+        mon = self.mon
+        if number is None or number not in self.segment:   # in place, outside a mission
+            action.land(self.vehicle)
+        else:
+            k, _, _ = self.segment[number]
+            self._fly_item(number, s.timeout_s, f"touchdown (item {k}, NAV_LAND)")
+        mon.wait(lambda: not mon.armed, s.timeout_s, "touchdown and disarm",
+                 lambda: f"altitude {_alt(mon.pos_ned_m)}")
+        return f"landed and disarmed at N {mon.pos_ned_m[0]:.2f} E {mon.pos_ned_m[1]:.2f}"
+
+    def rtl(self, s: RtlStep, number: int) -> str:
+        k, _, _ = self.segment[number]
+        mon = self.mon
+        t0 = mon.sim_s
+        self._fly_item(number, s.timeout_s, f"return to launch (item {k})")
+        mon.wait(lambda: not mon.armed, max(1.0, s.timeout_s - (mon.sim_s - t0)),
+                 "return, touchdown and disarm", lambda: f"at {_fmt_ned(mon.pos_ned_m)}")
+        return f"returned, landed and disarmed at N {mon.pos_ned_m[0]:.2f} E " \
+               f"{mon.pos_ned_m[1]:.2f}"
 
     def _require(self, result: int, what: str) -> None:
         if result != mavlink.MAV_RESULT_ACCEPTED:
@@ -233,7 +323,7 @@ class Flight:
                 return ack.result
         raise GcsError(f"no COMMAND_ACK for command {command}: is the vehicle connected?")
 
-    def trajectory(self, s: TrajectoryStep) -> str:
+    def trajectory(self, s: TrajectoryStep, number: int) -> str:
         from offboard.params import LAW_VALUES, law_name, trajectory_values
         from mavcore.model.trajectories import make_trajectory
         traj = make_trajectory(s.kind, dict(s.set))
@@ -314,25 +404,7 @@ class Flight:
                              f"{mon.offboard_text or 'no reason given'}")
         return dict(mon.named)
 
-    def hold(self, s: HoldStep) -> str:
-        action.hold(self.vehicle)
-        mon = self.mon
-        here, t0, drift = mon.position(), mon.sim_s, [0.0]
-
-        def done() -> bool:
-            drift[0] = max(drift[0], math.dist(mon.pos_ned_m, here))
-            return mon.sim_s - t0 >= s.seconds
-        mon.wait(done, s.seconds + 1.0, f"{s.seconds:g} s of hold")
-        return f"held {s.seconds:g} s (sim) at {_fmt_ned(here)}, max drift {drift[0]:.2f} m"
-
-    def land(self, s: LandStep) -> str:
-        action.land(self.vehicle)
-        mon = self.mon
-        mon.wait(lambda: not mon.armed, s.timeout_s, "touchdown and disarm",
-                 lambda: f"altitude {_alt(mon.pos_ned_m)}")
-        return f"landed and disarmed at N {mon.pos_ned_m[0]:.2f} E {mon.pos_ned_m[1]:.2f}"
-
-    def param(self, s: ParamStep) -> str:
+    def param(self, s: ParamStep, number: int) -> str:
         value = param.set_(self.vehicle, s.name, repr(s.value) if isinstance(s.value, float)
                            else str(s.value), param.COMPONENTS[s.component])
         return f"{s.name} = {value:g} ({s.component})"
@@ -365,7 +437,16 @@ class Flight:
             t_sim, t_wall = self.mon.sim_s, time.monotonic()
             status, measured = "ok", ""
             try:
-                measured = getattr(self, name)(step)
+                if isinstance(step, STANDARD) and n not in self.segment:
+                    run = [(n, step)]
+                    for m, nxt in enumerate(steps[n:], n + 1):
+                        if not isinstance(nxt, STANDARD):
+                            break
+                        run.append((m, nxt))
+                    self.begin_segment(run)
+                measured = getattr(self, name)(step, n)
+                if self.segment and max(self.segment) == n:
+                    self.end_segment()
             except KeyboardInterrupt:
                 status, measured = "failed", "interrupted (Ctrl-C)"
             except GcsError as exc:
@@ -374,6 +455,7 @@ class Flight:
                                       time.monotonic() - t_wall, measured))
             self.say(f"      {status}: {measured}")
             if status != "ok":
+                self.segment = {}
                 self.say(self.make_safe())
                 results += [StepResult(m, action_of(s), "skipped", 0.0, 0.0, "")
                             for m, s in enumerate(steps[n:], n + 1)]
