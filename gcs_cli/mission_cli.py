@@ -118,14 +118,13 @@ def cmd_upload(args) -> int:
     from gcs_cli.mission_transfer import upload
     path = Path(args.file)
     kind = kind_of(path)
+    types = _types(args.type, TYPES if kind == ".plan" else ("mission",))
     if kind == ".toml":
         vehicle = _connect(args)
         lists = read_file(path, vehicle)
     else:
         lists = read_file(path)     # the whole file is checked before anything connects
         vehicle = _connect(args)
-    allowed = TYPES if kind == ".plan" else ("mission",)
-    types = _types(args.type, allowed)
     done = []
     for name in types:
         items = lists.by_type()[name]
@@ -285,7 +284,6 @@ def follow(vehicle: Vehicle, items: list[WireItem], args) -> int:
     try:
         mon.position()
         mon.wait(lambda: mon.mode is Mode.AUTO_MISSION, 5.0, "Mission mode")
-        mon.on_items.update(range(len(items)))   # any item reached from now on is this run's
         mon.reached.clear()
         t0, shown = mon.sim_s, [0]
 
@@ -314,9 +312,10 @@ def follow(vehicle: Vehicle, items: list[WireItem], args) -> int:
             t = targets[seq] if 0 <= seq < len(items) else None
             dist = f"{math.dist(mon.pos_ned_m, t):.1f} m to it" if t is not None else \
                 "no position"
-            return (f"item {seq}/{len(items) - 1} "
-                    f"({_CMD_NAMES.get(items[seq].command, '?') if seq < len(items) else '-'}),"
-                    f" reached {','.join(map(str, mon.reached)) or '-'}, {dist}")
+            return (f"current item {seq} "
+                    f"({_CMD_NAMES.get(items[seq].command, '?') if seq < len(items) else '-'})"
+                    f" of {len(items)}, reached {','.join(map(str, mon.reached)) or '-'}, "
+                    f"{dist}")
         mon.wait(done, args.wait_timeout, "the end of the mission", line)
         print(f"mission complete: {len(mon.reached)} items reached "
               f"({','.join(map(str, mon.reached)) or '-'}) in {mon.sim_s - t0:.1f} s (sim)"

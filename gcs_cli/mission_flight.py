@@ -72,8 +72,7 @@ class Monitor:
         self.offboard_text = ""              # last STATUSTEXT of compid 191 (reasons)
         self.vehicle_text = ""               # last warning STATUSTEXT of the vehicle
         self.mission_current = None          # newest MISSION_CURRENT
-        self.on_items: set[int] = set()      # seqs seen current (ACTIVE) since track_mission()
-        self.reached: list[int] = []         # MISSION_ITEM_REACHED seqs of those, in order
+        self.reached: list[int] = []         # MISSION_ITEM_REACHED seqs since track_mission()
         self._texts = Joiner()               # its own: Vehicle.command joins the same messages
         vehicle.conn.message_hooks.append(self._hook)
 
@@ -94,13 +93,10 @@ class Monitor:
                 self.home = msg
             elif mtype == "MISSION_CURRENT":
                 self.mission_current = msg
-                if msg.mission_state == mavlink.MISSION_STATE_ACTIVE:
-                    self.on_items.add(msg.seq)
-            elif mtype == "MISSION_ITEM_REACHED":
-                # a repeat of an earlier mission's item (the vehicle repeats at 1 Hz) is not one
-                # of ours until that seq has been current in this one
-                if msg.seq in self.on_items and msg.seq not in self.reached:
-                    self.reached.append(msg.seq)
+            elif mtype == "MISSION_ITEM_REACHED" and msg.seq not in self.reached:
+                # the vehicle repeats the last one at 1 Hz; a new mission stops the repeats
+                # (read before the upload's ACK, so track_mission() after it forgets them)
+                self.reached.append(msg.seq)
         elif comp == OFFBOARD_COMPID and mtype == "NAMED_VALUE_FLOAT":
             self.named[msg.name.rstrip("\x00")] = msg.value
         elif comp == OFFBOARD_COMPID and mtype == "COMMAND_ACK" and msg.command == CMD_TRIAL:
@@ -117,8 +113,8 @@ class Monitor:
             self.say(f"      [{'offboard' if comp == OFFBOARD_COMPID else 'vehicle'}] {text}")
 
     def track_mission(self) -> None:
-        """A new mission was uploaded: forget the items of the last one."""
-        self.on_items, self.reached, self.mission_current = set(), [], None
+        """A new mission was uploaded (its ACK read): forget the items of the last one."""
+        self.reached, self.mission_current = [], None
 
     def pump(self, timeout_s: float = 0.1) -> None:
         self.vehicle.conn.recv_match(blocking=True, timeout=timeout_s)
@@ -234,8 +230,8 @@ class Flight:
         mon = self.mon
         cur = mon.mission_current.seq if mon.mission_current is not None else k
         reached = ",".join(map(str, mon.reached)) or "-"
-        return (f"item {cur + 1}/{total}, reached {reached}, "
-                f"{math.dist(mon.pos_ned_m, m.target_ned_m):.2f} m to the item")
+        return (f"current item {cur} of {total}, reached {reached}, "
+                f"{math.dist(mon.pos_ned_m, m.target_ned_m):.2f} m to item {k}")
 
     def _fly_item(self, number: int, sim_timeout_s: float, what: str) -> float:
         """Wait for MISSION_ITEM_REACHED of the step's item; StepFailed after sim_timeout_s or
@@ -266,8 +262,10 @@ class Flight:
         target = m.target_ned_m
         t = self._fly_item(number, s.timeout_s, f"arrival within {s.tolerance_m:g} m of "
                            f"{_fmt_ned(target)} (item {k}, NAV_WAYPOINT)")
-        dist = math.dist(self.mon.pos_ned_m, target)
-        return f"arrival error {dist:.2f} m at {_fmt_ned(target)} (reached after {t:.1f} s)"
+        pos = self.mon.pos_ned_m   # the acceptance radius is horizontal, as PX4's
+        horiz = math.hypot(pos[0] - target[0], pos[1] - target[1])
+        return f"arrival error {horiz:.2f} m horizontal, {abs(pos[2] - target[2]):.2f} m " \
+               f"vertical at {_fmt_ned(target)} (reached after {t:.1f} s)"
 
     def hold(self, s: HoldStep, number: int) -> str:
         k, m, _ = self.segment[number]

@@ -1,0 +1,202 @@
+"""The mission files of `gcs mission upload|download|plot` (gcs_cli/mission_formats.py), without a
+vehicle: QGroundControl .plan and QGC WPL 110 .waypoints read into the wire items and written
+back exactly; every malformed file refused in one line naming the file, the item and the field,
+with the exit code of gcs_cli/args.py's table (in the style of tests/test_gcs_exit_codes.py)."""
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from gcs_cli import cli
+from gcs_cli import mission_formats as fmt
+from gcs_cli.args import EXIT_FILES, EXIT_USAGE
+from mavcore.geo import DEFAULT_HOME, Geo
+
+DATA = Path(__file__).parent / "clients" / "data"
+GEO = Geo(*DEFAULT_HOME)
+
+
+def _ll(n: float, e: float) -> list[float]:
+    lat, lon, _ = GEO.to_global((n, e, 0.0))
+    return [lat * 1e-7, lon * 1e-7]
+
+
+def _item(cmd, frame, params, auto=True) -> dict:
+    return {"autoContinue": auto, "command": cmd, "doJumpId": 0, "frame": frame,
+            "params": params, "type": "SimpleItem"}
+
+
+def full_plan() -> dict:
+    """A .plan with every kind of content: takeoff, waypoints with hold and yaw, a DO_JUMP,
+    DO_CHANGE_SPEED, a loiter, RTL; an inclusion polygon, an exclusion circle; two rally
+    points."""
+    doc = json.loads((DATA / "rally_return.plan").read_text())
+    items = [
+        _item(22, 3, [0, 0, 0, None, 0, 0, 4.5]),
+        _item(16, 3, [1.5, 0.3, 0, 90, *_ll(6, 0), 4.25]),
+        _item(178, 2, [1, 2.5, -1, 0, 0, 0, 0]),
+        _item(16, 3, [0, 0, 0, None, *_ll(6, 6), 5.1]),
+        _item(177, 2, [2, 1, 0, 0, 0, 0, 0]),          # jump to doJumpId 2 (seq 1), once
+        _item(19, 3, [2.0, 0, 0, None, *_ll(0, 6), 5.1], auto=False),
+        _item(20, 2, [0, 0, 0, 0, 0, 0, 0]),
+    ]
+    doc["mission"]["items"] = items
+    doc["geoFence"]["polygons"] = [{"inclusion": True, "polygon": [
+        _ll(-30, -30), _ll(-30, 30), _ll(30, 30), _ll(30, -30)], "version": 1}]
+    doc["geoFence"]["circles"] = [{"circle": {"center": _ll(10, 10), "radius": 3.5},
+                                   "inclusion": False, "version": 1}]
+    doc["rallyPoints"]["points"] = [[*_ll(12, 0), 5], [*_ll(0, -12), 7.5]]
+    return doc
+
+
+def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
+    src = tmp_path / "full.plan"
+    src.write_text(json.dumps(full_plan()))
+    lists = fmt.read_plan(src)
+    assert [it.command for it in lists.mission] == [22, 16, 178, 16, 177, 19, 20]
+    jump = lists.mission[4]
+    assert (jump.param1, jump.param2) == (1.0, 1.0)   # doJumpId 2 is seq 1 on PX4
+    assert lists.mission[5].autocontinue == 0 and lists.mission[1].param4 == 90.0
+    assert math.isnan(lists.mission[0].param4)
+    assert [it.command for it in lists.fence] == [fmt.POLY_IN] * 4 + [fmt.CIRCLE_OUT]
+    assert {it.param1 for it in lists.fence[:4]} == {4.0} and lists.fence[4].param1 == 3.5
+    assert [it.z for it in lists.rally] == [5.0, 7.5]
+    out = tmp_path / "out.plan"
+    fmt.write_plan(out, lists)
+    again = fmt.read_plan(out)
+    for name in ("mission", "fence", "rally"):
+        assert [i.key() for i in getattr(again, name)] == \
+            [i.key() for i in getattr(lists, name)], name
+    doc = json.loads(out.read_text())
+    assert doc["mission"]["items"][4]["params"][0] == 2    # back to the doJumpId
+    assert doc["mission"]["items"][1]["params"][:4] == [1.5, 0.3, 0, 90]   # float32, shortest
+    out2 = tmp_path / "out2.plan"
+    fmt.write_plan(out2, again)
+    assert out2.read_bytes() == out.read_bytes()
+
+
+def test_waypoints_read_what_mavproxy_writes_and_round_trip(tmp_path):
+    lat, lon = _ll(6, 6)
+    src = tmp_path / "m.waypoints"   # pymavlink mavwp.py save(): %f columns, tab-separated
+    src.write_text("QGC WPL 110\n"
+                   "0\t1\t3\t22\t0.000000\t0.000000\t0.000000\tnan\t0.000000\t0.000000\t"
+                   "4.000000\t1\n"
+                   f"1\t0\t3\t16\t1.500000\t0.300000\t0.000000\t0.000000\t{lat:f}\t{lon:f}\t"
+                   "4.100000\t1\n"
+                   "2\t0\t2\t177\t1.000000\t2.000000\t0.000000\t0.000000\t0.000000\t0.000000\t"
+                   "0.000000\t1\n")
+    items = fmt.read_waypoints(src)
+    assert [(i.command, i.frame) for i in items] == [(22, 3), (16, 3), (177, 2)]
+    assert items[1].x == round(float(f"{lat:f}") * 1e7) and items[1].param2 == fmt.f32(0.3)
+    out = tmp_path / "o.waypoints"
+    fmt.write_waypoints(out, items)
+    assert [i.key() for i in fmt.read_waypoints(out)] == [i.key() for i in items]
+    text = out.read_text().splitlines()
+    assert text[0] == "QGC WPL 110" and text[2].split("\t")[4:6] == ["1.500000", "0.300000"]
+    out2 = tmp_path / "o2.waypoints"
+    fmt.write_waypoints(out2, fmt.read_waypoints(out))
+    assert out2.read_bytes() == out.read_bytes()
+
+
+def _bad_plan(tmp_path, edit) -> Path:
+    doc = full_plan()
+    edit(doc)
+    path = tmp_path / "bad.plan"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+PLAN_CASES = [
+    (lambda d: d["mission"]["items"][1]["params"].__setitem__(4, "north"),
+     "mission item 1: params[4] (latitude) = 'north': must be a finite number"),
+    (lambda d: d["mission"]["items"][2].pop("command"), "mission item 2: missing field "
+     "'command'"),
+    (lambda d: d["mission"]["items"][3].__setitem__("params", [0, 0, 0]),
+     "mission item 3: params must be a list of 7 values"),
+    (lambda d: d["mission"]["items"][0].__setitem__("type", "ComplexItem"),
+     "mission item 0: type = 'ComplexItem': only SimpleItem"),
+    (lambda d: d["mission"]["items"][5].__setitem__("autoContinue", 1),
+     "mission item 5: autoContinue = 1 must be true or false"),
+    (lambda d: d["geoFence"]["polygons"][0].__setitem__("polygon", [_ll(0, 0), _ll(1, 1)]),
+     "geoFence polygon 0: polygon must list at least 3"),
+    (lambda d: d["geoFence"]["circles"][0]["circle"].__setitem__("radius", -2),
+     "geoFence circle 0: radius = -2 must be a number > 0"),
+    (lambda d: d["rallyPoints"]["points"].__setitem__(1, [1.0, 2.0]),
+     "rally point 1: must be [lat, lon, alt]"),
+    (lambda d: d.__setitem__("fileType", "Mission"), "fileType must be \"Plan\""),
+]
+
+
+@pytest.mark.parametrize("edit, expected", PLAN_CASES)
+def test_a_malformed_plan_names_the_file_item_and_field(tmp_path, capsys, edit, expected):
+    path = _bad_plan(tmp_path, edit)
+    code = cli.main(["mission", "upload", str(path), "--connect", "udpout:127.0.0.1:9",
+                     "--timeout", "0.1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == EXIT_USAGE, err
+    assert len(err) == 1 and err[0].startswith(f"gcs mission: {path}: ") and expected in err[0], \
+        err   # refused before connecting: no "no vehicle heartbeat"
+
+
+@pytest.mark.parametrize("body, expected", [
+    ("QGC WPL 100\n", "line 1 must be 'QGC WPL 110'"),
+    ("QGC WPL 110\n0\t1\t3\t16\t0\t0\t0\t0\t47.3\t8.5\t4\n", "line 2 (item 0): 11 columns"),
+    ("QGC WPL 110\n0\t1\t3\t16\t0\t0\t0\t0\t47.3\t8.5\tup\t1\n",
+     "line 2 (item 0): z (altitude) = 'up' is not a number"),
+    ("QGC WPL 110\n0\t1\t3\t16\t0\t0\t0\t0\t47.3\t8.5\t4\t1\n"
+     "2\t0\t3\t16\t0\t0\t0\t0\t47.3\t8.5\t4\t1\n", "line 3 (item 1): seq = 2 out of sequence"),
+    ("QGC WPL 110\n0\t1\t3.5\t16\t0\t0\t0\t0\t47.3\t8.5\t4\t1\n",
+     "line 2 (item 0): frame = '3.5' must be an integer"),
+    ("QGC WPL 110\n0\t1\t3\t16\t0\t0\t0\t0\tnan\t8.5\t4\t1\n",
+     "line 2 (item 0): x (latitude) = nan: must be a finite number"),
+])
+def test_a_malformed_waypoints_file_names_the_line_item_and_field(tmp_path, capsys, body,
+                                                                  expected):
+    path = tmp_path / "bad.waypoints"
+    path.write_text(body)
+    code = cli.main(["mission", "upload", str(path), "--connect", "udpout:127.0.0.1:9",
+                     "--timeout", "0.1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == EXIT_USAGE and len(err) == 1 and expected in err[0], err
+    assert err[0].startswith(f"gcs mission: {path}: ")
+
+
+def test_file_type_research_steps_and_missing_files(tmp_path, capsys):
+    cases = []
+    other = tmp_path / "m.kml"
+    other.write_text("x")
+    cases.append((["upload", str(other)], EXIT_USAGE, "unknown mission file type '.kml'"))
+    cases.append((["download", str(tmp_path / "m.toml")], EXIT_USAGE,
+                  "fix: use one of .plan, .waypoints"))
+    cases.append((["upload", str(tmp_path / "none.plan")], EXIT_FILES, "none.plan: no such file"))
+    cases.append((["plot", str(tmp_path / "none.waypoints")], EXIT_FILES, "no such file"))
+    traj = tmp_path / "t.toml"
+    traj.write_text('[[step]]\naction = "takeoff"\n[[step]]\naction = "trajectory"\n'
+                    'kind = "hover"\n')
+    cases.append((["plot", str(traj)], EXIT_USAGE, "step 2 (trajectory): a research step is "
+                  "not a MAVLink mission item"))
+    cases.append((["upload", str(tmp_path / "x.plan"), "--type", "fense"], EXIT_USAGE, None))
+    for argv, code, words in cases:
+        extra = [] if argv[0] == "plot" else ["--connect", "udpout:127.0.0.1:9", "--timeout",
+                                              "0.1"]
+        got = cli.main(["mission", *argv, *extra])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert got == code, (argv, err)
+        assert words is None or (len(err) == 1 and words in err[0]), (argv, err)
+
+
+def test_plot_draws_items_fence_rally_and_a_track(tmp_path):
+    src = tmp_path / "full.plan"
+    src.write_text(json.dumps(full_plan()))
+    out = tmp_path / "full.png"
+    assert cli.main(["mission", "plot", str(src), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    shipped = tmp_path / "rally.plan"
+    shutil.copy(DATA / "rally_return.plan", shipped)
+    assert cli.main(["mission", "plot", str(shipped)]) == 0
+    assert shipped.with_suffix(".png").is_file()
