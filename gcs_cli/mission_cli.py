@@ -58,7 +58,20 @@ def _types(text: str | None, allowed=TYPES) -> tuple[str, ...]:
 
 
 def _connect(args) -> Vehicle:
-    return connect(args.connect, timeout_s=args.timeout)
+    """The vehicle on --connect; closed when the command ends (_closing)."""
+    args.vehicle = connect(args.connect, timeout_s=args.timeout)
+    return args.vehicle
+
+
+def _closing(fn):
+    """A command whose connection is closed at its end (the next command binds the same port)."""
+    def run(args) -> int:
+        try:
+            return fn(args)
+        finally:
+            if getattr(args, "vehicle", None) is not None:
+                args.vehicle.close()
+    return run
 
 
 def _home(vehicle: Vehicle):
@@ -241,7 +254,7 @@ def cmd_start(args) -> int:
         action.arm(vehicle)
     print(f"mission started ({len(items)} items"
           + (f", from item {first})" if first else ")"), flush=True)
-    return 0 if args.no_wait else follow(vehicle, items, args)
+    return 0 if args.no_wait else follow(vehicle, items, args, first or 0)
 
 
 def cmd_pause(args) -> int:
@@ -258,7 +271,7 @@ def cmd_resume(args) -> int:
     _pause_continue(vehicle, 1, "resume")
     cur = _mission_current(vehicle)
     print(f"mission resumed at item {cur.seq}", flush=True)
-    return 0 if args.no_wait else follow(vehicle, items, args)
+    return 0 if args.no_wait else follow(vehicle, items, args, cur.seq)
 
 
 def _pause_continue(vehicle: Vehicle, value: int, what: str) -> None:
@@ -268,9 +281,11 @@ def _pause_continue(vehicle: Vehicle, value: int, what: str) -> None:
                        + (f": {vehicle.last_statustext}" if vehicle.last_statustext else ""))
 
 
-def follow(vehicle: Vehicle, items: list[WireItem], args) -> int:
-    """Follow the started mission to its end: a progress line every 2 s of sim time and at each
-    item reached, one result line; GcsError (exit 1) when it does not finish."""
+def follow(vehicle: Vehicle, items: list[WireItem], args, first: int = 0) -> int:
+    """Follow the started mission (at item first) to its end: a progress line every 2 s of sim
+    time and at each item reached, one result line; GcsError (exit 1) when it does not finish.
+    The vehicle repeats its last MISSION_ITEM_REACHED at 1 Hz: one of an item before first
+    counts only once that item has been current again (a DO_JUMP back)."""
     from gcs_cli.mission_flight import Monitor, StepFailed
     from mavcore.geo import Geo
     say = lambda line: print(line, flush=True)   # noqa: E731
@@ -281,19 +296,25 @@ def follow(vehicle: Vehicle, items: list[WireItem], args) -> int:
     h = _home(vehicle)
     geo = Geo(h.latitude * 1e-7, h.longitude * 1e-7, h.altitude * 1e-3)
     targets = [_local(it, geo) for it in items]
+    valid: list[int] = []     # the items reached in this run, in order
     try:
         mon.position()
         mon.wait(lambda: mon.mode is Mode.AUTO_MISSION, 5.0, "Mission mode")
         mon.reached.clear()
-        t0, shown = mon.sim_s, [0]
+        t0, shown, been_current = mon.sim_s, [0], {first}
 
         def done() -> bool:
-            for seq in mon.reached[shown[0]:]:
+            if mon.mission_current is not None:
+                been_current.add(mon.mission_current.seq)
+            new = [q for q in mon.reached[shown[0]:] if q >= first or q in been_current]
+            shown[0] = len(mon.reached)
+            valid.extend(new)
+            for seq in new:
                 say(f"  reached item {seq} ({_CMD_NAMES.get(items[seq].command, '?')}) at "
                     f"t+{mon.sim_s - t0:.1f} s")
-            shown[0] = len(mon.reached)
             cur = mon.mission_current
-            if cur is not None and cur.mission_state == mavlink.MISSION_STATE_COMPLETE:
+            if cur is not None and cur.mission_state == mavlink.MISSION_STATE_COMPLETE or \
+                    valid and valid[-1] == len(items) - 1:
                 return True
             rtl = cur is not None and 0 <= cur.seq < len(items) and \
                 items[cur.seq].command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
@@ -314,16 +335,19 @@ def follow(vehicle: Vehicle, items: list[WireItem], args) -> int:
                 "no position"
             return (f"current item {seq} "
                     f"({_CMD_NAMES.get(items[seq].command, '?') if seq < len(items) else '-'})"
-                    f" of {len(items)}, reached {','.join(map(str, mon.reached)) or '-'}, "
+                    f" of {len(items)}, reached {','.join(map(str, valid)) or '-'}, "
                     f"{dist}")
         mon.wait(done, args.wait_timeout, "the end of the mission", line)
-        print(f"mission complete: {len(mon.reached)} items reached "
-              f"({','.join(map(str, mon.reached)) or '-'}) in {mon.sim_s - t0:.1f} s (sim)"
-              + (", landed" if not mon.armed else ""))
+        if items[-1].command == mavlink.MAV_CMD_NAV_LAND and valid[-1:] == \
+                [len(items) - 1]:   # landed: the vehicle disarms after COM_DISARM_LAND
+            mon.wait(lambda: not mon.armed, 15.0, "the disarm after landing")
+        print(f"mission complete: {len(valid)} items reached "
+              f"({','.join(map(str, valid)) or '-'}) in {mon.sim_s - t0:.1f} s (sim)"
+              + (", landed and disarmed" if not mon.armed else ""))
         return 0
     except StepFailed as exc:
         raise GcsError(f"mission not completed: {exc} (reached "
-                       f"{','.join(map(str, mon.reached)) or 'none'})") from None
+                       f"{','.join(map(str, valid)) or 'none'})") from None
     finally:
         if tlog is not None:
             tlog.close()
@@ -368,7 +392,7 @@ def add_verbs(msub, common) -> None:
                             description=help_text)
         if file_help:
             p.add_argument("file", metavar="FILE", help=file_help)
-        p.set_defaults(fn=fn)
+        p.set_defaults(fn=_closing(fn))
         return p
     p = add("upload", "upload a .plan (mission, fence, rally), a .waypoints file or a TOML "
             "mission's standard steps to the vehicle", cmd_upload,
