@@ -1,10 +1,12 @@
-"""The mission protocol on the wire, against a real plant: lossy transfers through a seeded
-UDP loss proxy (as MAVSDK's mission_transfer_lossy test), and PX4's answers to malformed
+"""The mission protocol on the wire, against a real plant: lossy transfers through the seeded
+UDP impairment relay `sitl-impair` (mavcore/impair.py; as MAVSDK's mission_transfer_lossy
+test drops messages), and PX4's answers to malformed
 uploads, each leaving the stored mission intact (sitl_plant/firmware/mission_protocol.py)."""
 from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 
 import pytest
@@ -14,7 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from gcs_cli.mission_transfer import WireItem, download, upload
 from mavcore.geo import DEFAULT_HOME, Geo
 from tests.helpers.link import request
-from tests.helpers.loss_proxy import LossProxy
+from mavcore.impair import Impairment, ImpairProxy
 
 os.environ.setdefault("MAVLINK20", "1")
 GEO = Geo(*DEFAULT_HOME)
@@ -37,10 +39,14 @@ def keys(items):
 @pytest.mark.parametrize("loss", [0.1, 0.3])
 def test_lossy_transfer_completes_with_the_same_items(sitl_plant, mavlink_peer, loss):
     items = [wp(2.0 * k, -1.0 * k, 5 + k, hold=0.5 * k) for k in range(12)]
-    proxy = LossProxy(sitl_plant.gcs_bind_port, loss, seed=int(loss * 100))
+    # side A the client (it speaks first), side B the plant's GCS link; loss each way
+    proxy = ImpairProxy(("127.0.0.1", 0), ("127.0.0.1", sitl_plant.gcs_bind_port),
+                        Impairment(drop=loss), Impairment(drop=loss), seed=int(loss * 100))
+    thread = threading.Thread(target=proxy.run, daemon=True)
+    thread.start()
     try:
-        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{proxy.port}", source_system=255,
-                                          source_component=190)
+        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{proxy.listen[1]}",
+                                          source_system=255, source_component=190)
         deadline = time.monotonic() + 10
         while conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.3) is None:
             conn.mav.heartbeat_send(6, 8, 0, 0, 4)    # let the plant adopt the proxy
@@ -48,9 +54,11 @@ def test_lossy_transfer_completes_with_the_same_items(sitl_plant, mavlink_peer, 
         upload(conn, 1, 0, items, timeout_s=0.3, retries=30)
         got = download(conn, 1, 0, timeout_s=0.3, retries=30)
         assert keys(got) == keys(items)
-        assert proxy.dropped > 0
+        assert proxy.stats["a_to_b"].dropped > 0 and proxy.stats["b_to_a"].dropped > 0
         conn.close()
     finally:
+        proxy.stop()
+        thread.join(1.0)
         proxy.close()
     direct = mavlink_peer(sitl_plant.api_url)           # what the vehicle stored, no loss
     assert keys(download(direct.conn, 1, 0)) == keys(items)
