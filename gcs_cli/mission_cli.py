@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from gcs_cli.args import UsageError
-from gcs_cli.connection import GcsError, Vehicle, connect, mavlink, result_name
+from gcs_cli.connection import PLANT_COMPID, GcsError, Vehicle, connect, mavlink, result_name
 from gcs_cli.mission_formats import (CIRCLE_IN, CIRCLE_OUT, POLY_IN, POLY_OUT, Lists,
                                      MissionFormatError, kind_of)
 from gcs_cli.mission_transfer import TYPE_BY_NAME, TransferError, WireItem
@@ -248,7 +248,7 @@ def cmd_start(args) -> int:
     if result != mavlink.MAV_RESULT_ACCEPTED:
         raise GcsError(f"mission start refused ({result_name(result)})"
                        + (f": {vehicle.last_statustext}" if vehicle.last_statustext else ""))
-    hb = vehicle.recv("HEARTBEAT", 2.0, lambda m: m.get_srcComponent() == 1)
+    hb = vehicle.recv("HEARTBEAT", 2.0, lambda m: m.get_srcComponent() == PLANT_COMPID)
     if hb is not None and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
         print("arming")
         action.arm(vehicle)
