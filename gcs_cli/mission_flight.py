@@ -304,23 +304,6 @@ class Flight:
         return f"returned, landed and disarmed at N {mon.pos_ned_m[0]:.2f} E " \
                f"{mon.pos_ned_m[1]:.2f}"
 
-    def _require(self, result: int, what: str) -> None:
-        if result != mavlink.MAV_RESULT_ACCEPTED:
-            reason = self.vehicle.last_statustext
-            raise StepFailed(f"{what} refused ({result_name(result)})"
-                             + (f": {reason}" if reason else ""))
-
-    def _command_int(self, command: int, *p: float) -> int:
-        v = self.vehicle
-        for _ in range(3):
-            v.conn.mav.command_int_send(v.sysid, PLANT_COMPID, mavlink.MAV_FRAME_GLOBAL, command,
-                                        0, 0, *p[:4], int(p[4]), int(p[5]), p[6])
-            ack = v.recv("COMMAND_ACK", 2.0, lambda m: m.command == command and
-                         m.get_srcComponent() == PLANT_COMPID)
-            if ack is not None:
-                return ack.result
-        raise GcsError(f"no COMMAND_ACK for command {command}: is the vehicle connected?")
-
     def trajectory(self, s: TrajectoryStep, number: int) -> str:
         from offboard.params import LAW_VALUES, law_name, trajectory_values
         from mavcore.model.trajectories import make_trajectory

@@ -10,7 +10,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_cli import cli
 from gcs_cli import mission_formats as fmt
