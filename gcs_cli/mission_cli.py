@@ -298,7 +298,6 @@ def follow(vehicle: Vehicle, items: list[WireItem], args, first: int = 0) -> int
     targets = [_local(it, geo) for it in items]
     valid: list[int] = []     # the items reached in this run, in order
     try:
-        mon.position()
         mon.wait(lambda: mon.mode is Mode.AUTO_MISSION, 5.0, "Mission mode")
         mon.reached.clear()
         t0, shown, been_current = mon.sim_s, [0], {first}
@@ -331,8 +330,8 @@ def follow(vehicle: Vehicle, items: list[WireItem], args, first: int = 0) -> int
             cur = mon.mission_current
             seq = cur.seq if cur is not None else 0
             t = targets[seq] if 0 <= seq < len(items) else None
-            dist = f"{math.dist(mon.pos_ned_m, t):.1f} m to it" if t is not None else \
-                "no position"
+            dist = f"{math.dist(mon.pos_ned_m, t):.1f} m to it" if t is not None and \
+                mon.pos_ned_m is not None else "no position"
             return (f"current item {seq} "
                     f"({_CMD_NAMES.get(items[seq].command, '?') if seq < len(items) else '-'})"
                     f" of {len(items)}, reached {','.join(map(str, valid)) or '-'}, "

@@ -124,6 +124,9 @@ class Monitor:
         """Pump until done() (returns the sim seconds waited); StepFailed after sim_timeout_s
         of sim time, GcsError when the vehicle falls silent. every() is printed each period_s
         of sim time."""
+        start = time.monotonic()
+        while self.sim_s == 0.0 and time.monotonic() - start < SILENCE_S:
+            self.pump()     # the vehicle's clock first: a sim-time bound needs its start
         t0, next_line = self.sim_s, self.sim_s + period_s
         # Lockstep runs at least real time; the margin covers a slow start.
         wall_end = time.monotonic() + sim_timeout_s + 3 * SILENCE_S

@@ -29,6 +29,13 @@ def gcs(capsys, plant, *argv) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
+def ok(capsys, plant, *argv) -> str:
+    """The command's stdout; a failure shows what it said."""
+    code, out, err = gcs(capsys, plant, *argv)
+    assert code == EXIT_OK, (argv, out, err)
+    return out
+
+
 def test_plan_round_trip_through_the_vehicle_is_exact(sitl_plant, capsys, tmp_path):
     src = tmp_path / "full.plan"
     src.write_text(json.dumps(full_plan()))
@@ -42,9 +49,9 @@ def test_plan_round_trip_through_the_vehicle_is_exact(sitl_plant, capsys, tmp_pa
         assert [i.key() for i in getattr(b, name)] == [i.key() for i in getattr(a, name)], name
     assert b.home is not None and math.dist(b.home[:2], DEFAULT_HOME[:2]) < 1e-6
     # what this tool wrote comes back byte for byte
-    assert gcs(capsys, sitl_plant, "upload", got)[0] == EXIT_OK
+    ok(capsys, sitl_plant, "upload", got)
     again = tmp_path / "again.plan"
-    assert gcs(capsys, sitl_plant, "download", again)[0] == EXIT_OK
+    ok(capsys, sitl_plant, "download", again)
     assert again.read_bytes() == got.read_bytes()
     code, out, _ = gcs(capsys, sitl_plant, "status")
     assert code == EXIT_OK and "mission: 7 items, current item 0 (NAV_TAKEOFF), NOT_STARTED" \
@@ -65,9 +72,9 @@ def test_waypoints_and_toml_round_trips(sitl_plant, capsys, tmp_path):
                    "4.100000\t1\n"
                    "2\t0\t3\t21\t0.000000\t0.000000\t0.000000\tnan\t0.000000\t0.000000\t"
                    "0.000000\t1\n")
-    assert gcs(capsys, sitl_plant, "upload", src)[0] == EXIT_OK
+    ok(capsys, sitl_plant, "upload", src)
     got = tmp_path / "got.waypoints"
-    assert gcs(capsys, sitl_plant, "download", got)[0] == EXIT_OK
+    ok(capsys, sitl_plant, "download", got)
     assert [i.key() for i in fmt.read_waypoints(got)] == [i.key() for i in
                                                           fmt.read_waypoints(src)]
     toml = tmp_path / "std.toml"
@@ -76,7 +83,7 @@ def test_waypoints_and_toml_round_trips(sitl_plant, capsys, tmp_path):
                     'action = "hold"\nseconds = 2\n[[step]]\naction = "rtl"\n')
     code, out, err = gcs(capsys, sitl_plant, "upload", toml)
     assert code == EXIT_OK and "uploaded mission 4 items" in out, err
-    assert gcs(capsys, sitl_plant, "download", got)[0] == EXIT_OK
+    ok(capsys, sitl_plant, "download", got)
     items = fmt.read_waypoints(got)
     assert [i.command for i in items] == [22, 16, 19, 20]
     n, e, d = GEO.to_local(items[1].x * 1e-7, items[1].y * 1e-7, DEFAULT_HOME[2] + items[1].z)
@@ -95,10 +102,11 @@ def _reached_until(api, seq: int, timeout_s: float = 30.0) -> list[int]:
 
 def _square(tmp_path):
     lines = ["QGC WPL 110", "0\t1\t3\t22\t0\t0\t0\tnan\t0\t0\t3\t1"]
-    for k, (n, e) in enumerate([(8, 0), (8, 8), (0, 8)], 1):
+    # item 2 is a long leg: the pause (a new connection, up to a heartbeat's second) lands on it
+    for k, (n, e) in enumerate([(8, 0), (8, 30), (0, 30)], 1):
         lat, lon = _ll(n, e)
         lines.append(f"{k}\t0\t3\t16\t0\t0\t0\tnan\t{lat:.7f}\t{lon:.7f}\t3\t1")
-    lat, lon = _ll(0, 8)
+    lat, lon = _ll(0, 30)
     lines.append(f"4\t0\t3\t21\t0\t0\t0\tnan\t{lat:.7f}\t{lon:.7f}\t0\t1")
     path = tmp_path / "square.waypoints"
     path.write_text("\n".join(lines) + "\n")
@@ -107,10 +115,10 @@ def _square(tmp_path):
 
 def test_start_pause_resume_follows_the_mission_from_its_current_item(
         sitl_plant_factory, mavlink_peer, capsys, tmp_path):
-    plant = sitl_plant_factory(speed_factor=4)
+    plant = sitl_plant_factory(speed_factor=3)
     api = mavlink_peer(plant.api_url)
     path = _square(tmp_path)
-    assert gcs(capsys, plant, "upload", path)[0] == EXIT_OK
+    ok(capsys, plant, "upload", path)
     code, out, err = gcs(capsys, plant, "start", "--no-wait")
     assert code == EXIT_OK and "arming" in out and "mission started (5 items)" in out, out + err
     assert _reached_until(api, 1) == [0, 1]
@@ -135,9 +143,9 @@ def test_start_pause_resume_follows_the_mission_from_its_current_item(
     last = out.strip().splitlines()[-1]
     assert last.startswith("mission complete: 3 items reached (2,3,4)") and "landed" in last
     track = read_tlog(tlog, "LOCAL_POSITION_NED")
-    pos = track[-1].msg                          # landed at the land item, (0, 8)
-    assert math.hypot(pos.x - 0.0, pos.y - 8.0) < 1.5 and pos.z > -0.3, (pos.x, pos.y, pos.z)
-    assert max(m.msg.x for m in track) > 7.0     # it flew the (8, 8) corner after the pause
+    pos = track[-1].msg                          # landed at the land item, (0, 30)
+    assert math.hypot(pos.x - 0.0, pos.y - 30.0) < 1.5 and pos.z > -0.3, (pos.x, pos.y, pos.z)
+    assert max(m.msg.y for m in track) > 29.0    # it flew the (8, 30) corner after the pause
     png = tmp_path / "square.png"
     code = cli.main(["mission", "plot", str(path), "--tlog", str(tlog), "--out", str(png)])
     assert code == EXIT_OK and png.stat().st_size > 10_000
@@ -156,7 +164,7 @@ def test_a_geofence_hold_ends_the_mission_with_exit_1(sitl_plant_factory, capsys
                                    "inclusion": True, "version": 1}]
     path = tmp_path / "fenced.plan"
     path.write_text(json.dumps(doc))
-    assert gcs(capsys, plant, "upload", path)[0] == EXIT_OK
+    ok(capsys, plant, "upload", path)
     code, out, err = gcs(capsys, plant, "start", "--wait-timeout", "60")
     assert code == EXIT_REFUSED, out + err
     err = err.strip().splitlines()
