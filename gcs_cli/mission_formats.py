@@ -468,8 +468,6 @@ def kind_of(path: Path, allowed: Sequence[str] = SUFFIXES) -> str:
     """The file's format by its suffix ('.plan', '.waypoints', '.toml'); a UsageError naming
     the formats otherwise."""
     suffix = Path(path).suffix.lower()
-    if suffix == ".txt":   # MAVProxy's default name for `wp save`
-        suffix = ".waypoints"
     if suffix not in allowed:
         raise MissionFormatError(f"{path}: unknown mission file type {suffix or '(none)'!r}; "
                                  f"fix: use one of {', '.join(allowed)}")
