@@ -144,6 +144,10 @@ def _lockstep_run(factory, mavlink_peer, tmp_path, tag: str) -> list[tuple[int, 
                 if kind == "ODOMETRY" and msg.get_srcComponent() == 1 and \
                         msg.time_usec > last_t:
                     last_t = msg.time_usec
+                    if cur == 1 and not any(e[0] == "arrived" for e in events) and \
+                            math.hypot(msg.x - 2.0, msg.y - 1.0) <= 2.0 and \
+                            abs(msg.z + 1.5) <= 0.8:   # NAV_ACC_RAD, NAV_MC_ALT_RAD
+                        events.append(("arrived", 1, last_t))
                     sp.time_boot_ms = last_t // 1000
                     peer.sock.sendto(sp.pack(peer.mav), peer.plant_addr)
                     assert last_t < 60_000_000, f"not done in 60 s of sim time: {events}"
@@ -164,6 +168,8 @@ def test_lockstep_missions_are_sim_time_and_deterministic(sitl_plant_factory, ma
     assert [e[1] for e in reached] == [0, 1, 2, 3]
     assert reached == [e for e in b if e[0] == "reached"], (a, b)   # the same sim times
     t = {e[1]: e[2] for e in reached}
-    on_1 = next(e[2] for e in a if e[:2] == ("current", 1))
-    # item 1 flown at cruise then held 0.7 s of sim time before it counts as reached
-    assert t[1] - on_1 >= 700_000, (on_1, t)
+    arrived = next(e[2] for e in a if e[0] == "arrived")
+    # item 1 accepted within its radius, then held 0.7 s of sim time (and the heading turned
+    # along the leg) before it counts as reached; both instants are known to a few lockstep
+    # periods (the ODOMETRY before the event), hence the slack of 3 periods below
+    assert 700_000 - 30_000 <= t[1] - arrived <= 700_000 + 1_500_000, (arrived, t)
