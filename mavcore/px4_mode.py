@@ -36,6 +36,9 @@ class Mode(Enum):
     MANUAL = (1, 0, _MANUAL)
     ALTCTL = (2, 0, _MANUAL)
     POSCTL = (3, 0, _MANUAL)
+    # PX4's orbit: POSCTL main mode, sub mode PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT (1); position,
+    # velocity and attitude controlled without manual input (ModeUtil/control_mode.cpp)
+    ORBIT = (3, 1, _OFFBOARD)
     AUTO_READY = (4, 1, _AUTO)
     AUTO_TAKEOFF = (4, 2, _AUTO)
     AUTO_LOITER = (4, 3, _AUTO)
@@ -83,6 +86,8 @@ class Mode(Enum):
         """The mode for a DO_SET_MODE/SET_MODE request; AUTO with sub 0 means Hold, as PX4."""
         if main == 4 and sub == 0:
             return cls.AUTO_LOITER
+        if main == 3:   # POSCTL: sub 1 is ORBIT; 0 (and PX4's 2, POSCTL_SLOW) Position
+            return cls.ORBIT if sub == 1 else cls.POSCTL
         for mode in cls:
             if mode.main == main and (mode.main == 4 and mode.sub == sub or
                                       mode.main != 4):
@@ -97,4 +102,4 @@ class Mode(Enum):
 
 
 # Modes from which arming is refused (PX4 ModeUtil/mode_requirements.cpp and Commander.cpp).
-ARMING_BLOCKED = frozenset({Mode.AUTO_RTL, Mode.AUTO_LAND, Mode.TERMINATION})
+ARMING_BLOCKED = frozenset({Mode.AUTO_RTL, Mode.AUTO_LAND, Mode.TERMINATION, Mode.ORBIT})

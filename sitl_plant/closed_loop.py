@@ -36,6 +36,9 @@ from sitl_plant.firmware.paramdefs import PLANT_PARAMS
 from mavcore.px4_mode import Mode
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.commander import Commander, VehicleView
+from sitl_plant.firmware.flight_tasks.follow_target import FollowTarget
+from sitl_plant.firmware.flight_tasks.orbit import Orbit
+from sitl_plant.firmware.manual_control import ManualFlight, ManualInput, RcChannels, yaw_rate
 from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.onboard import Onboard
 from sitl_plant.firmware.sensors import SensorFaults
@@ -46,6 +49,10 @@ from sitl_plant.physics.dynamics import step_n
 log = logging.getLogger("sitl_plant")
 
 STATE_LOG_RECORD = struct.Struct("<q17d")
+# the modes whose setpoints come from a flight task of their own rather than the navigator
+TASK_MODES = frozenset({Mode.POSCTL, Mode.ALTCTL, Mode.STABILIZED, Mode.MANUAL, Mode.ACRO,
+                        Mode.ORBIT, Mode.AUTO_FOLLOW_TARGET})
+CENTRED = ManualInput(throttle=0.0)   # the sticks a lost input is replaced with
 ON_GROUND_DOWN_M = -0.05      # above this (NED down) the vehicle is on the ground
 
 
@@ -121,6 +128,10 @@ class ClosedLoop:
         self.params = params if params is not None else plant_params(airframe)
         self.commander = Commander(self.params, self.notify)
         self.navigator = Navigator(self.params)
+        # the manual modes, orbit and follow-me (docs/flight-modes.md)
+        self.manual = ManualFlight(self.params)
+        self.orbit = Orbit(self.params)
+        self.follow = FollowTarget(self.params)
         self.onboard = Onboard(airframe, self.params)
         self.state_log = state_log
         self._init_vehicle()
@@ -145,6 +156,9 @@ class ClosedLoop:
         self.offboard_stamp_us = -1
         self.last_thrust_norm = 0.0
         self.manual_control_us: int | None = None
+        self.manual_input: ManualInput | None = None   # the newest accepted stick input
+        self.rc = RcChannels()                         # RC_CHANNELS_OVERRIDE pulses
+        self.gcs_heartbeat_us: int | None = None       # the newest HEARTBEAT of a GCS
         self.attitude_target = ((1.0, 0.0, 0.0, 0.0), 0.0)
         self.trajectory_target = TrajectorySetpoint()
 
@@ -159,14 +173,19 @@ class ClosedLoop:
     def view(self) -> VehicleView:
         fresh = (self.offboard_us is not None and
                  self.sim_us - self.offboard_us <= self.params["COM_OF_LOSS_T"] * 1e6)
+        values = self.params.values
         manual = (self.manual_control_us is not None and
-                  self.sim_us - self.manual_control_us < 1_000_000)
+                  self.sim_us - self.manual_control_us <= values["COM_RC_LOSS_T"] * 1e6)
+        gcs_lost = (self.gcs_heartbeat_us is not None and
+                    self.sim_us - self.gcs_heartbeat_us > values["COM_DL_LOSS_T"] * 1e6)
         failed = self.faults.health_bits_failed() if self.faults.active else 0
         gps_ok = not self.faults.gps_off if self.faults.active else True
         return VehicleView(
             self.landed, fresh, isinstance(self.offboard_sp, TrajectorySetpoint), manual,
             gps_ok, gps_ok, True, self.battery.remaining > self.params["BAT_LOW_THR"],
-            failed == 0, _sensor_reason(failed) if failed else "")
+            failed == 0, _sensor_reason(failed) if failed else "",
+            self.manual_input.throttle if manual and self.manual_input else -1.0, gcs_lost,
+            self.battery.remaining)
 
     def notify(self, severity: int, text: str) -> None:
         """A user-visible event (the plant sends it as STATUSTEXT); here it is only logged."""
@@ -180,6 +199,41 @@ class ClosedLoop:
         self.offboard_stamp_us = stamp_us
         if hasattr(sp, "thrust_norm"):
             self.last_thrust_norm = sp.thrust_norm
+
+    def manual_control(self, inp: ManualInput) -> None:
+        """Stick input received now (MANUAL_CONTROL or RC_CHANNELS_OVERRIDE, already scaled
+        and accepted by COM_RC_IN_MODE: firmware/manual_control.py)."""
+        self.manual_input = inp
+        self.manual_control_us = self.sim_us
+
+    def enter_mode(self, mode: Mode, takeoff_down_m: float | None = None) -> None:
+        """What the new mode needs from the state at entry: the navigator's and the flight
+        tasks' (manual modes, orbit, follow-me)."""
+        self.navigator.enter(mode, self.est, takeoff_down_m)
+        if mode is not Mode.ORBIT:
+            self.orbit.stop()
+        if mode.is_manual:
+            self.manual.enter(self.est)
+        elif mode is Mode.AUTO_FOLLOW_TARGET:
+            self.follow.enter(self.est)
+
+    def _task_setpoint(self, mode: Mode, view: VehicleView, dt_s: float):
+        """The setpoint of a TASK_MODES mode (docs/flight-modes.md)."""
+        inp = self.manual_input if view.manual_fresh and self.manual_input else CENTRED
+        if mode is Mode.ORBIT:
+            if view.landed:
+                return None
+            return self.orbit.setpoint(self.est, dt_s, self.navigator._toward,
+                                       yaw_rate(inp, self.params))   # RC-controlled yaw
+        if mode is Mode.AUTO_FOLLOW_TARGET:
+            if view.landed:
+                return None
+            if self.follow.lost(self.sim_us) and not self.follow.lost_announced:
+                self.follow.lost_announced = True
+                self.notify(C.SEVERITY_WARNING, "Follow target lost: holding position")
+            return self.follow.setpoint(self.est, self.sim_us, dt_s)
+        return self.manual.setpoint(mode, inp, self.est, view.landed, dt_s,
+                                    self.onboard.cascade.position.hover_thrust)
 
     def restart(self, state: VehicleState, faults=None) -> None:
         """A trial starts now, in state: injected faults cleared and the scheduled ones (faults,
@@ -260,13 +314,15 @@ class ClosedLoop:
         cmdr.update(self.sim_us, view)
         if cmdr.mode_changed:
             cmdr.mode_changed = False
-            self.navigator.enter(cmdr.mode, self.est)
+            self.enter_mode(cmdr.mode)
         if not cmdr.armed or cmdr.terminated:
             self.motor_cmd = (0.0, 0.0, 0.0, 0.0)
             self.onboard.reset()
             return
         if cmdr.mode is Mode.OFFBOARD:
             sp = self.offboard_sp
+        elif cmdr.mode in TASK_MODES:
+            sp = self._task_setpoint(cmdr.mode, view, dt_s)
         else:
             sp = self.navigator.setpoint(cmdr.mode, self.est, view.landed, dt_s)
             if cmdr.mode is Mode.AUTO_TAKEOFF and self.navigator.takeoff_done:

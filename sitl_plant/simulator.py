@@ -36,6 +36,7 @@ from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 from sitl_plant.firmware.ulog import default_root
 from sitl_plant.firmware.vehicle_files import VehicleFiles
 from sitl_plant.vehicle_actions import VehicleActions
+from sitl_plant.flight_mode_actions import FlightModeActions
 from sitl_plant.mission_system import MissionSystem
 from mavcore.wire import PAYLOAD_COMPID, PLANT_COMPID
 
@@ -80,7 +81,7 @@ class PlantConfig:
         }
 
 
-class Plant(VehicleActions, ClosedLoop):
+class Plant(VehicleActions, FlightModeActions, ClosedLoop):
     """The closed loop with its I/O: links and routing, receiver, telemetry, lockstep, PARAM_*."""
 
     def __init__(self, cfg: PlantConfig):
@@ -222,6 +223,7 @@ class Plant(VehicleActions, ClosedLoop):
                 link.send(BUILDERS[mavlink.MAVLINK_MSG_ID_HEARTBEAT](self, link.mav))
         if self.payload_component.interval_us:
             self.payload_component.send_due(self.sim_us)
+        self.send_flight_mode_telemetry()   # ORBIT_EXECUTION_STATUS (flight_mode_actions.py)
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
                 if cap and link.batch_streams:   # batched, flushed every TELEMETRY_FLUSH_S

@@ -28,7 +28,7 @@ class VehicleActions:
         result = self.commander.request_mode(mode, self.view())
         if result == mavlink.MAV_RESULT_ACCEPTED and (self.commander.mode is not before or
                                                 mode is Mode.AUTO_TAKEOFF):
-            self.navigator.enter(self.commander.mode, self.est, takeoff_down_m)
+            self.enter_mode(self.commander.mode, takeoff_down_m)
             self.commander.mode_changed = False
         return result
 

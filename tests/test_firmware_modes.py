@@ -73,7 +73,7 @@ def test_unknown_main_or_auto_sub_mode_is_none(main_sub):
 
 
 def test_arming_is_blocked_in_rtl_land_and_termination_only():
-    assert ARMING_BLOCKED == {Mode.AUTO_RTL, Mode.AUTO_LAND, Mode.TERMINATION}
+    assert ARMING_BLOCKED == {Mode.AUTO_RTL, Mode.AUTO_LAND, Mode.TERMINATION, Mode.ORBIT}
 
 
 def test_manual_modes_are_the_ones_needing_manual_control():

@@ -15,6 +15,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavcore import px4_mode as M
 from mavcore.px4_mode import Mode
 from mavcore.params.store import ParamStore
+from sitl_plant.firmware.failsafes import Failsafes
+from sitl_plant.firmware.manual_control import THROTTLE_ABOVE_CENTER, THROTTLE_LOW
 
 SEVERITY_CRITICAL = 2
 SEVERITY_WARNING = 4
@@ -40,6 +42,10 @@ class VehicleView(NamedTuple):
     battery_ok: bool
     sensors_ok: bool             # no injected gyro/accel failure
     sensor_reason: str = ""
+    # manual modes and failsafes (sitl_plant/firmware/manual_control.py, failsafes.py)
+    manual_throttle: float = -1.0    # throttle stick, -1 (down) .. 1, of the fresh input
+    gcs_link_lost: bool = False      # a GCS heartbeat was heard, none for COM_DL_LOSS_T
+    battery_remaining: float = 1.0   # fraction
 
 
 class Commander:
@@ -59,6 +65,9 @@ class Commander:
         self.mode_changed = False  # set on every change; the simulator clears it
         # why Mission mode cannot run ("" if it can): the plant's MissionRunner.problem
         self.mission_problem: Callable[[], str] = lambda: "no mission available"
+        # manual control loss, data link loss, battery (sitl_plant/firmware/failsafes.py)
+        self.failsafes = Failsafes(self)
+        self.last_view_home_ok = True
 
     # --- what the heartbeat shows -------------------------------------------------------
     def system_status(self, view: VehicleView) -> int:
@@ -92,13 +101,15 @@ class Commander:
                 return "no local position"
         if mode in (Mode.AUTO_LOITER, Mode.AUTO_MISSION) and not view.global_position_ok:
             return "no global position"
-        if mode is Mode.AUTO_TAKEOFF and not view.local_position_ok:
+        if mode in (Mode.AUTO_TAKEOFF, Mode.ORBIT) and not view.local_position_ok:
             return "no local position"
+        if mode is Mode.AUTO_FOLLOW_TARGET and not view.global_position_ok:
+            return "no global position"
         if mode is Mode.AUTO_RTL and not view.home_ok:
             return "no home position"
         if mode is Mode.AUTO_MISSION:
             return self.mission_problem()
-        if mode in (Mode.AUTO_FOLLOW_TARGET, Mode.AUTO_PRECLAND, Mode.AUTO_READY):
+        if mode in (Mode.AUTO_PRECLAND, Mode.AUTO_READY):
             return "mode not available in this simulator"
         return ""
 
@@ -113,7 +124,17 @@ class Commander:
             return "low battery"
         if not view.landed:
             return "vehicle is not landed"
-        return self.mode_problem(self.mode, view)
+        problem = self.mode_problem(self.mode, view)
+        if problem or not self.mode.is_manual:
+            return problem
+        # PX4 Commander::arm: the throttle stick low in the modes where it is the thrust,
+        # not above centre where it is the climb rate
+        if self.mode in (Mode.POSCTL, Mode.ALTCTL):
+            if view.manual_throttle > THROTTLE_ABOVE_CENTER:
+                return "throttle above center"
+        elif view.manual_throttle > THROTTLE_LOW:
+            return "high throttle"
+        return ""
 
     # --- commands -------------------------------------------------------------------------
     def arm_disarm(self, arm: bool, force: bool, now_us: int, view: VehicleView) -> int:
@@ -142,6 +163,7 @@ class Commander:
         self.killed = killed
         self.failsafe = False
         self._failsafe_hold_until_us = None
+        self.failsafes.reset()
         self.notify(SEVERITY_INFO, f"Disarmed by {why}")
         if self.mode in (Mode.AUTO_LAND, Mode.AUTO_RTL, Mode.AUTO_TAKEOFF):
             self._set_mode(self.last_armable_mode)
@@ -197,6 +219,8 @@ class Commander:
                 return
         self._position_failsafe(view)
         self._offboard_failsafe(now_us, view)
+        if self.armed and not self.terminated:
+            self.failsafes.update(now_us, view)
 
     def _position_failsafe(self, view: VehicleView) -> None:
         """No local position in a mode that needs it: PX4 descends (here: Land)."""

@@ -68,7 +68,7 @@ class MavlinkReceiver:
             "TIMESYNC": self.timesync, "SET_ATTITUDE_TARGET": self.set_attitude_target,
             "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
-            "MANUAL_CONTROL": self.manual_control, "HEARTBEAT": None,
+            "HEARTBEAT": None,   # MANUAL_CONTROL, HEARTBEAT: flight_modes_rx.register
         }
         self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, self.vehicle_files))
         # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
@@ -101,6 +101,9 @@ class MavlinkReceiver:
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
             mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
         })
+        # MANUAL_CONTROL, RC_CHANNELS_OVERRIDE, FOLLOW_TARGET, GCS heartbeats, DO_ORBIT
+        from sitl_plant.firmware.flight_modes_rx import register
+        register(self)
 
     def vehicle_files(self, msg, link) -> None:
         """LOG_* and FILE_TRANSFER_PROTOCOL: the vehicle's files (firmware/vehicle_files.py)."""
@@ -314,10 +317,6 @@ class MavlinkReceiver:
     def timesync(self, msg, link) -> None:
         if msg.tc1 == 0:
             link.send(link.mav.timesync_encode(self.p.time_usec * 1000, msg.ts1))
-
-    def manual_control(self, msg, link) -> None:
-        if msg.target in (0, self.p.sysid):
-            self.p.manual_control_us = self.p.sim_us
 
     # ---- offboard setpoints -----------------------------------------------------------------
     def _for_us(self, msg) -> bool:

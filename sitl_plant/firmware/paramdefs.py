@@ -27,7 +27,8 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
              "(-1 off)"),
     ParamDef("COM_DISARM_PRFLT", _F, 10.0, -1.0, 20.0, "s", "Auto-disarm if no takeoff after "
              "arming (-1 off)"),
-    ParamDef("COM_RC_IN_MODE", _I, 1, 0, 4, "", "RC input mode (SITL: 1, joystick only)"),
+    ParamDef("COM_RC_IN_MODE", _I, 1, 0, 4, "", "Manual input: 0 RC only (RC_CHANNELS_OVERRIDE)"
+             ", 1 MAVLink joystick only (MANUAL_CONTROL; SITL's 1), 2 and 3 both, 4 none"),
     ParamDef("BAT1_N_CELLS", _I, 4, 1, 14, "", "Battery cells in series"),
     ParamDef("BAT1_CAPACITY", _F, 5000.0, 100.0, 100000.0, "mAh", "Battery capacity"),
     ParamDef("BAT_LOW_THR", _F, 0.15, 0.12, 0.5, "", "Low battery threshold (fraction)"),
@@ -47,4 +48,7 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
 # Mission mode, geofence and rally RTL (sitl_plant/firmware/mission_params.py)
 from sitl_plant.firmware.mission_params import MISSION_PARAMS  # noqa: E402
 
-PLANT_PARAMS = PLANT_PARAMS + MISSION_PARAMS
+# Manual modes, RC input, failsafes, orbit, follow-me (sitl_plant/firmware/flight_mode_params.py)
+from sitl_plant.firmware.flight_mode_params import FLIGHT_MODE_PARAMS  # noqa: E402
+
+PLANT_PARAMS = PLANT_PARAMS + MISSION_PARAMS + FLIGHT_MODE_PARAMS
