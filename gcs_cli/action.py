@@ -11,7 +11,7 @@ MODE_NAMES = {m.name.lower().replace("auto_", ""): m for m in Mode}
 MODE_NAMES.update({"hold": Mode.AUTO_LOITER, "position": Mode.POSCTL, "altitude": Mode.ALTCTL,
                    "return": Mode.AUTO_RTL, "rtl": Mode.AUTO_RTL, "land": Mode.AUTO_LAND,
                    "takeoff": Mode.AUTO_TAKEOFF, "mission": Mode.AUTO_MISSION,
-                   "stabilized": Mode.STABILIZED})
+                   "stabilized": Mode.STABILIZED, "follow": Mode.AUTO_FOLLOW_TARGET})
 
 
 class ActionError(GcsError):

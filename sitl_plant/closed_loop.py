@@ -212,6 +212,8 @@ class ClosedLoop:
         self.navigator.enter(mode, self.est, takeoff_down_m)
         if mode is not Mode.ORBIT:
             self.orbit.stop()
+        elif not self.orbit.active:   # entered as a mode, not by DO_ORBIT: PX4's defaults
+            self.orbit.command(math.nan, math.nan, math.nan, None, None, self.est)
         if mode.is_manual:
             self.manual.enter(self.est)
         elif mode is Mode.AUTO_FOLLOW_TARGET:

@@ -5,7 +5,8 @@ ORBIT_YAW_BEHAVIOUR. Pure.
 Command (PX4 FlightTaskOrbit::applyCommandParameters): param1 radius (m; > 0 clockwise seen from
 above, < 0 counter-clockwise; NaN keeps the current one), param2 tangential speed (m/s; NaN
 keeps), param3 yaw behaviour (NaN keeps), centre and altitude (NaN keeps: the vehicle's position
-when starting, else the current centre). The radius is kept in 1 m .. MC_ORBIT_RAD_MAX and the
+when starting, else the current centre). Entered as a mode (DO_SET_MODE 3/1) it starts as
+FlightTaskOrbit::activate does: centred where the vehicle is, radius 1 m, 1 m/s. The radius is kept in 1 m .. MC_ORBIT_RAD_MAX and the
 speed below MPC_XY_VEL_MAX and sqrt(MPC_ACC_HOR * radius) (the centripetal acceleration).
 
 Away from the circle (more than APPROACH_M off it) the vehicle first flies straight to its
@@ -26,7 +27,7 @@ from mavcore.model.state import Vec3, VehicleState
 from sitl_plant.firmware.setpoints import NAN, TrajectorySetpoint
 
 RADIUS_MIN_M = 1.0
-DEFAULT_RADIUS_M = 10.0      # FlightTaskOrbit's initial _orbit_radius
+DEFAULT_RADIUS_M = 1.0       # FlightTaskOrbit::activate: radius _radius_min, 1 m/s, centre here
 DEFAULT_SPEED_M_S = 1.0      # FlightTaskOrbit's initial _orbit_velocity
 APPROACH_M = 1.0          # on the circle: this close to it ...
 SETTLED_M_S = 0.5         # ... and this slow (the approach's overshoot over)
