@@ -85,6 +85,7 @@ class FtcGains(Gains):
     p_k1: float = 0.5
     p_k2: float = 0.5
     p_k3: float = 1.5
+    p_mu_s: float = 0.0           # boundary layer of the reaching law's sig^1/2 term (m/s)
     # swing loop (e_q = r - r_d, dimensionless)
     q_lambda1: float = 0.4
     q_lambda2: float = 2.0
@@ -93,6 +94,7 @@ class FtcGains(Gains):
     q_k1: float = 1.0
     q_k2: float = 1.0
     q_k3: float = 5.0
+    q_mu_s: float = 0.0
     # attitude loop (e_R, rad), torque mode only
     r_lambda1: float = 2.0
     r_lambda2: float = 5.0
@@ -101,6 +103,7 @@ class FtcGains(Gains):
     r_k1: float = 2.0
     r_k2: float = 2.0
     r_k3: float = 30.0
+    r_mu_s: float = 0.0
     phi_exp: float = 0.5
     # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
     p_blf_log: float = 1.0
@@ -121,6 +124,13 @@ class FtcGains(Gains):
     r_beta2: float = 6.0
     r_gamma: float = 1.0
     obs_substeps: int = 10
+    # the payload observer's z (experimental switches)
+    p_obs_along: float = 0.0      # 1: undo the tension's share of the along-cable disturbance
+    p_z_channel: float = 0.0      # 0: payload velocity; 1: total momentum per m_L
+    p_z_beta1: float = 0.0        # 0: z uses the x, y gains
+    p_z_beta2: float = 0.0
+    p_z_gamma: float = 0.0
+    thrust_lag_s: float = 0.0     # first-order lag of the applied thrust in the observers' G
     # cascade
     rd_filter_rad_s: float = 30.0
     wd_lp_hz: float = 10.0
@@ -130,13 +140,16 @@ class FtcGains(Gains):
 
 
 def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
-           k1: float, k2: float, k3: float) -> tuple[float, float]:
-    """(s, -h'(e) e_dot - reach(s)) of one component: h = lam1 phi + lam2 sig^qp."""
+           k1: float, k2: float, k3: float, mu_s: float = 0.0) -> tuple[float, float]:
+    """(s, -h'(e) e_dot - reach(s)) of one component: h = lam1 phi + lam2 sig^qp, reach(s) =
+    k1 sig^1/2(s) + k2 sig^3/2(s) + k3 s with the sig^1/2 term linear inside |s| < mu_s (the
+    boundary layer: mu_s 0 is 004's law, > 0 practical fixed time, module doc)."""
     phi, dphi = gamma_fts(e, r, mu)
     h = lam1 * phi + lam2 * sig(e, qp)
     dh = lam1 * dphi + lam2 * qp * abs(e) ** (qp - 1.0)
     s = ed + h
-    return s, -dh * ed - (k1 * sig(s, 0.5) + k2 * sig(s, 1.5) + k3 * s)
+    root = gamma_fts(s, 0.5, mu_s)[0] if mu_s > 0.0 else sig(s, 0.5)
+    return s, -dh * ed - (k1 * root + k2 * sig(s, 1.5) + k3 * s)
 
 
 class Ftc004(PayloadCascade):
@@ -150,6 +163,10 @@ class Ftc004(PayloadCascade):
         n = gains.obs_substeps
         self.payload_obs = Ftdo(3, gains.p_beta1, gains.p_beta2, gains.p_gamma, gains.obs_mu, n,
                                 limit=2.0 * G_M_S2)
+        zb1 = gains.p_z_beta1 or gains.p_beta1
+        zb2 = gains.p_z_beta2 or gains.p_beta2
+        zg = gains.p_z_gamma if gains.p_z_beta1 else gains.p_gamma
+        self.payload_obs_z = Ftdo(1, zb1, zb2, zg, gains.obs_mu, n, limit=2.0 * G_M_S2)
         self.swing_obs = Ftdo(3, gains.q_beta1, gains.q_beta2, gains.q_gamma, gains.obs_mu, n,
                               limit=50.0)
         self.att_obs = Ftdo(3, gains.r_beta1, gains.r_beta2, gains.r_gamma, gains.obs_mu, n,
@@ -158,6 +175,10 @@ class Ftc004(PayloadCascade):
 
     def reset_loops(self) -> None:
         self.payload_obs.reset()
+        self.payload_obs_z.reset()
+        self.d_hat_v: V3 = (0.0, 0.0, 0.0)
+        self._d_prev: V3 = (0.0, 0.0, 0.0)
+        self._f_applied: float | None = None
         self.swing_obs.reset()
         self.att_obs.reset()
         self.last_surface: tuple[float, ...] = (0.0,) * 9
@@ -168,15 +189,41 @@ class Ftc004(PayloadCascade):
     def observe(self, t_s: float, e: V3, ev: V3) -> None:
         pass
 
+    def payload_disturbance(self) -> V3:
+        return self.d_hat_v
+
+    def applied_thrust(self, dt: float) -> float:
+        """The thrust (N) the rotors gave over the last period: the command, lagged."""
+        f = self.last_thrust_n
+        lag = self.gains.thrust_lag_s
+        if self._f_applied is None or not lag > 0.0:
+            self._f_applied = f
+        else:
+            self._f_applied += (1.0 - math.exp(-dt / lag)) * (f - self._f_applied)
+        return self._f_applied
+
     def payload_accel(self, t, e, ev, ref, geo, dt):
         g, pm = self.gains, self.payload_model
+        mq, ml = self.model.mass_kg, pm.mass_kg
         r, rdot, b3 = geo["r"], geo["rdot"], geo["b3"]
         # FTDO on v_L: G = g e3 - (T / m_L) r with the thrust applied over the last period
-        f = self.last_thrust_n
+        f = self.applied_thrust(dt)
         tension = self._tension(r, rdot, (-f * b3[0], -f * b3[1], -f * b3[2]))
-        gk = (-tension / pm.mass_kg * r[0], -tension / pm.mass_kg * r[1],
-              G_M_S2 - tension / pm.mass_kg * r[2])
-        d_hat = self.payload_obs.update(geo["payload"].vel_ned_m_s, gk, dt)
+        gk = (-tension / ml * r[0], -tension / ml * r[1], G_M_S2 - tension / ml * r[2])
+        vl = geo["payload"].vel_ned_m_s
+        d3 = self.payload_obs.update(vl, gk, dt)
+        if g.p_obs_along:
+            c = mq / ml * _dot(r, d3)
+            d3 = tuple(d3[i] + c * r[i] for i in range(3))
+        if g.p_z_channel:
+            vq = geo["est"].vel_ned_m_s
+            zeta = (mq * vq[2] + ml * vl[2]) / ml
+            gz = (-f * b3[2] + (mq + ml) * G_M_S2) / ml
+            dz = self.payload_obs_z.update((zeta,), (gz,), dt)[0]
+        else:
+            dz = d3[2]
+        d_hat = (d3[0], d3[1], dz)
+        self._d_prev, self.d_hat_v = self.d_hat_v, d_hat
         kappa, kd, kdd = self.funnel.at(t)
         ff = self.feedforward(t)
         self.observe(t, e, ev)
@@ -186,7 +233,7 @@ class Ftc004(PayloadCascade):
             tr = tf(e[i], ev[i], kappa, kd, kdd, g.p_blf_inside) if g.p_blf_log else \
                 tf(e[i], ev[i], kappa, kd, kdd)
             s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
-                           g.p_mu_m, g.p_k1, g.p_k2, g.p_k3)
+                           g.p_mu_m, g.p_k1, g.p_k2, g.p_k3, g.p_mu_s)
             out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
             s_all[i] = s
         self.last_surface = tuple(s_all) + self.last_surface[3:]
@@ -198,13 +245,14 @@ class Ftc004(PayloadCascade):
         r, rdot = geo["r"], geo["rdot"]
         f, b3 = self.last_thrust_n, geo["b3"]
         up = _perp(r, (-f * b3[0], -f * b3[1], -f * b3[2]))   # the force applied last period
+        dp = _perp(r, self._d_prev)   # the payload's estimated disturbance swings the cable too
         w2 = _dot(rdot, rdot)
-        gk = tuple(-up[i] / (mq * l) - w2 * r[i] for i in range(3))
+        gk = tuple(-up[i] / (mq * l) + dp[i] / l - w2 * r[i] for i in range(3))
         d_hat = _perp(r, self.swing_obs.update(rdot, gk, dt))
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         for i in range(3):
             s, fb = ftntsm(eq[i], eqd[i], g.q_lambda1, g.q_lambda2, g.q_qp, g.phi_exp, g.q_mu,
-                           g.q_k1, g.q_k2, g.q_k3)
+                           g.q_k1, g.q_k2, g.q_k3, g.q_mu_s)
             out[i] = rdd_d[i] + fb - d_hat[i]
             s_all[i] = s
         self.last_surface = self.last_surface[:3] + tuple(s_all) + self.last_surface[6:]
@@ -221,7 +269,7 @@ class Ftc004(PayloadCascade):
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         for i in range(3):
             s, fb = ftntsm(e_r[i], e_w[i], g.r_lambda1, g.r_lambda2, g.r_qp, g.phi_exp,
-                           g.r_mu_rad, g.r_k1, g.r_k2, g.r_k3)
+                           g.r_mu_rad, g.r_k1, g.r_k2, g.r_k3, g.r_mu_s)
             out[i] = ff[i] + fb - d_hat[i]
             s_all[i] = s
         self.last_surface = self.last_surface[:6] + tuple(s_all)

@@ -127,6 +127,12 @@ class PayloadCascade:
     def attitude_accel(self, e_r: V3, e_w: V3, ff: V3, state: dict, dt: float) -> V3:
         raise NotImplementedError
 
+    def payload_disturbance(self) -> V3:
+        """The disturbance on the payload (m/s^2, NED: force / m_L) that payload_accel's a_cmd
+        compensates, so that the vehicle force carries it too (module doc); 0 without an
+        observer."""
+        return (0.0, 0.0, 0.0)
+
     # -- the cascade -------------------------------------------------------------------------
     def reset(self) -> None:
         self.monitor.reset()
@@ -200,7 +206,9 @@ class PayloadCascade:
         u_perp = tuple(-mq * l * c for c in _perp(r, rdd))
         t_d = max(0.0, -_dot(f_d, r))
         along = -((mq + ml) / ml * t_d - mq * l * _dot(rdot, rdot))
-        return tuple(u_perp[i] + along * r[i] for i in range(3))   # type: ignore[return-value]
+        d = self.payload_disturbance()   # the compensated force on the payload, per kg of it
+        return tuple(u_perp[i] + along * r[i] + mq * d[i]          # type: ignore[return-value]
+                     for i in range(3))
 
     def _prepare(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float):
         pl = clean_payload(est.payload)
