@@ -127,3 +127,72 @@ def test_payload_step_settles(name, rate_hz):
     assert run.finite
     final = max(max(abs(c) for c in e) for e in run.e[-rate_hz:])
     assert final < 0.03, final
+
+
+# ---- the fixes on the plant's physics (issue 13) -------------------------------------------
+def test_reaching_law_boundary_layer_is_linear_inside_and_004s_outside():
+    """k1 sig^1/2(s) is k1 s / sqrt(mu_s) inside |s| < mu_s (no infinite slope at s = 0) and
+    004's term outside; mu_s = 0 is 004's law everywhere."""
+    from offboard.controllers.ftc004 import ftntsm
+    args = (0.0, 0.0, 1.4, 0.5, 0.1, 1.0, 0.0, 0.0)     # h = 0: s = e_dot, only k1
+    for s in (1e-4, 0.01, 0.03):
+        assert ftntsm(0.0, s, *args, mu_s=0.04)[1] == pytest.approx(-s / math.sqrt(0.04))
+        assert ftntsm(0.0, s, *args)[1] == pytest.approx(-math.sqrt(s))
+    assert ftntsm(0.0, 0.09, *args, mu_s=0.04)[1] == pytest.approx(-0.3)
+    assert ftntsm(0.0, -0.09, *args, mu_s=0.04)[1] == pytest.approx(0.3)
+
+
+def _equilibrium(d):
+    """The pair at rest under a constant force m_L d on the payload: the cable along
+    g e3 + d, the vehicle above the payload on it."""
+    from mavcore.model.payload import PayloadState
+    from offboard.controllers.base import VehicleEstimate
+    n = math.sqrt(d[0] ** 2 + d[1] ** 2 + (9.80665 + d[2]) ** 2)
+    r = (d[0] / n, d[1] / n, (9.80665 + d[2]) / n)
+    pl = (0.0, 0.0, -1.0)
+    veh = tuple(pl[i] - 0.8 * r[i] for i in range(3))
+    est = VehicleEstimate(0.0, veh, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                          PayloadState(pl, (0.0, 0.0, 0.0)))
+    return est, pl
+
+
+def test_the_payload_disturbance_is_compensated_as_a_force_on_the_payload():
+    """Fix 2: a force Delta_F = m_L d on the payload is balanced by the vehicle force
+    u_Q = (m_Q + m_L)(a - g e3) - Delta_F (sum of the two bodies' equations, the tension
+    internal). The cascade turns a_cmd = a - d into the cable force m_L(a_cmd - g e3) and the
+    vehicle force from it as for the rigid pair, (m_Q + m_L)(a - d - g e3): the observer's
+    m_Q d (its share on the vehicle) is added back. At the equilibrium (a = 0) the vehicle force
+    is exactly -(m_Q + m_L) g e3 - m_L d, along and across the cable."""
+    from mavcore.model.payload import PayloadParams
+    from mavcore.model.trajectories.base import ReferenceSample
+    from offboard.controllers.base import G_M_S2, ModelParams
+    from offboard.controllers.ftc004 import FtcGains
+    from offboard.controllers.payload_cascade import PayloadCascade
+
+    d = (0.4, -0.3, -0.25)
+
+    class Held(PayloadCascade):      # the payload loop's a_cmd = a_d - d_hat, no feedback
+        def payload_accel(self, t, e, ev, ref, geo, dt):
+            return tuple(ref.acc_ned_m_s2[i] - d[i] for i in range(3))
+
+        def swing_accel(self, eq, eqd, rdd_d, geo, dt):
+            assert max(abs(c) for c in eq) < 1e-12      # r_d is the measured cable
+            return rdd_d
+
+        def payload_disturbance(self):
+            return d
+
+    model = ModelParams.of(AF)
+    law = Held(model, FtcGains(), PayloadParams())
+    est, pl = _equilibrium(d)
+    ref = ReferenceSample(0.0, pl, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, 0.0, 0.0, 0.0)
+    est, ref, dt, geo = law._prepare(est, ref, 0.01)
+    u_q = law._thrust_vector(est, ref, geo, dt)
+    mq, ml = model.mass_kg, 0.6
+    want = (-ml * d[0], -ml * d[1], -(mq + ml) * G_M_S2 - ml * d[2])
+    assert u_q == pytest.approx(want, abs=1e-9)
+    # without the observer's share the vehicle would push (m_Q + m_L) d: 4.3 x too much
+    law.payload_disturbance = lambda: (0.0, 0.0, 0.0)
+    law.rd_filter.reset()
+    u0 = law._thrust_vector(est, ref, geo, dt)
+    assert u0[0] == pytest.approx(-(mq + ml) * d[0], abs=1e-9)

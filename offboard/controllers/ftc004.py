@@ -75,56 +75,60 @@ V3 = tuple[float, float, float]
 
 @dataclasses.dataclass(frozen=True)
 class FtcGains(Gains):
-    """All chosen (004 gives none); docs/controllers/ftc004.md."""
+    """All chosen (004 gives none); the defaults are ftc_004's (torque mode), ftc_004_att and
+    ftc_ilc_004 overlay ATT_DEFAULTS; docs/controllers/ftc004.md. Tuned on the plant's payload
+    physics (studies/payload_harness.py, 004's helix from e_px(0) = 0.25 m, 100 Hz): a random
+    search for the least max over axes of ISE / BSMC's ISE, with the funnel violation
+    penalised, from BSMC's linear slopes inside wide linear zones (issue 13)."""
 
     # payload loop (xi in m): h = lambda1 phi + lambda2 sig^(q/p); reaching k1, k2, k3
-    p_lambda1: float = 0.15
-    p_lambda2: float = 1.0
+    p_lambda1: float = 2.05
+    p_lambda2: float = 0.0
     p_qp: float = 1.4
-    p_mu_m: float = 0.01
-    p_k1: float = 0.5
-    p_k2: float = 0.5
-    p_k3: float = 1.5
-    p_mu_s: float = 0.0           # boundary layer of the reaching law's sig^1/2 term (m/s)
+    p_mu_m: float = 0.5           # phi linear for |xi| < 0.5 m: slope lambda1 / sqrt(mu) 2.9
+    p_k1: float = 0.8
+    p_k2: float = 0.0
+    p_k3: float = 2.26
+    p_mu_s: float = 0.1           # boundary layer of the reaching law's sig^1/2 term (m/s)
     # swing loop (e_q = r - r_d, dimensionless)
-    q_lambda1: float = 0.4
-    q_lambda2: float = 2.0
+    q_lambda1: float = 4.0
+    q_lambda2: float = 0.0
     q_qp: float = 1.4
-    q_mu: float = 0.01
-    q_k1: float = 1.0
-    q_k2: float = 1.0
-    q_k3: float = 5.0
-    q_mu_s: float = 0.0
+    q_mu: float = 0.3
+    q_k1: float = 0.2
+    q_k2: float = 0.0
+    q_k3: float = 3.6
+    q_mu_s: float = 1.0
     # attitude loop (e_R, rad), torque mode only
-    r_lambda1: float = 2.0
-    r_lambda2: float = 5.0
+    r_lambda1: float = 4.82
+    r_lambda2: float = 0.0
     r_qp: float = 1.4
-    r_mu_rad: float = 0.01
-    r_k1: float = 2.0
-    r_k2: float = 2.0
-    r_k3: float = 30.0
-    r_mu_s: float = 0.0
+    r_mu_rad: float = 0.3
+    r_k1: float = 0.3
+    r_k2: float = 0.0
+    r_k3: float = 9.2
+    r_mu_s: float = 0.5
     phi_exp: float = 0.5
     # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
     p_blf_log: float = 1.0
-    p_blf_inside: float = 0.9     # |e| / kappa beyond which the log transform is linear
+    p_blf_inside: float = 0.7     # |e| / kappa beyond which the log transform is linear
     # funnel (004's table)
     kappa0_m: float = 0.3
     kappa_inf_m: float = 0.02
     kappa_decay_1_s: float = 0.8
-    # FTDOs (mu = 1: alpha1 1/2, alpha2 3/2)
+    # FTDOs (mu = 1: alpha1 1/2, alpha2 3/2); gamma 0 switches an observer off (estimate 0)
     obs_mu: float = 1.0
-    p_beta1: float = 1.5
-    p_beta2: float = 1.5
-    p_gamma: float = 0.5
-    q_beta1: float = 4.0
-    q_beta2: float = 4.0
-    q_gamma: float = 1.0
-    r_beta1: float = 6.0
-    r_beta2: float = 6.0
-    r_gamma: float = 1.0
+    p_beta1: float = 0.69
+    p_beta2: float = 1.77
+    p_gamma: float = 0.31
+    q_beta1: float = 1.0
+    q_beta2: float = 1.0
+    q_gamma: float = 0.0          # off: the payload observer's estimate enters the swing G
+    r_beta1: float = 1.0
+    r_beta2: float = 1.0
+    r_gamma: float = 0.0          # off: the rotors' lag makes its estimate a delayed echo
     obs_substeps: int = 10
-    # the payload observer's z (experimental switches)
+    # the payload observer's z (ftc004's module doc, "z")
     p_obs_along: float = 0.0      # 1: undo the tension's share of the along-cable disturbance
     p_z_channel: float = 0.0      # 0: payload velocity; 1: total momentum per m_L
     p_z_beta1: float = 0.0        # 0: z uses the x, y gains
@@ -132,11 +136,22 @@ class FtcGains(Gains):
     p_z_gamma: float = 0.0
     thrust_lag_s: float = 0.0     # first-order lag of the applied thrust in the observers' G
     # cascade
-    rd_filter_rad_s: float = 30.0
+    t_vertical: float = 1.0       # 1: the tension command keeps F_d's vertical part
+    rd_filter_rad_s: float = 10.0
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
     torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
+
+
+# ftc_004_att's (and ftc_ilc_004's) own tuning: the plant's PX4-like attitude loop below the
+# swing loop; the z observer on the total-momentum channel with its own slower integral gain
+ATT_DEFAULTS = {"p_lambda1": 1.35, "p_lambda2": 0.027, "p_mu_m": 0.6, "p_k1": 0.35,
+                "p_mu_s": 0.028, "p_k2": 3.16, "p_k3": 2.8, "p_blf_inside": 0.3,
+                "q_lambda1": 1.09, "q_mu": 0.4, "q_k1": 0.13, "q_mu_s": 0.06, "q_k3": 8.3,
+                "p_beta1": 2.8, "p_beta2": 2.9, "p_gamma": 1.4, "p_z_channel": 1.0,
+                "p_z_beta1": 0.78, "p_z_beta2": 2.2, "p_z_gamma": 0.088,
+                "rd_filter_rad_s": 7.0, "tilt_max_rad": 1.1}
 
 
 def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
@@ -333,11 +348,11 @@ def payload_model_of(gains: dict[str, Any]) -> tuple[PayloadParams, dict[str, An
     return pm, gains
 
 
-def _factory(cls):
+def _factory(cls, defaults=None):
     def make(model_airframe: Any, **gains: Any):
         pm, gains = payload_model_of(gains)
         model, k_rot = model_params_of(model_airframe)
-        return cls(model, FtcGains.build(**gains), pm, k_rot)
+        return cls(model, FtcGains.build(**{**(defaults or {}), **gains}), pm, k_rot)
     make.__name__ = cls.name
     return make
 
@@ -347,15 +362,15 @@ def ftc_ilc_004(model_airframe: Any, **gains: Any) -> FtcIlc004:
     names = {f.name for f in dataclasses.fields(FtcIlcGains)}
     ilc = FtcIlcGains.build(**{k: v for k, v in gains.items() if k in names})
     model, k_rot = model_params_of(model_airframe)
-    return FtcIlc004(model, FtcGains.build(**{k: v for k, v in gains.items() if k not in names}),
-                     ilc, pm, k_rot)
+    return FtcIlc004(model, FtcGains.build(**{**ATT_DEFAULTS, **{
+        k: v for k, v in gains.items() if k not in names}}), ilc, pm, k_rot)
 
 
 ftc_004 = _factory(Ftc004)
-ftc_004_att = _factory(Ftc004Att)
+ftc_004_att = _factory(Ftc004Att, ATT_DEFAULTS)
 
 LAWS = (Law("ftc_004", 18, ftc_004, (PayloadController,)),
         Law("ftc_004_att", 19, ftc_004_att, (PayloadController,)),
         Law("ftc_ilc_004", 22, ftc_ilc_004, (PayloadController, LearningController)))
-__all__ = ["Ftc004", "Ftc004Att", "FtcIlc004", "FtcGains", "FtcIlcGains", "ftntsm",
+__all__ = ["Ftc004", "Ftc004Att", "FtcIlc004", "FtcGains", "FtcIlcGains", "ftntsm", "ATT_DEFAULTS",
            "payload_model_of"]

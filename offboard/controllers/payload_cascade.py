@@ -205,6 +205,8 @@ class PayloadCascade:
         rdd = self.swing_accel(eq, eqd, a, geo, dt)   # type: ignore[arg-type]
         u_perp = tuple(-mq * l * c for c in _perp(r, rdd))
         t_d = max(0.0, -_dot(f_d, r))
+        if getattr(g, "t_vertical", 0.0) and r[2] > 0.5:   # the tension whose vertical part
+            t_d = max(0.0, -f_d[2] / r[2])                  # is F_d's (module doc)
         along = -((mq + ml) / ml * t_d - mq * l * _dot(rdot, rdot))
         d = self.payload_disturbance()   # the compensated force on the payload, per kg of it
         return tuple(u_perp[i] + along * r[i] + mq * d[i]          # type: ignore[return-value]
