@@ -89,7 +89,7 @@ class FtcGains(Gains):
     p_k1: float = 0.8
     p_k2: float = 0.0
     p_k3: float = 2.26
-    p_mu_s: float = 0.1           # boundary layer of the reaching law's sig^1/2 term (m/s)
+    p_k1_bl: float = 0.1          # boundary layer of the reaching law's sig^1/2 term (m/s)
     # swing loop (e_q = r - r_d, dimensionless)
     q_lambda1: float = 4.0
     q_lambda2: float = 0.0
@@ -98,7 +98,7 @@ class FtcGains(Gains):
     q_k1: float = 0.2
     q_k2: float = 0.0
     q_k3: float = 3.6
-    q_mu_s: float = 1.0
+    q_k1_bl: float = 1.0
     # attitude loop (e_R, rad), torque mode only
     r_lambda1: float = 4.82
     r_lambda2: float = 0.0
@@ -107,7 +107,7 @@ class FtcGains(Gains):
     r_k1: float = 0.3
     r_k2: float = 0.0
     r_k3: float = 9.2
-    r_mu_s: float = 0.5
+    r_k1_bl: float = 0.5
     phi_exp: float = 0.5
     # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
     p_blf_log: float = 1.0
@@ -137,6 +137,7 @@ class FtcGains(Gains):
     thrust_lag_s: float = 0.0     # first-order lag of the applied thrust in the observers' G
     # cascade
     t_vertical: float = 1.0       # 1: the tension command keeps F_d's vertical part
+    f_vertical: float = 0.0       # 1: the thrust keeps u_Q's vertical part at any tilt
     rd_filter_rad_s: float = 10.0
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
@@ -147,23 +148,23 @@ class FtcGains(Gains):
 # ftc_004_att's (and ftc_ilc_004's) own tuning: the plant's PX4-like attitude loop below the
 # swing loop; the z observer on the total-momentum channel with its own slower integral gain
 ATT_DEFAULTS = {"p_lambda1": 1.35, "p_lambda2": 0.027, "p_mu_m": 0.6, "p_k1": 0.35,
-                "p_mu_s": 0.028, "p_k2": 3.16, "p_k3": 2.8, "p_blf_inside": 0.3,
-                "q_lambda1": 1.09, "q_mu": 0.4, "q_k1": 0.13, "q_mu_s": 0.06, "q_k3": 8.3,
+                "p_k1_bl": 0.028, "p_k2": 3.16, "p_k3": 2.8, "p_blf_inside": 0.3,
+                "q_lambda1": 1.09, "q_mu": 0.4, "q_k1": 0.13, "q_k1_bl": 0.06, "q_k3": 8.3,
                 "p_beta1": 2.8, "p_beta2": 2.9, "p_gamma": 1.4, "p_z_channel": 1.0,
                 "p_z_beta1": 0.78, "p_z_beta2": 2.2, "p_z_gamma": 0.088,
-                "rd_filter_rad_s": 7.0, "tilt_max_rad": 1.1}
+                "rd_filter_rad_s": 7.0, "tilt_max_rad": 1.1, "f_vertical": 1.0}
 
 
 def ftntsm(e: float, ed: float, lam1: float, lam2: float, qp: float, r: float, mu: float,
-           k1: float, k2: float, k3: float, mu_s: float = 0.0) -> tuple[float, float]:
+           k1: float, k2: float, k3: float, bl: float = 0.0) -> tuple[float, float]:
     """(s, -h'(e) e_dot - reach(s)) of one component: h = lam1 phi + lam2 sig^qp, reach(s) =
-    k1 sig^1/2(s) + k2 sig^3/2(s) + k3 s with the sig^1/2 term linear inside |s| < mu_s (the
-    boundary layer: mu_s 0 is 004's law, > 0 practical fixed time, module doc)."""
+    k1 sig^1/2(s) + k2 sig^3/2(s) + k3 s with the sig^1/2 term linear inside |s| < bl (the
+    boundary layer: bl 0 is 004's law, > 0 practical fixed time, module doc)."""
     phi, dphi = gamma_fts(e, r, mu)
     h = lam1 * phi + lam2 * sig(e, qp)
     dh = lam1 * dphi + lam2 * qp * abs(e) ** (qp - 1.0)
     s = ed + h
-    root = gamma_fts(s, 0.5, mu_s)[0] if mu_s > 0.0 else sig(s, 0.5)
+    root = gamma_fts(s, 0.5, bl)[0] if bl > 0.0 else sig(s, 0.5)
     return s, -dh * ed - (k1 * root + k2 * sig(s, 1.5) + k3 * s)
 
 
@@ -248,7 +249,7 @@ class Ftc004(PayloadCascade):
             tr = tf(e[i], ev[i], kappa, kd, kdd, g.p_blf_inside) if g.p_blf_log else \
                 tf(e[i], ev[i], kappa, kd, kdd)
             s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
-                           g.p_mu_m, g.p_k1, g.p_k2, g.p_k3, g.p_mu_s)
+                           g.p_mu_m, g.p_k1, g.p_k2, g.p_k3, g.p_k1_bl)
             out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
             s_all[i] = s
         self.last_surface = tuple(s_all) + self.last_surface[3:]
@@ -267,7 +268,7 @@ class Ftc004(PayloadCascade):
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         for i in range(3):
             s, fb = ftntsm(eq[i], eqd[i], g.q_lambda1, g.q_lambda2, g.q_qp, g.phi_exp, g.q_mu,
-                           g.q_k1, g.q_k2, g.q_k3, g.q_mu_s)
+                           g.q_k1, g.q_k2, g.q_k3, g.q_k1_bl)
             out[i] = rdd_d[i] + fb - d_hat[i]
             s_all[i] = s
         self.last_surface = self.last_surface[:3] + tuple(s_all) + self.last_surface[6:]
@@ -284,7 +285,7 @@ class Ftc004(PayloadCascade):
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         for i in range(3):
             s, fb = ftntsm(e_r[i], e_w[i], g.r_lambda1, g.r_lambda2, g.r_qp, g.phi_exp,
-                           g.r_mu_rad, g.r_k1, g.r_k2, g.r_k3, g.r_mu_s)
+                           g.r_mu_rad, g.r_k1, g.r_k2, g.r_k3, g.r_k1_bl)
             out[i] = ff[i] + fb - d_hat[i]
             s_all[i] = s
         self.last_surface = self.last_surface[:6] + tuple(s_all)
@@ -302,10 +303,10 @@ class Ftc004Att(Ftc004):
 class FtcIlcGains(Gains):
     """The learner of ftc_ilc_004 (not in 004): PD-ILC on the payload acceleration (m/s^2)."""
 
-    ilc_kp_1_s2: float = 1.0
-    ilc_kd_1_s: float = 0.5
+    ilc_kp_1_s2: float = 2.0      # on the payload physics (docs/controllers/ftc004.md): 3+
+    ilc_kd_1_s: float = 0.5       # grows the error from the 2nd iteration on
     ilc_mu: float = 1e6           # 1/m: |tanh(mu De)| = 1, a plain PD update
-    ilc_lead_s: float = 0.3       # phase lead (s)
+    ilc_lead_s: float = 0.5       # phase lead (s): the cascade's lag from a_cmd to the payload
     ilc_q_hz: float = 1.0         # zero-phase Q filter cut-off (Hz)
     sample_dt_s: float = 0.01     # the learner's grid: the offboard control period
 

@@ -224,7 +224,10 @@ class PayloadCascade:
         u_q = self._thrust_vector(est, ref, geo, dt)
         q_sp = thrust_vector_attitude(u_q, ref.yaw_rad, self.gains.tilt_max_rad)
         b3 = geo["b3"]
-        f = clamp(-_dot(u_q, b3), 0.0, self.model.max_total_thrust_n)
+        f = -_dot(u_q, b3)
+        if getattr(self.gains, "f_vertical", 0.0) and b3[2] > 0.5:   # the vertical part of
+            f = -u_q[2] / b3[2]                     # u_Q whatever the tilt (module doc)
+        f = clamp(f, 0.0, self.model.max_total_thrust_n)
         self.last_u_q, self.last_thrust_n = u_q, f
         return f, q_sp
 
