@@ -56,9 +56,11 @@ TESTS = {
     "square": CompareTest("square", "seed003", "seed003_case1",
                           ("ab_abftsmc", "smc_003", "ibs_003", "stsmc_003"), 100.0,
                           {"profile": "smooth"}, {}),
-    # 004's helix with its Delta_v and e_px(0) = 0.25 m (the scenario), torque mode, 100 Hz
-    "payload-helix": CompareTest("helix", "seed004", "seed004_helix", ("ftc_004", "bsmc_004"),
-                                 100.0, {}, {}, payload=True),
+    # 004's helix with its Delta_v and e_px(0) = 0.25 m (the scenario), 100 Hz; attitude mode
+    # (the plant's cascade below the swing loop), where FTC is tuned to beat BSMC on every
+    # axis (docs/controllers/results-seed004.md; --controllers ftc_004,bsmc_004: torque mode)
+    "payload-helix": CompareTest("helix", "seed004", "seed004_helix",
+                                 ("ftc_004_att", "bsmc_004_att"), 100.0, {}, {}, payload=True),
 }
 
 

@@ -131,15 +131,15 @@ def test_payload_step_settles(name, rate_hz):
 
 # ---- the fixes on the plant's physics (issue 13) -------------------------------------------
 def test_reaching_law_boundary_layer_is_linear_inside_and_004s_outside():
-    """k1 sig^1/2(s) is k1 s / sqrt(mu_s) inside |s| < mu_s (no infinite slope at s = 0) and
-    004's term outside; mu_s = 0 is 004's law everywhere."""
+    """k1 sig^1/2(s) is k1 s / sqrt(bl) inside |s| < bl (no infinite slope at s = 0) and
+    004's term outside; bl = 0 is 004's law everywhere."""
     from offboard.controllers.ftc004 import ftntsm
     args = (0.0, 0.0, 1.4, 0.5, 0.1, 1.0, 0.0, 0.0)     # h = 0: s = e_dot, only k1
     for s in (1e-4, 0.01, 0.03):
-        assert ftntsm(0.0, s, *args, mu_s=0.04)[1] == pytest.approx(-s / math.sqrt(0.04))
+        assert ftntsm(0.0, s, *args, bl=0.04)[1] == pytest.approx(-s / math.sqrt(0.04))
         assert ftntsm(0.0, s, *args)[1] == pytest.approx(-math.sqrt(s))
-    assert ftntsm(0.0, 0.09, *args, mu_s=0.04)[1] == pytest.approx(-0.3)
-    assert ftntsm(0.0, -0.09, *args, mu_s=0.04)[1] == pytest.approx(0.3)
+    assert ftntsm(0.0, 0.09, *args, bl=0.04)[1] == pytest.approx(-0.3)
+    assert ftntsm(0.0, -0.09, *args, bl=0.04)[1] == pytest.approx(0.3)
 
 
 def _equilibrium(d):
