@@ -38,14 +38,39 @@ Reconstructions (004 gives the structure, not these):
 - Command limits (not in 004): |a_cmd| <= ``a_max_m_s2``, tilt <= ``tilt_max_rad``, thrust
   and torques within the model's authority.
 
-Gains: 004 gives none ("tuned to achieve satisfactory performance"). The defaults were chosen
-(provisional) on the pure rigid-cable model of tests/helpers/payload_model.py (seed004 airframe,
-0.6 kg on 0.8 m, no rotor lag) from a 10 cm payload step at 250 Hz (torque) / 100 Hz (attitude).
-On the plant's payload physics (studies/payload_harness.py: elastic cable, rotors with 30 ms
-lag) ftc_004 and ftc_004_att do NOT fly 004's helix from e_px(0) = 0.25 m yet, with these or any
-gains tried (docs/controllers/ftc004.md, "Status"). Changes made on the physics: the payload
-transform is the log type by default (``p_blf_log`` 1; 0 is the rational one), continued by its
-tangent beyond ``p_blf_inside`` kappa; ``torque_frac`` bounds the torques (payload_cascade.py).
+- The reaching law's k1 sig^1/2(s) (infinite slope at s = 0: on the plant's physics it drives
+  the pendulum mode, sqrt(g / l) = 3.5 rad/s, instead of damping it) is linear inside
+  |s| < ``*_k1_bl`` (k1 s / sqrt(bl), as gamma_fts does for phi): practical fixed time, s
+  converges to the layer in fixed time, not to 0; bl = 0 is 004's term.
+- Observer channels. Payload: x = v_L, G = g e3 - (T / m_L) r with T the model's tension for
+  the thrust commanded over the last period (``thrust_lag_s`` > 0 lags it as the rotors do).
+  The estimate is compensated as a force on the payload (payload_cascade.py: m_Q d_hat in u_Q)
+  and enters the swing channel's G as (I - r r^T) d_hat / l. In z this channel reads only
+  m_L / (m_L + m_Q) of a force along the cable (the rest goes into the tension) plus the error
+  of the tension model (the thrust the plant actually produces, which the law does not know);
+  measured: -0.04 m/s^2 where the truth is -0.25. ``p_obs_along`` 1 undoes the share
+  (d + m_Q / m_L (r . d) r: 4.3x the channel's noise along the cable). ``p_z_channel`` 1 (ftc_004_att's
+  choice) estimates z on the total-momentum channel instead, x = (m_Q v_Q,z + m_L v_L,z) / m_L,
+  G = (-f b3,z + (m_Q + m_L) g) / m_L: the tension is internal to it, so it reads the whole
+  vertical force error (disturbance, drag, thrust error) as a force on the payload, which
+  is what the m_Q d_hat compensation expects; with fast gains it oscillates against the
+  thrust's lag (+-1.3 m/s^2, ~10 s period), so it has its own, slower gains
+  (``p_z_beta1``, ``p_z_beta2``, ``p_z_gamma``: gamma 0.09 against x, y's 1.4).
+  Swing and attitude observers: gamma 0 (off) in the tuned sets; the payload observer's
+  estimate already enters the swing channel, and in torque mode the attitude observer's
+  estimate of the rotors' 30 ms lag is a delayed echo that destabilises the attitude loop.
+- The tension and thrust commands keep their vertical parts at any tilt (``t_vertical``,
+  ``f_vertical``: payload_cascade.py).
+
+Gains: 004 gives none ("tuned to achieve satisfactory performance"). Tuned on the plant's
+payload physics (studies/payload_harness.py: elastic cable, rotors with 30 ms lag, 004's helix
+from e_px(0) = 0.25 m with its Delta_v, 100 Hz): hand-set from BSMC's linear slopes inside wide
+linear zones (phi linear for |xi| < ``p_mu_m``, slope lambda1 / sqrt(mu)), then a random search
+for the least max over axes of ISE / BSMC's ISE with the funnel's excess penalised; attitude
+mode its own set (ATT_DEFAULTS). The payload transform is the log type (``p_blf_log`` 1; 0 is
+the rational one), continued by its tangent beyond ``p_blf_inside`` kappa; ``torque_frac``
+bounds the torques (payload_cascade.py). Results and what is not reached:
+docs/controllers/ftc004.md and results-seed004.md.
 
 Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
 attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its
@@ -128,7 +153,7 @@ class FtcGains(Gains):
     r_beta2: float = 1.0
     r_gamma: float = 0.0          # off: the rotors' lag makes its estimate a delayed echo
     obs_substeps: int = 10
-    # the payload observer's z (ftc004's module doc, "z")
+    # the payload observer's z (module doc, "Observer channels")
     p_obs_along: float = 0.0      # 1: undo the tension's share of the along-cable disturbance
     p_z_channel: float = 0.0      # 0: payload velocity; 1: total momentum per m_L
     p_z_beta1: float = 0.0        # 0: z uses the x, y gains

@@ -32,6 +32,19 @@ observer:
    r . u_Q = -((m_Q + m_L) / m_L T_d - m_Q l |r_dot|^2) (the tension equation solved for T_d).
    The swing error is the 3-vector r - r_d (its component along r is second order in the
    angle): the swing angles of mavcore.model.payload are not needed by the law.
+   A disturbance compensated in a_cmd (``payload_disturbance``: FTC's observer estimate d,
+   m/s^2, a force m_L d on the payload) is a force on the payload, not on the pair: the sum of
+   the two bodies' equations gives u_Q = (m_Q + m_L)(a - g e3) - m_L d, and the tension with d
+   is T = m_L/(m_L + m_Q)(-r . u_Q + m_Q l |r_dot|^2 + m_Q r . d), the cable's acceleration
+   r_ddot = -(I - r r^T)(u_Q / m_Q - d) / l - |r_dot|^2 r. Solving both for u_Q with
+   a_cmd = a - d gives the rigid-pair terms above plus m_Q d (along and across the cable); without
+   it the vehicle would push (m_Q + m_L) d, 4.3x the force (issue 13; tests/test_controllers_004.py).
+   Two choices of FTC only (gains ``t_vertical``, ``f_vertical``; BSMC keeps the projections):
+   the tension command T_d = -F_d,z / r_z keeps F_d's vertical part while the cable is not yet
+   at r_d (instead of the projection -F_d . r, which loses (1 - cos) of the weight), and the
+   thrust f = -u_Q,z / b3_z keeps u_Q's vertical part while the body lags b3_d (instead of
+   -u_Q . b3): both stop the z sag while the cascade tilts hard to move the payload
+   (reconstruction; PX4's tilt compensation of the thrust is the same idea).
 3. Attitude loop (004: "similar"; reconstructed): b3_d = -u_Q / |u_Q| (tilt-limited to
    ``tilt_max_rad``), heading from the reference's yaw (mavcore.model.control_math's
    thrust_vector_attitude, PX4's bodyzToAttitude), f = -u_Q . b3 (the part along the current
@@ -225,8 +238,8 @@ class PayloadCascade:
         q_sp = thrust_vector_attitude(u_q, ref.yaw_rad, self.gains.tilt_max_rad)
         b3 = geo["b3"]
         f = -_dot(u_q, b3)
-        if getattr(self.gains, "f_vertical", 0.0) and b3[2] > 0.5:   # the vertical part of
-            f = -u_q[2] / b3[2]                     # u_Q whatever the tilt (module doc)
+        if getattr(self.gains, "f_vertical", 0.0) and b3[2] > 0.5:   # u_Q's vertical part
+            f = -u_q[2] / b3[2]                                       # at any tilt (doc)
         f = clamp(f, 0.0, self.model.max_total_thrust_n)
         self.last_u_q, self.last_thrust_n = u_q, f
         return f, q_sp
