@@ -160,7 +160,7 @@ def paper_row(law: str):
 def row(label: str, m: PayloadMetrics | None) -> str:
     if m is None:
         return f"| {label} | diverged | | | | | | | |"
-    ise = " | ".join(f"{v * 1e3:.1f}" for v in m.ise_m2_s)
+    ise = " | ".join(f"{v * 1e3:.2f}" if v < 1e-3 else f"{v * 1e3:.1f}" for v in m.ise_m2_s)
     iae = " | ".join(f"{v * 1e2:.1f}" for v in m.iae_m_s)
     viol = "none" if m.violation_ticks == 0 else f"{m.max_violation_m:.3f} m"
     settle = "never" if not math.isfinite(m.settling_time_s) else f"{m.settling_time_s:.2f}"

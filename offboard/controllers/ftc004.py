@@ -108,44 +108,44 @@ class FtcGains(Gains):
 
     # payload loop (xi in m): h = lambda1 phi + lambda2 sig^(q/p); reaching k1, k2, k3
     p_lambda1: float = 2.05
-    p_lambda2: float = 0.0
+    p_lambda2: float = 0.004
     p_qp: float = 1.4
-    p_mu_m: float = 0.5           # phi linear for |xi| < 0.5 m: slope lambda1 / sqrt(mu) 2.9
-    p_k1: float = 0.8
+    p_mu_m: float = 0.375         # phi linear for |xi| < mu: slope lambda1 / sqrt(mu) 3.3
+    p_k1: float = 0.9
     p_k2: float = 0.0
-    p_k3: float = 2.26
-    p_k1_bl: float = 0.1          # boundary layer of the reaching law's sig^1/2 term (m/s)
+    p_k3: float = 2.39
+    p_k1_bl: float = 0.076          # boundary layer of the reaching law's sig^1/2 term (m/s)
     # swing loop (e_q = r - r_d, dimensionless)
-    q_lambda1: float = 4.0
+    q_lambda1: float = 5.0
     q_lambda2: float = 0.0
     q_qp: float = 1.4
     q_mu: float = 0.3
-    q_k1: float = 0.2
+    q_k1: float = 0.47
     q_k2: float = 0.0
-    q_k3: float = 3.6
-    q_k1_bl: float = 1.0
+    q_k3: float = 3.8
+    q_k1_bl: float = 1.1
     # attitude loop (e_R, rad), torque mode only
-    r_lambda1: float = 4.82
+    r_lambda1: float = 6.58
     r_lambda2: float = 0.0
     r_qp: float = 1.4
     r_mu_rad: float = 0.3
-    r_k1: float = 0.3
+    r_k1: float = 0.135
     r_k2: float = 0.0
-    r_k3: float = 9.2
+    r_k3: float = 12.0
     r_k1_bl: float = 0.5
     phi_exp: float = 0.5
     # the BLF transform: 1 = log type xi = kappa atanh(e / kappa), 0 = rational (funnel.py)
     p_blf_log: float = 1.0
-    p_blf_inside: float = 0.7     # |e| / kappa beyond which the log transform is linear
+    p_blf_inside: float = 0.68     # |e| / kappa beyond which the log transform is linear
     # funnel (004's table)
     kappa0_m: float = 0.3
     kappa_inf_m: float = 0.02
     kappa_decay_1_s: float = 0.8
     # FTDOs (mu = 1: alpha1 1/2, alpha2 3/2); gamma 0 switches an observer off (estimate 0)
     obs_mu: float = 1.0
-    p_beta1: float = 0.69
-    p_beta2: float = 1.77
-    p_gamma: float = 0.31
+    p_beta1: float = 0.66
+    p_beta2: float = 2.0
+    p_gamma: float = 0.5
     q_beta1: float = 1.0
     q_beta2: float = 1.0
     q_gamma: float = 0.0          # off: the payload observer's estimate enters the swing G
@@ -156,14 +156,14 @@ class FtcGains(Gains):
     # the payload observer's z (module doc, "Observer channels")
     p_obs_along: float = 0.0      # 1: undo the tension's share of the along-cable disturbance
     p_z_channel: float = 0.0      # 0: payload velocity; 1: total momentum per m_L
-    p_z_beta1: float = 0.0        # 0: z uses the x, y gains
+    p_z_beta1: float = 0.21       # 0: z uses the x, y gains
     p_z_beta2: float = 0.0
-    p_z_gamma: float = 0.0
+    p_z_gamma: float = 0.23
     thrust_lag_s: float = 0.0     # first-order lag of the applied thrust in the observers' G
     # cascade
     t_vertical: float = 1.0       # 1: the tension command keeps F_d's vertical part
     f_vertical: float = 0.0       # 1: the thrust keeps u_Q's vertical part at any tilt
-    rd_filter_rad_s: float = 10.0
+    rd_filter_rad_s: float = 9.8
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
