@@ -58,3 +58,65 @@ def test_a_scenario_without_a_payload_is_refused():
 def test_the_report_rejects_a_bad_duration(capsys):
     assert main(["--duration", "0"]) == 2
     assert "--duration must be > 0" in capsys.readouterr().err
+
+
+# ---- FTC on the payload physics (issue 13) -------------------------------------------------
+@pytest.mark.parametrize("name", ["ftc_004", "ftc_004_att"])
+def test_ftc_flies_004s_helix_on_the_payload_physics(name):
+    """As BSMC above: finite, the offset integrated away, settled within 4 cm over the last
+    second (measured here, 8 s: ISE x 0.05 / 0.04 m^2 s)."""
+    run = fly(make_controller(name, AF), 8.0, 100.0)
+    assert run.finite and not run.diverged
+    m = run.metrics
+    assert m.ise_m2_s[0] < 0.1 and m.ise_m2_s[1] < 0.01 and m.ise_m2_s[2] < 0.01, m
+    final = max(max(abs(c) for c in e) for e in run.error_m[-100:])
+    assert final < 0.04, final
+
+
+def test_ftc_att_beats_bsmc_att_on_every_axis_in_the_harness():
+    """004's comparison in attitude mode, 12 s of the helix (measured here: ISE x 1e-3 FTC
+    40.3 / 0.18 / 0.19, BSMC 44.3 / 0.61 / 0.94; the largest excursion beyond the funnel
+    11 mm against 15 mm, both on x in the first half second: docs/controllers/ftc004.md)."""
+    f = fly(make_controller("ftc_004_att", AF), 12.0, 100.0).metrics
+    b = fly(make_controller("bsmc_004_att", AF), 12.0, 100.0).metrics
+    assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)
+    assert f.max_violation_m < b.max_violation_m, (f.max_violation_m, b.max_violation_m)
+
+
+class _Recorded:
+    """A payload law whose observer estimate (d_hat_v) and error are kept every update."""
+
+    def __init__(self, law):
+        self.law, self.name, self.mode, self.funnel = law, law.name, law.mode, law.funnel
+        self.t, self.d, self.e = [], [], []
+
+    def update(self, est, ref, dt):
+        out = self.law.update(est, ref, dt)
+        self.t.append(ref.t_s), self.d.append(self.law.d_hat_v)
+        self.e.append(self.law.last_error_m)
+        return out
+
+    def violation_report(self):
+        return self.law.violation_report()
+
+
+def test_the_total_momentum_channel_reads_the_vertical_force_the_velocity_channel_misses():
+    """004's Delta_v,z is 0.15 N up on the payload: -0.25 m/s^2 NED per kg of payload. The
+    payload-velocity channel reads a fraction of it (the tension takes m_Q / (m_Q + m_L) of a
+    force along the cable, and the tension model's error hides the rest): measured -0.05
+    m/s^2 and a steady z error of 4 mm. The total-momentum channel (ftc_004_att's) reads the
+    whole vertical force error, the disturbance plus the drag of the climb (0.025 N at
+    0.1 m/s, 0.04 m/s^2): -0.20 m/s^2 measured, and the z error's mean over the last 4 s is
+    below a millimetre."""
+    def steady(p_z_channel):
+        rec = _Recorded(make_controller("ftc_004_att", AF, p_z_channel=p_z_channel))
+        fly(rec, 12.0, 100.0)
+        last = [k for k, t in enumerate(rec.t) if t >= 8.0]
+        return (sum(rec.d[k][2] for k in last) / len(last),
+                sum(rec.e[k][2] for k in last) / len(last))
+    d_mom, e_mom = steady(1.0)
+    d_vel, e_vel = steady(0.0)
+    print("z estimate, mean z error: momentum", d_mom, e_mom, "velocity", d_vel, e_vel)
+    assert -0.25 - 0.01 < d_mom < -0.25 + 0.06, d_mom
+    assert d_vel > -0.12, d_vel
+    assert abs(e_mom) < 0.001 < abs(e_vel), (e_mom, e_vel)
