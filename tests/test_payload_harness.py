@@ -64,7 +64,7 @@ def test_the_report_rejects_a_bad_duration(capsys):
 @pytest.mark.parametrize("name", ["ftc_004", "ftc_004_att"])
 def test_ftc_flies_004s_helix_on_the_payload_physics(name):
     """As BSMC above: finite, the offset integrated away, settled within 4 cm over the last
-    second (measured here, 8 s: ISE x 0.05 / 0.04 m^2 s)."""
+    second (measured here, 8 s: ISE x 0.051 / 0.037 m^2 s)."""
     run = fly(make_controller(name, AF), 8.0, 100.0)
     assert run.finite and not run.diverged
     m = run.metrics
@@ -75,8 +75,8 @@ def test_ftc_flies_004s_helix_on_the_payload_physics(name):
 
 def test_ftc_att_beats_bsmc_att_on_every_axis_in_the_harness():
     """004's comparison in attitude mode, 12 s of the helix (measured here: ISE x 1e-3 FTC
-    40.3 / 0.18 / 0.19, BSMC 44.3 / 0.61 / 0.94; the largest excursion beyond the funnel
-    11 mm against 15 mm, both on x in the first half second: docs/controllers/ftc004.md)."""
+    37.1 / 0.13 / 0.81, BSMC 44.3 / 0.61 / 0.94; the largest excursion beyond the funnel
+    10 mm against 15 mm, both on x in the first half second: docs/controllers/ftc004.md)."""
     f = fly(make_controller("ftc_004_att", AF), 12.0, 100.0).metrics
     b = fly(make_controller("bsmc_004_att", AF), 12.0, 100.0).metrics
     assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)

@@ -171,11 +171,13 @@ class FtcGains(Gains):
 
 
 # ftc_004_att's (and ftc_ilc_004's) own tuning: the plant's PX4-like attitude loop below the
-# swing loop; the z observer on the total-momentum channel with its own slower integral gain
-ATT_DEFAULTS = {"p_lambda1": 1.35, "p_lambda2": 0.027, "p_mu_m": 0.6, "p_k1": 0.35,
-                "p_k1_bl": 0.028, "p_k2": 3.16, "p_k3": 2.8, "p_blf_inside": 0.3,
-                "q_lambda1": 1.09, "q_mu": 0.4, "q_k1": 0.13, "q_k1_bl": 0.06, "q_k3": 8.3,
-                "p_beta1": 2.8, "p_beta2": 2.9, "p_gamma": 1.4, "p_z_channel": 1.0,
+# swing loop; the z observer on the total-momentum channel with its own slower integral gain.
+# Searched for the worst of two runs, the nominal one and one with the payload's sample a
+# period late (as a loaded link can deliver it): the nominal optimum oscillated over the link.
+ATT_DEFAULTS = {"p_lambda1": 1.135, "p_lambda2": 0.126, "p_mu_m": 0.37, "p_k1": 0.53,
+                "p_k1_bl": 0.023, "p_k2": 3.54, "p_k3": 1.76, "p_blf_inside": 0.3,
+                "q_lambda1": 1.09, "q_mu": 0.6, "q_k1": 0.13, "q_k1_bl": 0.06, "q_k3": 11.5,
+                "p_beta1": 5.0, "p_beta2": 3.13, "p_gamma": 0.92, "p_z_channel": 1.0,
                 "p_z_beta1": 0.78, "p_z_beta2": 2.2, "p_z_gamma": 0.088,
                 "rd_filter_rad_s": 7.0, "tilt_max_rad": 1.1, "f_vertical": 1.0}
 
