@@ -23,10 +23,12 @@ def _campaigns(store) -> dict[str, list[dict]]:
 
 
 def test_compare_payload_helix_ftc_beats_bsmc_on_every_axis(tmp_path):
-    """004's comparison over the link on its whole 25 s helix (the default laws of the test,
-    measured here: ISE x 1e-3 FTC 40 / 0.2 / 0.2 against BSMC 47 / 1.1 / 1.0; about 10 s wall
-    on a quiet machine): FTC's ISE below BSMC's on x, y and z, and the table prints both with
-    004's rows beside them."""
+    """004's comparison over the link on its whole 25 s helix, as 004's table (no --set
+    duration_s: about 10 s wall on a quiet machine), with the test's default laws (the
+    attitude-mode pair; measured here: ISE x 1e-3 FTC 37.4 / 0.3 / 0.8 against BSMC 46.9 / 1.1 /
+    1.0): FTC's ISE below BSMC's on x, y and z and its funnel excess no larger, the table
+    printing both with 004's rows beside them. (On a machine loaded by other work BSMC's trial
+    can fail with "plant telemetry lost": docs/controllers/results-seed004.md.)"""
     store, png = tmp_path / "store", tmp_path / "payload.png"
     run = gcs("compare", "--test", "payload-helix", "--spawn", "--store", store, "--plot", png,
               timeout_s=240)
@@ -50,8 +52,8 @@ def test_compare_payload_helix_ftc_beats_bsmc_on_every_axis(tmp_path):
 def test_ftc_ilc_004_learns_the_payload_helix_over_three_trials(tmp_path):
     """Three iterations of `gcs trial run` on seed004 / seed004_helix (10 s of the helix, each
     from the same reset with e_px(0) = 0.25 m): the learner's feed-forward lowers the payload's
-    summed ISE from the first iteration to the third (measured here: 40.6 -> 36.7 x 1e-3 m^2 s
-    in the harness)."""
+    summed ISE from the first iteration to the third (measured here: 37.8 -> 36.8 -> 36.2
+    x 1e-3 m^2 s; about 20 s wall)."""
     store = tmp_path / "store"
     run = gcs("trial", "run", "--traj", "helix", "--set", "duration_s=10", "--controller",
               "ftc_ilc_004", "--airframe", "seed004", "--scenario", "seed004_helix", "--spawn",
