@@ -32,6 +32,19 @@ observer:
    r . u_Q = -((m_Q + m_L) / m_L T_d - m_Q l |r_dot|^2) (the tension equation solved for T_d).
    The swing error is the 3-vector r - r_d (its component along r is second order in the
    angle): the swing angles of mavcore.model.payload are not needed by the law.
+   A disturbance compensated in a_cmd (``payload_disturbance``: FTC's observer estimate d,
+   m/s^2, a force m_L d on the payload) is a force on the payload, not on the pair: the sum of
+   the two bodies' equations gives u_Q = (m_Q + m_L)(a - g e3) - m_L d, and the tension with d
+   is T = m_L/(m_L + m_Q)(-r . u_Q + m_Q l |r_dot|^2 + m_Q r . d), the cable's acceleration
+   r_ddot = -(I - r r^T)(u_Q / m_Q - d) / l - |r_dot|^2 r. Solving both for u_Q with
+   a_cmd = a - d gives the rigid-pair terms above plus m_Q d (along and across the cable); without
+   it the vehicle would push (m_Q + m_L) d, 4.3x the force (issue 13; tests/test_controllers_004.py).
+   Two choices of FTC only (gains ``t_vertical``, ``f_vertical``; BSMC keeps the projections):
+   the tension command T_d = -F_d,z / r_z keeps F_d's vertical part while the cable is not yet
+   at r_d (instead of the projection -F_d . r, which loses (1 - cos) of the weight), and the
+   thrust f = -u_Q,z / b3_z keeps u_Q's vertical part while the body lags b3_d (instead of
+   -u_Q . b3): both stop the z sag while the cascade tilts hard to move the payload
+   (reconstruction; PX4's tilt compensation of the thrust is the same idea).
 3. Attitude loop (004: "similar"; reconstructed): b3_d = -u_Q / |u_Q| (tilt-limited to
    ``tilt_max_rad``), heading from the reference's yaw (mavcore.model.control_math's
    thrust_vector_attitude, PX4's bodyzToAttitude), f = -u_Q . b3 (the part along the current
@@ -127,6 +140,12 @@ class PayloadCascade:
     def attitude_accel(self, e_r: V3, e_w: V3, ff: V3, state: dict, dt: float) -> V3:
         raise NotImplementedError
 
+    def payload_disturbance(self) -> V3:
+        """The disturbance on the payload (m/s^2, NED: force / m_L) that payload_accel's a_cmd
+        compensates, so that the vehicle force carries it too (module doc); 0 without an
+        observer."""
+        return (0.0, 0.0, 0.0)
+
     # -- the cascade -------------------------------------------------------------------------
     def reset(self) -> None:
         self.monitor.reset()
@@ -199,8 +218,12 @@ class PayloadCascade:
         rdd = self.swing_accel(eq, eqd, a, geo, dt)   # type: ignore[arg-type]
         u_perp = tuple(-mq * l * c for c in _perp(r, rdd))
         t_d = max(0.0, -_dot(f_d, r))
+        if getattr(g, "t_vertical", 0.0) and r[2] > 0.5:   # the tension whose vertical part
+            t_d = max(0.0, -f_d[2] / r[2])                  # is F_d's (module doc)
         along = -((mq + ml) / ml * t_d - mq * l * _dot(rdot, rdot))
-        return tuple(u_perp[i] + along * r[i] for i in range(3))   # type: ignore[return-value]
+        d = self.payload_disturbance()   # the compensated force on the payload, per kg of it
+        return tuple(u_perp[i] + along * r[i] + mq * d[i]          # type: ignore[return-value]
+                     for i in range(3))
 
     def _prepare(self, est: VehicleEstimate, ref: ReferenceSample, dt_s: float):
         pl = clean_payload(est.payload)
@@ -214,7 +237,10 @@ class PayloadCascade:
         u_q = self._thrust_vector(est, ref, geo, dt)
         q_sp = thrust_vector_attitude(u_q, ref.yaw_rad, self.gains.tilt_max_rad)
         b3 = geo["b3"]
-        f = clamp(-_dot(u_q, b3), 0.0, self.model.max_total_thrust_n)
+        f = -_dot(u_q, b3)
+        if getattr(self.gains, "f_vertical", 0.0) and b3[2] > 0.5:   # u_Q's vertical part
+            f = -u_q[2] / b3[2]                                       # at any tilt (doc)
+        f = clamp(f, 0.0, self.model.max_total_thrust_n)
         self.last_u_q, self.last_thrust_n = u_q, f
         return f, q_sp
 
