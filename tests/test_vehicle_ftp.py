@@ -12,7 +12,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_plant.firmware import ftp as F
-from sitl_plant.firmware.ftp import FtpServer, param_pck, px4_crc32
+from sitl_plant.firmware.ftp import FtpServer, px4_crc32
 from sitl_plant.closed_loop import plant_params
 from mavcore.model.airframe import load_airframe
 
@@ -148,17 +148,13 @@ def test_symlinks_out_of_the_root_are_refused_and_not_listed(server):
     assert op == F.NAK and (tmp / "secret.txt").exists()
 
 
-def test_param_pck_decodes_with_mavproxys_decoder(server):
-    from MAVProxy.modules.lib.param_ftp import ftp_param_decode
-    srv, _link, _ = server
-    params = srv.params
-    params.set("MIS_TAKEOFF_ALT", 4.0)
-    for with_defaults in (False, True):
-        pdata = ftp_param_decode(param_pck(params, with_defaults))
-        got = {n.decode(): v for n, v, _t in pdata.params}
-        assert set(got) == set(params.names)
-        assert got["MIS_TAKEOFF_ALT"] == 4.0 and got["MAV_SYS_ID"] == 1
-    assert dict((n.decode(), v) for n, v, _t in pdata.defaults)["MIS_TAKEOFF_ALT"] == 2.5
+def test_no_ardupilot_param_pck_as_px4(server):
+    # PX4's mavlink_ftp.cpp has no @PARAM/param.pck (ArduPilot's AP_Filesystem_Param.cpp):
+    # the open finds no file, and MAVProxy falls back to PARAM_REQUEST_LIST.
+    srv, link, _ = server
+    for path in (b"@PARAM/param.pck", b"@PARAM/param.pck?withdefaults=1"):
+        [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, path)
+        assert (op, data) == (F.NAK, bytes([F.ERR_FILE_NOT_FOUND])), path
 
 
 def test_ftp_fuzz_never_stops_the_plant_or_leaves_its_root(sitl_plant, mavlink_peer, tmp_path):

@@ -152,12 +152,14 @@ def mavproxy_on(tmp_path):
         s.close()
 
 
-def test_mavproxy_ftp_params_at_connect_log_list_and_download(sitl_plant, mavproxy_on,
-                                                              tmp_path):
+def test_mavproxy_params_at_connect_log_list_and_download(sitl_plant, mavproxy_on, tmp_path):
     ulg = armed_flight(sitl_plant)
     mavproxy = mavproxy_on(sitl_plant)
-    count = int(mavproxy.expect(r"Received (\d+) parameters \(ftp\)", 30.0).group(1))
+    # MAVProxy asks for @PARAM/param.pck over FTP first; as on PX4 there is none, and it
+    # falls back to PARAM_REQUEST_LIST (MAVProxy modules/mavproxy_param.py ftp_callback).
+    count = int(mavproxy.expect(r"Received (\d+) parameters", 30.0).group(1))
     assert count > 50
+    assert not [line for line in mavproxy.seen if "parameters (ftp)" in line]
     mavproxy.send("log list")
     m = mavproxy.expect(r"Log 0\s+numLogs (\d+) lastLog (\d+) size (\d+)", 10.0)
     assert m.groups() == ("1", "0", str(ulg.stat().st_size))

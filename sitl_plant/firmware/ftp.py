@@ -11,9 +11,12 @@ NoSessionsAvailable).
 Paths are those of the vehicle's root directory (``/`` = root; PX4's NuttX prefix
 ``/fs/microsd`` is accepted too): a path that leaves the root (``..``, or a symlink that points
 out) is refused (FileProtected) before anything is opened, so no request reads or writes outside
-it. ``@PARAM/param.pck`` is the parameter table in ArduPilot's packed format (ArduPilot
-``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``; MAVProxy ``modules/lib/param_ftp.py``
-decodes it), which MAVProxy asks for at connect before PARAM_REQUEST_LIST.
+it. There is no ``@PARAM/param.pck``: that packed parameter table is ArduPilot's
+(``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``); PX4's ``_workOpen`` finds no such file and
+answers NAK FailErrno ENOENT, so MAVProxy, which asks for it at connect, falls back to
+PARAM_REQUEST_LIST and learns each parameter's type from PARAM_VALUE (MAVProxy
+``modules/mavproxy_param.py``: after an FTP download it would send every PARAM_SET as REAL32,
+which PX4's ``mavlink_parameters.cpp`` refuses for an INT32 parameter).
 ``/etc/extras/parameters.json.xz`` is PX4's parameter metadata and
 ``/etc/extras/component_general.json.xz`` the general metadata file that points to it (what
 COMPONENT_METADATA names: mavcore/component_metadata.py), which QGroundControl reads at connect.
@@ -50,7 +53,6 @@ ERR_FAIL, ERR_FAIL_ERRNO, ERR_INVALID_DATA_SIZE, ERR_INVALID_SESSION, ERR_NO_SES
     ERR_UNKNOWN_COMMAND, ERR_FILE_EXISTS, ERR_FILE_PROTECTED, ERR_FILE_NOT_FOUND = range(1, 11)
 
 NUTTX_PREFIX = "/fs/microsd"
-PARAM_PCK = "@PARAM/param.pck"
 PARAM_METADATA = "etc/extras/parameters.json.xz"   # PX4's component metadata path (mftp://)
 GENERAL_METADATA = "etc/extras/component_general.json.xz"   # PX4 COMPONENT_METADATA.hpp's uri
 
@@ -86,38 +88,6 @@ def px4_crc32(data: bytes, crc: int = 0) -> int:
     """PX4's crc32part (NuttX crc32.c): the CRC-32 table, initial value crc, no final xor;
     zlib's crc32 inverts both ends."""
     return ~zlib.crc32(data, ~crc & 0xFFFFFFFF) & 0xFFFFFFFF
-
-
-def param_pck(params, with_defaults: bool) -> bytes:
-    """The parameter table in ArduPilot's packed format: magic 0x671b (0x671c with defaults),
-    count, count; per parameter a type byte (3 int32, 4 float; flag 0x10: a default follows),
-    a length byte (name length - 1 << 4 | characters shared with the previous name), the rest
-    of the name, the value (and the default)."""
-    names = list(params.names)
-    out = bytearray(struct.pack("<HHH", 0x671c if with_defaults else 0x671b, len(names),
-                                len(names)))
-    last = b""
-    for name in names:
-        pdef = params.defs[name]
-        key = name.encode()
-        common = 0
-        while common < min(len(key), len(last), 15) and key[common] == last[common]:
-            common += 1
-        rest = key[common:]
-        if not rest:                 # a name that is a prefix of the last one: one char less
-            common -= 1
-            rest = key[common:]
-        fmt, ptype = ("<i", 3) if pdef.type == "INT32" else ("<f", 4)
-        value = params.values[name]
-        conv = int if ptype == 3 else float
-        has_default = with_defaults and value != pdef.default
-        out.append(ptype | (0x10 if has_default else 0))
-        out.append(((len(rest) - 1) << 4) | common)
-        out += rest + struct.pack(fmt, conv(value))
-        if has_default:
-            out += struct.pack(fmt, conv(pdef.default))
-        last = key
-    return bytes(out)
 
 
 class Session:
@@ -265,8 +235,6 @@ class FtpServer:
         path = text.lstrip("/")
         if path.startswith(NUTTX_PREFIX.lstrip("/")):
             path = path[len(NUTTX_PREFIX):].lstrip("/")
-        if path.startswith(PARAM_PCK):
-            return param_pck(self.params, "withdefaults=1" in text)
         if path in (PARAM_METADATA, GENERAL_METADATA):
             return self.metadata_file(path)
         return None
