@@ -5,6 +5,7 @@ tests/test_link_flight_modes_*.py."""
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -126,9 +127,10 @@ def test_manual_control_loss_takes_nav_rcl_act(loop, action, mode):
     assert loop.commander.mode is Mode.POSCTL and "Manual control lost" not in loop.texts
     loop.fly(0.3, None)
     assert loop.commander.mode is mode and loop.commander.failsafe
-    assert "Manual control lost" in loop.texts
+    assert loop.texts[-2:] == ["Manual control lost", "Failsafe activated"]
     loop.fly(0.1)
-    assert loop.texts[-1] == "Manual control regained" and loop.commander.mode is mode
+    assert re.fullmatch(r"Manual control regained after 0\.[5-9] s", loop.texts[-1])
+    assert loop.commander.mode is mode
 
 
 def test_manual_control_loss_disabled_keeps_the_mode_centred(loop):
@@ -137,6 +139,7 @@ def test_manual_control_loss_disabled_keeps_the_mode_centred(loop):
     here = loop.state.pos_ned_m
     loop.fly(2.0, None)
     assert loop.commander.mode is Mode.POSCTL and "Manual control lost" in loop.texts
+    assert "Failsafe activated" not in loop.texts
     assert math.dist(here, loop.state.pos_ned_m) < 0.3
 
 
@@ -145,21 +148,22 @@ def test_data_link_loss(loop):
     loop.airborne()
     loop.gcs_heartbeat_us = loop.sim_us
     loop.fly(9.0)
-    assert "Data link lost" not in loop.texts
+    assert "Connection to ground station lost" not in loop.texts
     loop.fly(1.5)
-    assert "Data link lost" in loop.texts and loop.commander.mode is Mode.POSCTL
+    assert loop.texts[-1] == "Connection to ground station lost"   # NAV_DLL_ACT 0: no action
+    assert loop.commander.mode is Mode.POSCTL
     loop.gcs_heartbeat_us = loop.sim_us
     loop.fly(0.1)
-    assert loop.texts[-1] == "Data link regained"
+    assert loop.texts[-1] == "GCS connection regained"
     loop.params.set("NAV_DLL_ACT", 3)      # Land
     loop.fly(10.5)
     assert loop.commander.mode is Mode.AUTO_LAND and loop.commander.failsafe
 
 
 @pytest.mark.parametrize("action,expected", [
-    (0, (Mode.POSCTL, "Critical battery level! Landing advised")),
-    (1, (Mode.AUTO_RTL, "Critical battery level! Executing RTL")),
-    (2, (Mode.AUTO_LAND, "Critical battery level! Landing"))])
+    (0, (Mode.POSCTL, "Critical battery level, land now")),
+    (1, (Mode.AUTO_RTL, "Failsafe activated")),
+    (2, (Mode.AUTO_LAND, "Failsafe activated"))])
 def test_battery_failsafe_takes_com_low_bat_act(loop, action, expected):
     loop.params.set("COM_LOW_BAT_ACT", action)
     loop.airborne()
@@ -168,11 +172,12 @@ def test_battery_failsafe_takes_com_low_bat_act(loop, action, expected):
     assert not any("battery" in t for t in loop.texts)       # above BAT_LOW_THR: nothing
     loop.battery = loop.battery._replace(remaining=0.14)
     loop.commander.update(loop.sim_us, loop.view())
-    assert loop.texts[-1] == "Low battery level! Return advised"
+    assert loop.texts[-2:] == ["Low battery level", "Low battery level, return advised"]
     assert loop.commander.mode is Mode.POSCTL
     loop.battery = loop.battery._replace(remaining=0.06)
     loop.commander.update(loop.sim_us, loop.view())
-    assert (loop.commander.mode, expected[1]) == expected and expected[1] in loop.texts
+    assert (loop.commander.mode, loop.texts[-1]) == expected
+    assert loop.texts[-2] == "Low battery level"
 
 
 def test_orbit_keeps_radius_and_speed_and_exits_to_hold(loop):

@@ -5,16 +5,25 @@ navigator_params.c, src/lib/battery/battery_params.c). Pure: the commander calls
 control tick while armed.
 
 - Manual control loss: in a manual mode (Position, Altitude, Stabilized, Acro, Manual) no
-  MANUAL_CONTROL / RC_CHANNELS_OVERRIDE for COM_RC_LOSS_T: "Manual control lost", then at once
-  NAV_RCL_ACT (1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Lockdown; 0 disabled: the vehicle
-  keeps its mode with centred sticks). "Manual control regained" when input comes back; the
-  failsafe mode stays until a person picks another.
+  MANUAL_CONTROL / RC_CHANNELS_OVERRIDE for COM_RC_LOSS_T, then at once NAV_RCL_ACT (1 Hold,
+  2 Return, 3 Land, 5 Terminate, 6 Lockdown; 0 disabled: the vehicle keeps its mode with
+  centred sticks); the failsafe mode stays until a person picks another.
 - Data link loss: no HEARTBEAT from a ground station (MAV_TYPE_GCS) for COM_DL_LOSS_T, after
-  one was heard: "Data link lost", then NAV_DLL_ACT (default 0: disabled, announced only);
-  "Data link regained".
-- Battery: below BAT_LOW_THR "Low battery level! Return advised"; below BAT_CRIT_THR and
-  BAT_EMERGEN_THR the COM_LOW_BAT_ACT action (0 warning only, 1 Return at critical, 2 Land at
-  critical, 3 Return at critical and Land at emergency), each level announced once.
+  one was heard, then NAV_DLL_ACT (default 0: disabled, announced only).
+- Battery: below BAT_LOW_THR, BAT_CRIT_THR and BAT_EMERGEN_THR the COM_LOW_BAT_ACT action (0
+  warning only, 1 Return at critical, 2 Land at critical, 3 Return at critical and Land at
+  emergency), each level announced once.
+
+The announcements are PX4's. Its STATUSTEXTs (mavlink_log_*): "Connection to ground station
+lost" and "GCS connection regained" (info; Commander.cpp dataLinkCheck), "Low battery level"
+(emergency; HealthAndArmingChecks/checks/batteryCheck.cpp), "Failsafe activated" (critical)
+when an action other than a warning starts (failsafe/framework.cpp notifyUser). What PX4 says
+only through its events interface, which the plant does not speak, goes out as a STATUSTEXT
+of the event's text and severity: "Manual control lost" (critical) and "Manual control
+regained after N.N s" (info; checks/rcAndDataLinkCheck.cpp), and the battery warnings
+"Low battery level, return advised" (warning), "Critical battery level, land now" (critical),
+"Emergency battery level, land immediately" (emergency) when the level's action is only a
+warning (framework.cpp notifyUser).
 """
 from __future__ import annotations
 
@@ -25,6 +34,7 @@ from mavcore.px4_mode import Mode
 if TYPE_CHECKING:
     from sitl_plant.firmware.commander import Commander, VehicleView
 
+SEVERITY_EMERGENCY = 0
 SEVERITY_CRITICAL = 2
 SEVERITY_WARNING = 4
 SEVERITY_INFO = 6
@@ -51,13 +61,14 @@ class Failsafes:
         self.rc_lost = False
         self.dl_lost = False
         self.battery = BATTERY_OK
+        self.rc_lost_us = 0
 
     def reset(self) -> None:
         """On disarm: every condition re-armed (announced again on the next flight)."""
         self.rc_lost = self.dl_lost = False
         self.battery = BATTERY_OK
 
-    def act(self, action: int, why: str) -> None:
+    def act(self, action: int) -> None:
         """Switch to the action's mode (Return without home: Land), as the failsafe does."""
         c = self.c
         target = ACTIONS.get(action)
@@ -71,7 +82,7 @@ class Failsafes:
             target = Mode.AUTO_LAND
         if c.mode is not target:
             c._set_mode(target)
-            c.notify(SEVERITY_WARNING, f"Failsafe activated: {why}, switching to {c.mode.label}")
+            c.notify(SEVERITY_CRITICAL, "Failsafe activated")     # framework.cpp notifyUser
 
     def update(self, now_us: int, view: "VehicleView") -> None:
         c, p = self.c, self.c.params
@@ -80,19 +91,22 @@ class Failsafes:
         if c.mode.is_manual and not view.manual_fresh:
             if not self.rc_lost:
                 self.rc_lost = True
-                c.notify(SEVERITY_CRITICAL, "Manual control lost")
-                self.act(int(p["NAV_RCL_ACT"]), "manual control lost")
+                self.rc_lost_us = now_us
+                c.notify(SEVERITY_CRITICAL, "Manual control lost")   # rcAndDataLinkCheck.cpp
+                self.act(int(p["NAV_RCL_ACT"]))
         elif self.rc_lost and view.manual_fresh:
             self.rc_lost = False
-            c.notify(SEVERITY_INFO, "Manual control regained")
+            # PX4: the time since the last valid input before the loss
+            elapsed = (now_us - self.rc_lost_us) * 1e-6 + p["COM_RC_LOSS_T"]
+            c.notify(SEVERITY_INFO, f"Manual control regained after {elapsed:.1f} s")
         # ground station data link
         if view.gcs_link_lost and not self.dl_lost:
             self.dl_lost = True
-            c.notify(SEVERITY_CRITICAL, "Data link lost")
-            self.act(int(p["NAV_DLL_ACT"]), "data link lost")
+            c.notify(SEVERITY_INFO, "Connection to ground station lost")   # Commander.cpp
+            self.act(int(p["NAV_DLL_ACT"]))
         elif self.dl_lost and not view.gcs_link_lost:
             self.dl_lost = False
-            c.notify(SEVERITY_INFO, "Data link regained")
+            c.notify(SEVERITY_INFO, "GCS connection regained")
         # battery
         level = battery_level(view.battery_remaining, p)
         if level > self.battery:
@@ -101,20 +115,16 @@ class Failsafes:
 
     def _battery(self, level: int, action: int) -> None:
         c = self.c
-        if level == BATTERY_LOW:
-            c.notify(SEVERITY_WARNING, "Low battery level! Return advised")
+        c.notify(SEVERITY_EMERGENCY, "Low battery level")           # batteryCheck.cpp
+        if level == BATTERY_CRITICAL and action in (1, 3):
+            self.act(2)
+        elif level == BATTERY_CRITICAL and action == 2:
+            self.act(3)
+        elif level == BATTERY_EMERGENCY and action in (2, 3):
+            self.act(3)
+        elif level == BATTERY_LOW:                                   # framework.cpp events
+            c.notify(SEVERITY_WARNING, "Low battery level, return advised")
         elif level == BATTERY_CRITICAL:
-            if action in (1, 3):
-                c.notify(SEVERITY_CRITICAL, "Critical battery level! Executing RTL")
-                self.act(2, "critical battery")
-            elif action == 2:
-                c.notify(SEVERITY_CRITICAL, "Critical battery level! Landing")
-                self.act(3, "critical battery")
-            else:
-                c.notify(SEVERITY_CRITICAL, "Critical battery level! Landing advised")
-        elif level == BATTERY_EMERGENCY:
-            if action in (2, 3):
-                c.notify(SEVERITY_CRITICAL, "Dangerous battery level! Landing immediately")
-                self.act(3, "emergency battery")
-            else:
-                c.notify(SEVERITY_CRITICAL, "Dangerous battery level! Landing advised")
+            c.notify(SEVERITY_CRITICAL, "Critical battery level, land now")
+        else:
+            c.notify(SEVERITY_EMERGENCY, "Emergency battery level, land immediately")
