@@ -85,6 +85,13 @@ CASES = [
      ("cannot write",)),
     (("mission", "{dir}/missing.toml"), EXIT_FILES, ("no such mission file",)),
     ((*RUN, "--store", "{file}"), EXIT_FILES, ("cannot open the trial store",)),
+    # gcs fly / orbit: refused before connecting (no vehicle on the default port is needed)
+    (("fly",), EXIT_USAGE, ("stdin is not a terminal", "fix: run it in a terminal")),
+    (("fly", "--mode", "sideways"), EXIT_USAGE, ("invalid choice: 'sideways'",)),
+    (("orbit", "--radius", "0"), EXIT_USAGE, ("--radius 0: give a radius in metres",)),
+    (("orbit", "--radius", "nan"), EXIT_USAGE, ("give a radius in metres",)),
+    (("orbit",), EXIT_USAGE, ("--radius",)),
+    (("follow", "--speed", "fast"), EXIT_USAGE, ("invalid float value: 'fast'",)),
     # 1: the vehicle, the flight or the plan said no
     (("plan", "circle", "--set", "radius_m=2", "--set", "period_s=3", "--airframe", "seed000"),
      EXIT_REFUSED, ("infeasible on seed000", "tilt 41.8 deg")),
