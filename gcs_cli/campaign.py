@@ -219,7 +219,7 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
                        f"{vehicle.last_statustext or result}")
 
 
-def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
+def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None) -> None:
     """Arm and take off to altitude_m above home, then wait for Hold.
 
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
@@ -237,6 +237,8 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     action.takeoff(vehicle)
     deadline = time.monotonic() + 60.0
     while time.monotonic() < deadline:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
         hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
         if hb is None:
             continue
@@ -249,14 +251,17 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
 
 
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
-                  timeout_s: float) -> tuple[int, dict[str, float], str]:
-    """START iteration k and follow it to its final ack; every message goes to tlog."""
+                  timeout_s: float, stop=None) -> tuple[int, dict[str, float], str]:
+    """START iteration k and follow it to its final ack; every message goes to tlog.
+    stop() true (another thread's Ctrl-C): KeyboardInterrupt here, as a Ctrl-C would."""
     vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
     metrics: dict[str, float] = {}
     reason = ""
     deadline = time.monotonic() + timeout_s
     started = False
     while time.monotonic() < deadline:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
         m = vehicle.conn.recv_match(blocking=True, timeout=0.2)
         if m is None:
             if not started and time.monotonic() > deadline - timeout_s + 3.0:
@@ -284,8 +289,13 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
 
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
-        out=sys.stdout, check=None) -> int:
+        out=sys.stdout, check=None, vehicle: Vehicle | None = None, stop=None) -> int:
     """Fly the campaign; returns the campaign id. Raises GcsError on failure to start.
+
+    vehicle: an open connection to fly on instead of connecting to connect_url (left open: a
+    caller that flies many campaigns on one vehicle, as `gcs reproduce`, connects once).
+    stop() true: the campaign ends as on Ctrl-C (interrupted, KeyboardInterrupt raised), for a
+    caller that flies campaigns in threads (the main thread alone gets the Ctrl-C).
 
     check(spec) -> note, if given, runs once the airframe is known and before anything moves
     (before spawning; with --connect once the vehicle has said what it flies): the planner's
@@ -307,8 +317,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                                              ["--memory", str(memory)], log_dir=log_dir))
             connect_url = sp.gcs_url
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
-        vehicle = connect(connect_url, timeout_s=5.0)
-        stack.callback(vehicle.close)
+        if vehicle is None or spawn:
+            vehicle = connect(connect_url, timeout_s=5.0)
+            stack.callback(vehicle.close)
         info = sim_info(vehicle)
         spec = flown(spec, info, spawn)   # before anything moves: a mismatch is refused
         if not spawn:
@@ -317,7 +328,6 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                   file=out)
             if check is not None and spec.airframe != UNKNOWN:
                 spec = dataclasses.replace(spec, note=check(spec))
-            full_speed(vehicle, info, stack, out)
         try:   # a parameter read answers at once (heartbeats come only once a second)
             param.get(vehicle, "OFB_CTRL", OFFBOARD_COMPID)
         except GcsError:
@@ -328,8 +338,10 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                        mavlink.MAVLINK_MSG_ID_ATTITUDE):
             vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)
         _record_payload(vehicle, spec.controller)
+        if not spawn:   # configured at the plant's own pace (little telemetry to wade through)
+            full_speed(vehicle, info, stack, out)
         start = spec.trajectory().start_sample()
-        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
+        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop)
         cid = store.create_campaign(_campaign_config(spec, spawn))
         progress = Progress(spec.iterations)
         wall0 = time.monotonic()
@@ -343,7 +355,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 with TlogWriter(tlog_path) as tlog:
                     result, metrics, reason = fly_iteration(
                         vehicle, k, RESET_MODES[spec.reset], tlog, progress,
-                        timeout_s=max(30.0, 3 * spec.trajectory().duration_s))
+                        timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop)
                 if result != mavlink.MAV_RESULT_ACCEPTED:
                     store.fail_iteration(iid, reason or f"offboard result {result}")
                     progress.done(k, f"FAILED: {reason or result}")

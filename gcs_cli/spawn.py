@@ -38,27 +38,33 @@ class Spawned:
 pin_cpu: int | None = None
 
 
-def _cpu_args() -> list[str]:
+def _cpu_args(cpu: int | None = None) -> list[str]:
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
     if len(cpus) <= 1:
         return []
-    return ["--cpu", str(pin_cpu if pin_cpu in cpus else cpus[-1])]
+    want = cpu if cpu is not None else pin_cpu
+    return ["--cpu", str(want if want in cpus else cpus[-1])]
 
 
 @contextlib.contextmanager
 def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = None,
             offboard_args: Sequence[str] = (), lockstep: bool = True,
-            log_dir: Path | None = None) -> Iterator[Spawned]:
-    """Plant (paused until lockstep) + offboard (asking for lockstep) on fresh ports."""
+            log_dir: Path | None = None, cpu: int | None = None,
+            speed_factor: float | str = FULL_SPEED) -> Iterator[Spawned]:
+    """Plant (paused until lockstep) + offboard (asking for lockstep) on fresh ports.
+
+    cpu: the CPU the pair is pinned to (None: pin_cpu, or the last one). speed_factor: the
+    lockstep's pacing (FULL_SPEED, or e.g. 1 for real time while idle: `gcs reproduce` keeps a
+    shared pair paced between its campaigns, which raise it to full speed while they fly)."""
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="gcs-spawn-"))
-    cpu = _cpu_args()
+    cpu = _cpu_args(cpu)
     plant_args = [*cpu] + (["--lockstep", "--lockstep-wait", "20"] if lockstep else [])
     try:
         plant, off = start_with_offboard(
             log_dir, [*cpu, "--airframe", airframe, *(["--lockstep"] if lockstep else []),
                       *offboard_args],
             airframe=airframe, scenario=scenario, seed=seed, extra_args=plant_args,
-            speed_factor=FULL_SPEED if lockstep else None)
+            speed_factor=speed_factor if lockstep else None)
     except PlantStartError as exc:   # exit code 2: the process refused its arguments (a name)
         error = UsageError if exc.returncode == EXIT_USAGE else GcsError
         raise error(f"could not start sitl-plant + offboard: {str(exc).splitlines()[0]} "

@@ -196,20 +196,47 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
     return out, trace
 
 
-def _reset_learner(url: str) -> None:
+# A row that fails for one of these reasons failed for the machine (a starved process on a
+# loaded machine), not for its physics: it is flown once more, on a fresh pair.
+TRANSIENT = ("telemetry lost", "no answer for parameter", "no COMMAND_ACK", "no confirmation",
+             "no progress from the offboard", "no vehicle heartbeat", "could not start",
+             "vehicle not armed")
+# The lockstep's pace while a shared pair waits between campaigns (each campaign runs it at
+# full speed while it flies): the pair idles cheaply, its telemetry stays light, and a fresh
+# HEARTBEAT comes every quarter second.
+IDLE_SPEED = 4.0
+
+
+def _reset_learner(vehicle) -> None:
     """A fresh learner in the shared offboard (the same law keeps its memory across LOADs)."""
-    from gcs_cli.connection import OFFBOARD_COMPID, connect
+    from gcs_cli.connection import OFFBOARD_COMPID
     from mavcore.wire import ACT_RESET_LEARNER, CMD_TRIAL
-    vehicle = connect(url, timeout_s=5.0)
-    try:
-        vehicle.command(CMD_TRIAL, ACT_RESET_LEARNER, compid=OFFBOARD_COMPID)
-    finally:
-        vehicle.close()
+    vehicle.command(CMD_TRIAL, ACT_RESET_LEARNER, compid=OFFBOARD_COMPID)
 
 
-def fly_row(row: Row, store_dir: Path, url: str | None = None) -> RowResult:
-    """Fly one row in lockstep into its own store (spawned for it, or on the shared pair at
-    url); the measures of every iteration."""
+def _hovering(vehicle) -> bool:
+    """True when the vehicle, after a campaign, hovers armed in Hold at least half a metre up
+    (a fresh HEARTBEAT, which the next campaign's take-off then reads, and a position after
+    it); a row that crashed, landed or ended on the ground leaves it otherwise, and the next
+    row gets a fresh pair (a take-off from a crash, or a landed vehicle's auto-disarm during
+    the next row's set-up, would fail that row)."""
+    from gcs_cli.connection import PLANT_COMPID, mavlink
+    from mavcore.px4_mode import Mode
+
+    def plant(m):
+        return m.get_srcComponent() == PLANT_COMPID
+    hb = vehicle.recv("HEARTBEAT", 3.0, plant)
+    if hb is None or not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED or \
+            Mode.from_custom_mode(hb.custom_mode) is not Mode.AUTO_LOITER:
+        return False
+    vehicle.last_heartbeat = hb
+    pos = vehicle.recv("LOCAL_POSITION_NED", 3.0, plant)
+    return pos is not None and pos.z < -0.5
+
+
+def fly_row(row: Row, store_dir: Path, vehicle=None, stop=None) -> RowResult:
+    """Fly one row in lockstep into its own store (on a pair spawned for it, or on the shared
+    pair's open connection ``vehicle``); the measures of every iteration."""
     import time
     from gcs_cli import campaign as C
     from gcs_cli.connection import GcsError
@@ -222,9 +249,10 @@ def fly_row(row: Row, store_dir: Path, url: str | None = None) -> RowResult:
     store = Store.open(store_dir)
     try:
         try:
-            if url is not None:
-                _reset_learner(url)
-            res.campaign = C.run(row.spec(), store, url, url is None, out=io.StringIO())
+            if vehicle is not None:
+                _reset_learner(vehicle)
+            res.campaign = C.run(row.spec(), store, None, vehicle is None, out=io.StringIO(),
+                                 vehicle=vehicle, stop=stop)
         except GcsError as exc:
             res.failed = str(exc).splitlines()[0]
             cids = [c.id for c in store.campaigns()]
@@ -246,73 +274,144 @@ def fly_row(row: Row, store_dir: Path, url: str | None = None) -> RowResult:
     return res
 
 
-def fly_group(rows: list[Row], store_root: Path, on_done, stop) -> list[RowResult]:
-    """Rows of one airframe and scenario on one spawned plant + offboard, one after the other
-    (a campaign each, the learner reset between them); a pair that a row leaves failed is
-    replaced by a fresh one for the next row."""
-    from gcs_cli.connection import GcsError
+def _fresh_store(store_dir: Path) -> None:
+    """A row flown again starts from an empty store (its failed try is not its result)."""
+    import shutil
+    if store_dir.exists():
+        shutil.rmtree(store_dir)
+
+
+def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None = None
+              ) -> list[RowResult]:
+    """Rows of one airframe and scenario on one spawned plant + offboard (pinned to ``cpu``),
+    one after the other (a campaign each on one connection, the learner reset between them);
+    a row that leaves the pair failed, or the vehicle not hovering in Hold, gets a fresh pair
+    for the next row. A row that failed for the machine (TRANSIENT) is flown once more."""
+    from gcs_cli.connection import GcsError, connect
     from gcs_cli.spawn import spawned
     out: list[RowResult] = []
     todo = [r for r in rows if not r.pending]
+    retried: set[str] = set()
     for r in rows:
         if r.pending:
             out.append(fly_row(r, store_root / r.id))
             on_done(out[-1])
+
+    def finish(row: Row, res: RowResult) -> bool:
+        """Record res (or put the row back for its one retry); True if the pair is still good."""
+        if res.failed and row.id not in retried and any(t in res.failed for t in TRANSIENT):
+            retried.add(row.id)
+            todo.insert(0, row)
+            return False
+        if row.id in retried:
+            res.failed = res.failed and f"{res.failed} (also on a second try)"
+        out.append(res)
+        on_done(res)
+        return not res.failed
     while todo and not stop():
         first = todo[0]
         try:
-            with spawned(first.airframe, first.scenario, first.seed,
+            with spawned(first.airframe, first.scenario, first.seed, cpu=cpu,
+                         speed_factor=IDLE_SPEED,
                          log_dir=store_root / "logs" / first.id) as sp:
-                while todo and not stop():
-                    row = todo.pop(0)
-                    res = fly_row(row, store_root / row.id, sp.gcs_url)
-                    out.append(res)
-                    on_done(res)
-                    if res.failed:
-                        break   # a fresh pair for the next row
+                vehicle = connect(sp.gcs_url, timeout_s=10.0)
+                try:
+                    while todo and not stop():
+                        row = todo.pop(0)
+                        if row.id in retried:
+                            _fresh_store(store_root / row.id)
+                        res = fly_row(row, store_root / row.id, vehicle, stop)
+                        if not finish(row, res) or not _hovering(vehicle):
+                            break   # a fresh pair for the next row
+                finally:
+                    vehicle.close()
         except GcsError as exc:
             row = todo.pop(0)
-            out.append(RowResult(row, failed=str(exc).splitlines()[0]))
-            on_done(out[-1])
+            finish(row, RowResult(row, failed=str(exc).splitlines()[0]))
     return out
+
+
+def cost(row: Row) -> float:
+    """A row's expected wall time, in units of one simulated second at 100 Hz (for grouping):
+    its simulated seconds times the lockstep rate's share, and a few for take-off and set-up."""
+    if row.pending:
+        return 0.0
+    duration = row.spec().trajectory().duration_s
+    return row.iterations * duration * max(1.0, row.rate_hz / 100.0) + 8.0
+
+
+def groups_of(rows: list[Row], jobs: int) -> list[list[Row]]:
+    """The rows grouped by (airframe, scenario, seed), one spawned pair per group; with more
+    than one job, a group costing more than a share of the whole is split (a spawn is cheap
+    beside an unbalanced job), and the groups go costliest first (each job takes the next
+    when it is free)."""
+    groups: dict[tuple, list[Row]] = {}
+    for r in rows:
+        groups.setdefault((r.airframe, r.scenario, r.seed), []).append(r)
+    out: list[list[Row]] = []
+    share = sum(cost(r) for r in rows) / (3 * jobs) if jobs > 1 else math.inf
+    for g in groups.values():
+        chunk: list[Row] = []
+        for r in g:
+            if chunk and sum(cost(x) for x in chunk) + cost(r) > share:
+                out.append(chunk)
+                chunk = []
+            chunk.append(r)
+        out.append(chunk)
+    return sorted(out, key=lambda g: -sum(cost(r) for r in g))
 
 
 def run_rows(rows: list[Row], jobs: int, on_done: Callable[[RowResult], None],
              store_root: Path) -> list[RowResult]:
-    """Fly the rows, grouped by (airframe, scenario, seed): one spawned pair per group, ``jobs``
-    groups at a time; on_done(result) as each row finishes.
+    """Fly the rows in groups (groups_of), ``jobs`` groups at a time, each job's pairs on its
+    own CPU; on_done(result) as each row finishes.
 
-    Ctrl-C: the running campaigns mark themselves interrupted (the store keeps every finished
-    iteration), no new row starts, and KeyboardInterrupt propagates."""
+    Ctrl-C: every running campaign marks itself interrupted (the store keeps every finished
+    iteration; the running one is marked interrupted) within a fraction of a second, its pair
+    is stopped, no new row starts, and KeyboardInterrupt propagates once all have stopped."""
+    import os
+    import queue
     import threading
-    groups: dict[tuple, list[Row]] = {}
-    for r in rows:
-        groups.setdefault((r.airframe, r.scenario, r.seed), []).append(r)
     stop = threading.Event()
     lock = threading.Lock()
 
     def done(res: RowResult) -> None:
         with lock:
             on_done(res)
-    order = sorted(groups.values(), key=lambda g: -sum(r.iterations for r in g))
+    order = groups_of(rows, jobs)
     results: list[RowResult] = []
     if jobs <= 1:
         for g in order:
             results += fly_group(g, store_root, done, stop.is_set)
     else:
         from concurrent.futures import ThreadPoolExecutor
-        with ThreadPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(fly_group, g, store_root, done, stop.is_set) for g in order]
+        cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+        free: queue.Queue = queue.Queue()
+        for i in range(jobs):
+            free.put(cpus[-1 - i % len(cpus)] if cpus else None)
+
+        def job(g: list[Row]) -> list[RowResult]:
+            cpu = free.get()
             try:
-                for f in futures:
-                    while True:
-                        try:
-                            results += f.result(timeout=0.5)
-                            break
-                        except TimeoutError:
-                            continue
-            except KeyboardInterrupt:
-                stop.set()
-                raise
+                return fly_group(g, store_root, done, stop.is_set, cpu)
+            finally:
+                free.put(cpu)
+        pool = ThreadPoolExecutor(max_workers=jobs)
+        futures = [pool.submit(job, g) for g in order]
+        try:
+            for f in futures:
+                while True:
+                    try:
+                        results += f.result(timeout=0.5)
+                        break
+                    except TimeoutError:
+                        continue
+        except BaseException:
+            stop.set()
+            for f in futures:
+                f.cancel()
+            pool.shutdown(wait=True)   # the running campaigns end (interrupted) and close
+            raise
+        pool.shutdown(wait=True)
     by_id = {r.row.id: r for r in results}
     return [by_id[r.id] for r in rows if r.id in by_id]
