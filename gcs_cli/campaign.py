@@ -35,6 +35,7 @@ from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_START, CMD_SIM_INFO, CMD_TRIA
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 DEFAULT_AIRFRAME, DEFAULT_SCENARIO = "x500", "calm"   # the plant's own defaults
+NOT_ARMED = "vehicle not armed"      # the offboard's refusal of a START (offboard/trial.py)
 SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as the peer)
 UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
@@ -219,7 +220,7 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
                        f"{vehicle.last_statustext or result}")
 
 
-def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None) -> None:
+def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False) -> None:
     """Arm and take off to altitude_m above home, then wait for Hold.
 
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
@@ -227,22 +228,28 @@ def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None) -> None:
     def plant_hb(m):
         return m.get_srcComponent() == PLANT_COMPID
 
-    # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz)
-    hb = vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
+    # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz);
+    # fresh: the vehicle is known to be disarmed (the next heartbeats may predate it)
+    hb = None if fresh else \
+        vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
     if hb is not None and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and \
             (mode := Mode.from_custom_mode(hb.custom_mode)) is not None and mode.is_auto:
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
     action.arm(vehicle)
     action.takeoff(vehicle)
-    deadline = time.monotonic() + 60.0
+    t_arm = time.monotonic()
+    deadline = t_arm + 60.0
+    armed_seen = False   # a heartbeat sent before the arm, still queued, is not a disarm
     while time.monotonic() < deadline:
         if stop is not None and stop():
             raise KeyboardInterrupt
         hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
         if hb is None:
             continue
-        if not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+        armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        armed_seen = armed_seen or armed
+        if not armed and (armed_seen or time.monotonic() - t_arm > 3.0):
             raise GcsError(f"the vehicle disarmed during takeoff: "
                            f"{vehicle.last_statustext or 'see the plant log'}")
         if Mode.from_custom_mode(hb.custom_mode) is Mode.AUTO_LOITER:
@@ -352,10 +359,22 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 iid = store.begin_iteration(cid, k, math.nan)
                 tlog_path = store.tlog_path(cid, k)
                 from gcs_cli.tlog import TlogWriter
-                with TlogWriter(tlog_path) as tlog:
-                    result, metrics, reason = fly_iteration(
-                        vehicle, k, RESET_MODES[spec.reset], tlog, progress,
-                        timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop)
+                for attempt in range(3):
+                    with TlogWriter(tlog_path) as tlog:
+                        result, metrics, reason = fly_iteration(
+                            vehicle, k, RESET_MODES[spec.reset], tlog, progress,
+                            timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop)
+                    if not (k > 0 and spec.reset == "sim" and attempt < 2 and
+                            result != mavlink.MAV_RESULT_ACCEPTED and NOT_ARMED in reason):
+                        break
+                    # the last iteration crashed or landed and the vehicle disarmed; the sim
+                    # reset puts it at the reference's start anyway, so take off again and fly
+                    # k as if nothing had happened (else the campaign's length would hang on
+                    # a race between the disarm and this START)
+                    print(f"  k = {k}: the vehicle disarmed after k = {k - 1}; taking off "
+                          "again", file=out)
+                    vehicle.last_heartbeat = None
+                    _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, fresh=True)
                 if result != mavlink.MAV_RESULT_ACCEPTED:
                     store.fail_iteration(iid, reason or f"offboard result {result}")
                     progress.done(k, f"FAILED: {reason or result}")

@@ -199,8 +199,7 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
 # A row that fails for one of these reasons failed for the machine (a starved process on a
 # loaded machine), not for its physics: it is flown once more, on a fresh pair.
 TRANSIENT = ("telemetry lost", "no answer for parameter", "no COMMAND_ACK", "no confirmation",
-             "no progress from the offboard", "no vehicle heartbeat", "could not start",
-             "vehicle not armed")
+             "no progress from the offboard", "no vehicle heartbeat", "could not start")
 # The lockstep's pace while a shared pair waits between campaigns (each campaign runs it at
 # full speed while it flies): the pair idles cheaply, its telemetry stays light, and a fresh
 # HEARTBEAT comes every quarter second.
@@ -214,24 +213,49 @@ def _reset_learner(vehicle) -> None:
     vehicle.command(CMD_TRIAL, ACT_RESET_LEARNER, compid=OFFBOARD_COMPID)
 
 
-def _hovering(vehicle) -> bool:
-    """True when the vehicle, after a campaign, hovers armed in Hold at least half a metre up
-    (a fresh HEARTBEAT, which the next campaign's take-off then reads, and a position after
-    it); a row that crashed, landed or ended on the ground leaves it otherwise, and the next
-    row gets a fresh pair (a take-off from a crash, or a landed vehicle's auto-disarm during
-    the next row's set-up, would fail that row)."""
-    from gcs_cli.connection import PLANT_COMPID, mavlink
+def _ready_for_next(vehicle) -> bool:
+    """After a campaign: True when the shared pair can fly the next row. Hovering armed in
+    Hold at least half a metre up: as it is (the next campaign's take-off sees it flying). At
+    rest on the ground, level (a row that landed, or never rose): disarmed here, so that the
+    next campaign arms and takes off as on a fresh pair (left armed, the plant's auto-disarm on
+    the ground could strike during the next row's set-up). Anything else (a crash, tilted or
+    moving, no answer): False, and the next row gets a fresh pair. The last HEARTBEAT read is
+    left in vehicle.last_heartbeat, which the next take-off reads."""
+    from gcs_cli import action
+    from gcs_cli.connection import PLANT_COMPID, GcsError, mavlink
     from mavcore.px4_mode import Mode
 
     def plant(m):
         return m.get_srcComponent() == PLANT_COMPID
-    hb = vehicle.recv("HEARTBEAT", 3.0, plant)
-    if hb is None or not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED or \
-            Mode.from_custom_mode(hb.custom_mode) is not Mode.AUTO_LOITER:
-        return False
-    vehicle.last_heartbeat = hb
+
+    def heartbeat():
+        hb = vehicle.recv("HEARTBEAT", 3.0, plant)
+        if hb is not None:
+            vehicle.last_heartbeat = hb
+        return hb
+    hb = heartbeat()
     pos = vehicle.recv("LOCAL_POSITION_NED", 3.0, plant)
-    return pos is not None and pos.z < -0.5
+    att = vehicle.recv("ATTITUDE", 3.0, plant)
+    if hb is None or pos is None or att is None:
+        return False
+    armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    if armed and Mode.from_custom_mode(hb.custom_mode) is Mode.AUTO_LOITER and pos.z < -0.5:
+        return True
+    at_rest = pos.z > -0.2 and math.hypot(pos.vx, pos.vy, pos.vz) < 0.2 and \
+        max(abs(att.roll), abs(att.pitch)) < 0.1
+    if not at_rest:
+        return False
+    if armed:
+        try:
+            action.disarm(vehicle, force=True)
+        except GcsError:
+            return False
+        for _ in range(5):   # the disarm shows in a heartbeat after the ack
+            hb = heartbeat()
+            if hb is not None and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+                return True
+        return False
+    return True
 
 
 def fly_row(row: Row, store_dir: Path, vehicle=None, stop=None) -> RowResult:
@@ -321,7 +345,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
                         if row.id in retried:
                             _fresh_store(store_root / row.id)
                         res = fly_row(row, store_root / row.id, vehicle, stop)
-                        if not finish(row, res) or not _hovering(vehicle):
+                        if not finish(row, res) or not _ready_for_next(vehicle):
                             break   # a fresh pair for the next row
                 finally:
                     vehicle.close()

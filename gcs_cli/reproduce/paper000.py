@@ -37,7 +37,7 @@ def _rows() -> tuple[Row, ...]:
     out: list[Row] = []
     for key, airframe, scenario, setting in SETTINGS:
         common = dict(traj="lemniscate", airframe=airframe, scenario=scenario, iterations=8,
-                      quick_iterations=4, paper=PAPER, setting=setting,
+                      quick_iterations=2, paper=PAPER, setting=setting,
                       deviation=DEVIATION[key])
         att = Row(id=f"000-{key}-att", label="sm_ailc (attitude mode, SEED000_AILC, 100 Hz)",
                   controller="sm_ailc", gains=dict(SEED000_AILC), **common)

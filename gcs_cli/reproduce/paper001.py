@@ -60,7 +60,7 @@ def _converted(row: str) -> tuple[tuple, tuple]:
 
 
 _TAKEOFF = dict(traj="quintic", traj_set={"segment": "takeoff"}, airframe=AF, scenario=FEASIBLE,
-                iterations=9, quick_iterations=3)
+                iterations=9, quick_iterations=2)
 SETTING_T = ("take-off 10 m in 5 s (eq. 30), seed001, seed001_wind_feasible (eq. 28 wind, eq. 29 "
              "D with roll / pitch scaled into the actuators), torque mode 100 Hz")
 
