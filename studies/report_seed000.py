@@ -1,7 +1,6 @@
 """Seed 000 results: position RMSE per iteration per law, beside 000's Table 4.
 
     python -m studies.report_seed000            # print the markdown tables
-    python -m studies.report_seed000 --write    # also write docs/controllers/results-seed000.md
 
 Setting: seed000 airframe (model = plant, no mismatch), offboard at 100 Hz (torque-mode laws
 smc_torque / sm_ailc_torque at TORQUE_RATE_HZ, 250 Hz, unless a row says otherwise), firmware at 250 Hz,
@@ -25,7 +24,7 @@ import time
 from typing import Any
 
 from offboard.controllers import CONTROLLERS, REGISTRY, make_controller
-from studies.reporting import write_generated
+from studies.reporting import add_write_flag, refuse_write
 from offboard.controllers.sm_ailc import (IDEAL_ACTUATOR_AILC, PAPER_AILC, SEED000_AILC,
                                           TORQUE_RATE_HZ)
 from offboard.controllers.smc import DISTURBED_TORQUE_GAINS, PAPER_GAINS, SMC_V1_GAINS
@@ -179,8 +178,9 @@ def ideal_table(scenario: str, traj) -> tuple[list[str], float, int]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="write docs/controllers/results-seed000.md")
+    add_write_flag(ap, "000")
     args = ap.parse_args(argv)
+    refuse_write(ap, args, "000")
     af = load_airframe("seed000")
     out = []
     cases = [(FEASIBLE, SCENARIOS[0][1] + "; harness start: level, hover rotors", False),
@@ -205,8 +205,6 @@ def main(argv: list[str] | None = None) -> int:
                 f"({trials} trials of {DURATION_S:.0f} s simulated in {cost:.1f} s wall)", ""]
     text = "\n".join(out)
     print(text)
-    if args.write:
-        write_generated("results-seed000.md", "studies.report_seed000", text)
     return 0
 
 

@@ -1,7 +1,6 @@
 """Seed 002 results: settling time / overshoot / IAE per law beside 002's Table 4.
 
     python -m studies.report_seed002            # print the markdown tables
-    python -m studies.report_seed002 --write    # also write docs/controllers/results-seed002.md
 
 Setting (studies/attitude_harness.py): seed002 airframe hovering (thrust = weight), law at 250 Hz
 through ``update_attitude``, the plant's cascade/mixer at 250 Hz (torque mode), physics 1 kHz;
@@ -19,7 +18,7 @@ import sys
 import time
 
 from studies.attitude_harness import AttitudeTest, recovery_time_s, simulate_attitude
-from studies.reporting import write_generated
+from studies.reporting import add_write_flag, refuse_write
 from offboard.controllers import make_controller
 from offboard.controllers.backstepping002 import PAPER_TORQUE_MAX_NM
 from mavcore.model.airframe import load_airframe
@@ -98,8 +97,9 @@ def sine() -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="write docs/controllers/results-seed002.md")
+    add_write_flag(ap, "002")
     args = ap.parse_args(argv)
+    refuse_write(ap, args, "002")
     t0 = time.perf_counter()
     out = ["### Step responses, calm air, plant actuators (mixer)", "", *table4("mixer"), "",
            "### Step responses, calm air, IDEAL-ACTUATOR MODE (harness; +-5 N m, no rotor lag)",
@@ -113,8 +113,6 @@ def main(argv: list[str] | None = None) -> int:
     out.append(f"(simulated in {time.perf_counter() - t0:.1f} s wall)")
     text = "\n".join(out)
     print(text)
-    if args.write:
-        write_generated("results-seed002.md", "studies.report_seed002", text + "\n")
     return 0
 
 

@@ -1,7 +1,6 @@
 """Seed 003 results: max position error, RMSE and control effort per law and scenario.
 
     python -m studies.report_seed003            # print the markdown tables
-    python -m studies.report_seed003 --write    # also write docs/controllers/results-seed003.md
 
 Setting: seed003 airframe as plant, its unscaled file as the offboard model (so the case 2
 mismatch is unknown to every law), true state as the estimate, offboard at 100 Hz, firmware
@@ -15,7 +14,7 @@ import sys
 import time
 
 from offboard.controllers import make_controller
-from studies.reporting import write_generated
+from studies.reporting import add_write_flag, refuse_write
 from studies.harness import simulate
 from mavcore.model.trajectories import make_trajectory
 from mavcore.model.airframe import load_airframe
@@ -66,8 +65,9 @@ def table(scenario: str, af) -> tuple[list[str], float]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="write docs/controllers/results-seed003.md")
+    add_write_flag(ap, "003")
     args = ap.parse_args(argv)
+    refuse_write(ap, args, "003")
     af = load_airframe("seed003")
     out = []
     for scenario in SCENARIOS:
@@ -76,8 +76,6 @@ def main(argv: list[str] | None = None) -> int:
                 f"({len(RUNS)} runs of {DURATION_S:.0f} s simulated in {cost:.1f} s wall)", ""]
     text = "\n".join(out)
     print(text)
-    if args.write:
-        write_generated("results-seed003.md", "studies.report_seed003", text)
     return 0
 
 
