@@ -40,6 +40,8 @@ SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as t
 UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
+# a law's estimate streamed during RUN (DHAT_X, ...: docs/protocol.md): a trace, not a metric
+STREAMED = ("DHAT_",)
 
 
 @dataclass
@@ -384,8 +386,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 if memory is not None and memory.exists():
                     learner_path = store.learner_path(cid, k)
                     shutil.copyfile(memory, learner_path)
-                store.finish_iteration(iid, {n: v for n, v in metrics.items()
-                                             if n not in NOT_METRICS}, tlog_path, learner_path,
+                kept = {n: v for n, v in metrics.items()
+                        if n not in NOT_METRICS and not n.startswith(STREAMED)}
+                store.finish_iteration(iid, kept, tlog_path, learner_path,
                                        sim_start_s=metrics.get("T_RUN0", math.nan),
                                        sim_end_s=metrics.get("T_RUN0", math.nan)
                                        + metrics.get("DUR", math.nan))

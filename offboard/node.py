@@ -45,6 +45,7 @@ from mavcore.px4_mode import Mode
 from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFFBOARD_COMPID,
                           PAYLOAD_COMPID, PLANT_COMPID)
 
+ESTIMATE_RATE_HZ = 20   # a law's own estimate on the wire during RUN (sim time; docs/protocol.md)
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
 ATT_MASK = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
@@ -95,6 +96,7 @@ class OffboardNode(TrialProtocol):
         self._next_hb = self._next_progress = 0.0
         self._lockstep_sent = self._mode_asked = 0.0
         self._run_started = None
+        self._estimate_slot = -1   # the last ESTIMATE_RATE_HZ slot a law's estimate went out in
         self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
         self._pld: PayloadAccumulator | None = None     # payload metrics of the current RUN
         self._built_version = -1
@@ -245,6 +247,7 @@ class OffboardNode(TrialProtocol):
                 self._pld = PayloadAccumulator.for_law(ctrl) if self.law.payload else None
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
+            self._publish_estimate(ctrl, stamp_us)
         elif step.want_reset:
             # This setpoint is flown for the first period after the plant's reset: compute it
             # for the reset state itself, from a fresh hold law, so every trial starts alike.
@@ -295,6 +298,21 @@ class OffboardNode(TrialProtocol):
         if self._pld is not None and est.payload is not None:
             self._pld.add(est.t_s, est.payload.pos_ned_m, ref.pos_ned_m)
         return cmd
+
+    def _publish_estimate(self, ctrl, stamp_us: int) -> None:
+        """A law's own estimate (estimate_named_values(): e.g. 002's particle-filter d_hat) as
+        NAMED_VALUE_FLOAT at ESTIMATE_RATE_HZ of sim time during RUN (docs/protocol.md), so a
+        recorder can set it against the true disturbance; laws without one send nothing."""
+        values = getattr(ctrl, "estimate_named_values", None)
+        if values is None:
+            return
+        slot = stamp_us * ESTIMATE_RATE_HZ // 1_000_000
+        if slot == self._estimate_slot:
+            return
+        self._estimate_slot = slot
+        for name, value in values().items():
+            self.link.send(self.link.mav.named_value_float_encode(
+                (stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
 
     def _request_offboard(self) -> None:
         """DO_SET_MODE OFFBOARD, at most every 0.3 s wall while the plant is not there yet (the

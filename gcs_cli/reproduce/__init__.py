@@ -100,6 +100,8 @@ def cmd_reproduce(args) -> int:
                                                          header) + "\n")
             for t in ts:
                 report.plot(out / "png" / f"{p}-{t.key}.png", t, by_id)
+                if t.plot_estimate:
+                    report.plot_estimate(out / "png" / f"{p}-{t.key}-estimate.png", t, by_id)
         report.write_csv(out / ("cells.csv" if args.paper == "all" else f"cells-{args.paper}.csv"),
                          tables, by_id, store_text)
     failed = [r for r in results if r.failed and not r.row.pending]

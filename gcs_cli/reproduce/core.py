@@ -121,6 +121,7 @@ class Table:
     note: str = ""            # the setting shared by the rows and the paper's own statement
     plot: str = "error"       # error (|e| vs time), attitude (angle vs time), none
     rank: str = ""            # a column to rank the rows by (lowest first), below the table
+    plot_estimate: bool = False   # also a PNG of the rows' streamed estimate against the truth
 
 
 @dataclass
@@ -132,6 +133,10 @@ class RowResult:
     store: str = ""
     campaign: int | None = None
     traces: dict = field(default_factory=dict)     # for the plots: t_s, value (last iteration)
+
+    def value_of(self, measure: str) -> float:
+        """A measure of the last iteration flown (NaN if none)."""
+        return float(self.iterations[-1].get(measure, math.nan)) if self.iterations else math.nan
 
     def value(self, col: Column) -> float:
         if not self.iterations:
@@ -193,7 +198,36 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
             out["EATT_MAX"] = max(after) if after else math.nan
             out["EATT_END"] = sum(last) / len(last) if last else math.nan
             trace["att_ref"] = ref
+    out.update(_estimate(it, traj, row, trace))
     return out, trace
+
+
+def _estimate(it, traj, row: Row, trace: dict) -> dict[str, float]:
+    """A law's own disturbance estimate, as the offboard streamed it during RUN
+    (NAMED_VALUE_FLOAT DHAT_X/Y/Z, N m FRD, docs/protocol.md), against the scenario's true
+    torque (truth.py): DEST_RMS, the RMS over the run of |d_hat - d| (N m), and the traces."""
+    from gcs_cli.connection import OFFBOARD_COMPID
+    from gcs_cli.reproduce.truth import true_torque
+    from gcs_cli.tlog import read_tlog
+    samples: dict[float, list] = {}
+    for r in read_tlog(it.tlog_path, "NAMED_VALUE_FLOAT"):
+        m = r.msg
+        name = m.name.decode() if isinstance(m.name, bytes) else m.name
+        if m.get_srcComponent() != OFFBOARD_COMPID or not name.startswith("DHAT_"):
+            continue
+        t = m.time_boot_ms / 1000.0 - it.sim_start_s
+        if 0.0 <= t <= traj.duration_s:
+            samples.setdefault(t, [math.nan] * 3)["XYZ".index(name[-1])] = m.value
+    if not samples:
+        return {}
+    ts = sorted(samples)
+    trace["dhat_t_s"], trace["dhat_nm"] = ts, [samples[t] for t in ts]
+    truth = true_torque(row.scenario)
+    if truth is None:
+        return {}
+    trace["dtrue_nm"] = [truth(t) for t in ts]
+    err = [sum((a - b) ** 2 for a, b in zip(samples[t], truth(t))) for t in ts]
+    return {"DEST_RMS": math.sqrt(sum(err) / len(err))}
 
 
 # A row that fails for one of these reasons failed for the machine (a starved process on a

@@ -43,7 +43,8 @@ def _table4() -> tuple[Row, ...]:
 DIST_COLUMNS = (Column("IAE roll rad s", "IAE_R", None, ".3f"),
                 Column("max roll err rad", "EATT_MAX", None, ".3f"),
                 Column("roll err end rad", "EATT_END", None, "+.3f"),
-                Column("RMS torque N m", "EFFORT", None, ".3f"))
+                Column("RMS torque N m", "EFFORT", None, ".3f"),
+                Column("PF d_hat RMS err N m", "DEST_RMS", None, ".3f"))
 
 
 def _gust() -> tuple[Row, ...]:
@@ -64,12 +65,17 @@ TABLES = (
           note="002's value is beside the one its Table 4 prints for that axis (settling: "
                "roll, overshoot: pitch, IAE: yaw)."),
     Table("002", "gust", "002: 0.5 N m roll gust from t = 5 s (roll step)", DIST_COLUMNS, _gust(),
-          plot="attitude", note="002 shows the gust's rejection in a figure, without numbers. "
-          "Angles as the vehicle reports them (ATTITUDE)."),
+          plot="attitude", plot_estimate=True,
+          note="002 shows the gust's rejection in a figure, without numbers. Angles as the "
+          "vehicle reports them (ATTITUDE). PF d_hat RMS err: the particle filter's torque "
+          "estimate d_hat (as the offboard streams it during the run, NAMED_VALUE_FLOAT "
+          "DHAT_X/Y/Z at 20 Hz, docs/protocol.md) against the scenario's true torque "
+          "(0 before 5 s, 0.5 N m on roll after), RMS over the run of |d_hat - d|; the "
+          "laws without the filter have none ('-')."),
     Table("002", "fault", "002: 0.2 rad roll bias fault at t = 10 s, without (smb_pf_002) and "
           "with (smb_ft_002) the fault-tolerant term", DIST_COLUMNS, _fault(), plot="attitude",
+          plot_estimate=True,
           note="Angles as the vehicle reports them (ATTITUDE: its estimate, which carries the "
-               "bias); 002's particle-filter estimate against the true disturbance is internal "
-               "to the law and on no wire message, so it is not in this report (the in-process "
-               "study python -m studies.report_seed002 has it)."),
+               "bias). The fault is a sensor bias, not a torque: the true external torque is "
+               "0, so the particle filter's d_hat error is what it makes of the bias."),
 )

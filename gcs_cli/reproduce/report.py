@@ -104,6 +104,8 @@ def page(paper: str, doc: str, tables: list[Table], results: dict, store: str, h
             out += ["", rank]
         if table.plot != "none":
             out += ["", f"![{table.key}]({png_dir}/{paper}-{table.key}.png)"]
+        if table.plot_estimate:
+            out += ["", f"![{table.key} estimate]({png_dir}/{paper}-{table.key}-estimate.png)"]
         out += ["", "Rows (setting; deviation from the paper and why; the command that reruns "
                 "the row alone):", ""]
         for row in table.rows:
@@ -177,6 +179,36 @@ def plot(path: Path, table: Table, results: dict) -> Path | None:
         ax2.set_yscale("log")
         ax2.grid(True, alpha=0.3)
         ax2.legend(fontsize=6, ncol=2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
+def plot_estimate(path: Path, table: Table, results: dict) -> Path | None:
+    """The rows' streamed disturbance estimate d_hat (roll, N m) against the true torque."""
+    from matplotlib.figure import Figure
+    flown = [results[r.id] for r in table.rows
+             if r.id in results and results[r.id].traces.get("dhat_t_s")]
+    fig = Figure(figsize=(9.0, 4.2), dpi=100, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    truth_drawn = False
+    for r in flown:
+        tr = r.traces
+        ax.plot(tr["dhat_t_s"], [d[0] for d in tr["dhat_nm"]], lw=1,
+                label=f"{r.row.id}: d_hat roll (DEST_RMS {r.value_of('DEST_RMS'):.3f} N m)")
+        if "dtrue_nm" in tr and not truth_drawn:
+            ax.plot(tr["dhat_t_s"], [d[0] for d in tr["dtrue_nm"]], "k--", lw=1.2,
+                    label="true roll torque (scenario)")
+            truth_drawn = True
+    if not flown:
+        ax.text(0.5, 0.5, "no row with a streamed estimate was flown", ha="center",
+                transform=ax.transAxes)
+    ax.set_xlabel("time since the reference's start (s, sim)")
+    ax.set_ylabel("roll disturbance torque (N m, FRD)")
+    ax.grid(True, alpha=0.3)
+    if flown:
+        ax.legend(fontsize=7)
+    ax.set_title(table.title + ": the particle filter's estimate", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     return path

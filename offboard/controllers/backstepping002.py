@@ -209,6 +209,14 @@ class Backstepping002:
         return (eta_m[0] - self._b_hat[0], eta_m[1] - self._b_hat[1],
                 wrap_pi(eta_m[2] - self._b_hat[2]))
 
+    def estimate_named_values(self) -> dict[str, float]:
+        """The disturbance estimate the law feeds forward, for the wire (the node publishes it
+        during RUN, docs/protocol.md): d_hat (N m, FRD roll / pitch / yaw, after the Q-filter)
+        as DHAT_X / DHAT_Y / DHAT_Z; nothing without the particle filter."""
+        if self._pf is None:
+            return {}
+        return {f"DHAT_{a}": float(v) for a, v in zip("XYZ", self.d_hat_frd_nm)}
+
     @property
     def sensor_bias_rad(self) -> Vec3:
         return (self._b_hat[0], self._b_hat[1], self._b_hat[2])
