@@ -100,6 +100,10 @@ def test_every_row_is_a_valid_campaign_with_its_command():
     ids = []
     for p in PAPERS:
         for t in tables_of(p):
+            if t.computed is not None:   # 000's feasibility: computed, not flown
+                head, rows = t.computed()
+                assert len(head) > 1 and rows and all(len(r) == len(head) for r in rows)
+                continue
             assert t.columns and t.rows, (p, t.key)
             for r in t.rows:
                 ids.append(r.id)

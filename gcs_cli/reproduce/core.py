@@ -122,6 +122,8 @@ class Table:
     plot: str = "error"       # error (|e| vs time), attitude (angle vs time), none
     rank: str = ""            # a column to rank the rows by (lowest first), below the table
     plot_estimate: bool = False   # also a PNG of the rows' streamed estimate against the truth
+    # a table computed, not flown (000's feasibility): () -> (head, rows of cells as text)
+    computed: Callable[[], tuple[list[str], list[list[str]]]] | None = None
 
 
 @dataclass

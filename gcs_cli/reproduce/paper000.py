@@ -47,8 +47,43 @@ def _rows() -> tuple[Row, ...]:
     return tuple(out)
 
 
+FEASIBILITY_AIRFRAMES = ("seed000", "seed000_ideal")
+FEASIBILITY_SCENARIOS = ("calm", "seed000_lemniscate_feasible", "seed000_lemniscate")
+
+
+def feasibility() -> tuple[list[str], list[list[str]]]:
+    """The rotor thrusts that fly Table 4's lemniscate exactly (flat outputs along the
+    reference, mavcore.model.feasibility) per airframe and scenario, the scenario's disturbance
+    read from its file (truth.py): computed, not flown."""
+    from gcs_cli.reproduce.truth import read_scenario
+    from mavcore.model.airframe import load_airframe
+    from mavcore.model.feasibility import required_rotor_speed_rad_s, rotor_demand
+    traj = ROWS[0].spec().trajectory()
+    head = ["airframe / scenario", "T_max N", "time > T_max s", "time < 0 s", "infeasible s",
+            "peak T_i / T_max", "lowest T_i N", "rotor speed needed rad/s"]
+    rows = []
+    for name in FEASIBILITY_AIRFRAMES:
+        af = load_airframe(name)
+        for scenario in FEASIBILITY_SCENARIOS:
+            d = rotor_demand(af, traj.sample, read_scenario(scenario), 0.0, traj.duration_s)
+            rows.append([f"{name} / {scenario}", f"{d.t_max_n:.2f}", f"{d.time_above_max_s:.2f}",
+                         f"{d.time_below_min_s:.2f}", f"{d.time_infeasible_s:.2f}",
+                         f"{d.peak_ratio:.2f}", f"{d.min_thrust_n:.2f}",
+                         f"{required_rotor_speed_rad_s(d, af.k_thrust_n_s2):.0f} (has "
+                         f"{af.rotor_max_rad_s:.0f})"])
+    return head, rows
+
+
+ROWS = _rows()
 TABLES = (Table("000", "table4", "000 Table 4: position / attitude RMSE (m / rad) at k = 0, 3, 7",
-                COLUMNS, _rows(),
+                COLUMNS, ROWS,
                 note="Each row names its setting. 000 Table 4: ~0.25 / 0.08 / 0.02 m and "
                      "~0.15 / 0.05 / 0.01 rad (sec. 5, unlimited actuators). The baselines "
-                     "learn nothing: their k = 0 is every k."),)
+                     "learn nothing: their k = 0 is every k."),
+          Table("000", "feasibility", "000: rotor thrusts needed to fly the lemniscate exactly",
+                (), (), plot="none", computed=feasibility,
+                note="Computed, not flown: flat outputs along Table 4's reference (1 ms grid), "
+                     "the scenario's d(t) read from its file; infeasible: some rotor above T_max "
+                     "or below 0 (rotors do not reverse). No law can track the reference exactly "
+                     "where it is infeasible, whatever its gains or learning: 000's own d(t) "
+                     "needs reversed rotor thrust on both airframes."))

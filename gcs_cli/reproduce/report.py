@@ -52,9 +52,21 @@ def ranking(table: Table, results: dict) -> str:
     return f"Ranked by {col.name} (lowest first): " + "; ".join(parts) + "."
 
 
+def _computed(table: Table) -> tuple[list[str], list[list[str]]]:
+    """A computed table's head and rows (computed once per table and run)."""
+    if table.key not in _COMPUTED:
+        _COMPUTED[table.key] = table.computed()
+    return _COMPUTED[table.key]
+
+
+_COMPUTED: dict[str, tuple[list[str], list[list[str]]]] = {}
+
+
 def text_table(table: Table, results: dict) -> str:
     head = ["row"] + [c.name for c in table.columns]
     rows = [[row.label] + cells(table, results.get(row.id)) for row in table.rows]
+    if table.computed is not None:
+        head, rows = _computed(table)
     widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
     widths = [min(w, 60) for w in widths]
     fmt = "  ".join(f"{{:<{w}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths))
@@ -93,6 +105,13 @@ def page(paper: str, doc: str, tables: list[Table], results: dict, store: str, h
         out += [f"## {table.title}", ""]
         if table.note:
             out += [table.note, ""]
+        if table.computed is not None:
+            head, rows = _computed(table)
+            out.append("| " + " | ".join(_md_escape(h) for h in head) + " |")
+            out.append("|---" * len(head) + "|")
+            out += ["| " + " | ".join(_md_escape(c) for c in r) + " |" for r in rows]
+            out.append("")
+            continue
         out.append("| row | " + " | ".join(_md_escape(c.name) for c in table.columns) + " |")
         out.append("|---" * (len(table.columns) + 1) + "|")
         for row in table.rows:
@@ -126,6 +145,13 @@ def write_csv(path: Path, tables: list[Table], results: dict, store: str) -> Non
         w.writerow(["paper", "table", "row", "label", "column", "measure", "k", "ours", "paper_value",
                     "status", "command"])
         for table in tables:
+            if table.computed is not None:   # computed cells: row = the first cell, as text
+                head, rows = _computed(table)
+                for cells_ in rows:
+                    for name, v in zip(head[1:], cells_[1:]):
+                        w.writerow([table.paper, table.key, cells_[0], cells_[0], name, name, "",
+                                    v, "", "computed", ""])
+                continue
             for row in table.rows:
                 r = results.get(row.id)
                 cmd = "" if row.pending or r is None else r.row.command(f"{store}/{row.id}")
