@@ -1,10 +1,11 @@
 """`gcs reproduce` (gcs_cli/reproduce/): the papers' tables flown over the link.
 
 The link-level test flies a reduced subset of `gcs reproduce all --quick` (one row of each of
-000 Table 4, 001 Table 3, 002 Table 4 and 003 Case 1, spawned plant + offboard in lockstep; the
-whole --quick run is about two minutes, too long for the suite): the report folder has every
-paper's page, the CSV and the PNGs, the flown rows have numbers and their command, 004 says it is
-pending. The structure test then compares each committed page of docs/reproduction/ with the
+000 Table 4, 001 Table 3, 002's gust table (the particle filter's streamed estimate against the
+true torque), 003 Case 1 and 004's table, spawned plant + offboard in lockstep; the whole
+--quick run is one to two and a half minutes here depending on the load, too long for the
+suite): the report folder has every paper's page, the CSV and the PNGs, the flown rows have
+numbers and their command, 000's feasibility table is computed. The structure test then compares each committed page of docs/reproduction/ with the
 fresh run's page (headings, table heads, row labels and ids), so the pages cannot rot.
 """
 from __future__ import annotations
@@ -22,7 +23,8 @@ from gcs_cli.reproduce import PAPERS, tables_of
 from gcs_cli.reproduce.report import structure
 
 ROOT = Path(__file__).resolve().parent.parent
-ONLY = ("000-feasible-pid", "001-t3-q6", "002-t4-smbpf-roll", "003-case1-ababftsmc")
+ONLY = ("000-feasible-pid", "001-t3-q6", "002-gust-smbpf-roll", "003-case1-ababftsmc",
+        "004-bsmcatt")
 
 
 def gcs(*args: str, timeout_s: float, cwd=None) -> subprocess.CompletedProcess:
@@ -61,14 +63,22 @@ def test_quick_subset_flies_and_writes_the_report(quick_run):
     pid = [c for c in cells if c["row"] == "000-feasible-pid" and c["column"] == "pos k=0"][0]
     assert float(pid["ours"]) < 0.35, pid
     # the printed table: ours [the paper's]
-    assert "[0.0802]" in run.stdout and "[1.2]" in run.stdout, run.stdout[-2000:]
+    assert "[0.0802]" in run.stdout and "[45.7]" in run.stdout, run.stdout[-2000:]
+    # 002's particle filter: its streamed d_hat against the scenario's 0.5 N m step, a number
+    # and a PNG (0.014 N m measured: the lag of the step; 0.5 would be no estimate at all)
+    dest = [c for c in cells if c["row"] == "002-gust-smbpf-roll" and c["measure"] == "DEST_RMS"]
+    assert dest and 0.0 < float(dest[0]["ours"]) < 0.1, dest
+    assert (rep / "png" / "002-gust-estimate.png").stat().st_size > 1000
+    # 000's feasibility, computed: 000's own d(t) needs reversed rotor thrust
+    feas = [c for c in cells if c["table"] == "feasibility" and c["column"] == "time < 0 s"
+            and c["row"] == "seed000 / seed000_lemniscate"]
+    assert feas and float(feas[0]["ours"]) > 5.0, feas
     pages = {p: (rep / f"seed{p}.md").read_text() for p in PAPERS}
     for row in ONLY:
         page = pages[row[:3]]
         assert f"`{row}`" in page and f"--store store/{row}" in page, row
-    assert "pending: the payload (issue 13) is being merged" in pages["004"]
     assert "not flown (--only)" in pages["003"]      # the rows left out are named
-    for png in ("000-table4", "001-table3", "002-table4", "003-case1"):
+    for png in ("000-table4", "001-table3", "002-gust", "003-case1", "004-table"):
         assert (rep / "png" / f"{png}.png").stat().st_size > 1000, png
     # each row's own store holds its campaign
     assert (out / "store" / "001-t3-q6" / "trials.db").is_file()
@@ -116,6 +126,22 @@ def test_every_row_is_a_valid_campaign_with_its_command():
                     assert f"--gain {name}=" in cmd
     # an id names one row (a row shown in two tables is the same campaign)
     assert len(set(ids)) >= 80
+
+
+def test_the_scenario_read_as_data_is_the_plants():
+    """truth.py (the GCS's reading of a scenario file) against the plant's own Scenario."""
+    from gcs_cli.reproduce.truth import read_scenario
+    from mavcore.model.state import VehicleState
+    from sitl_plant.environment import load_scenario
+    state = VehicleState.at_rest((0.0, 0.0, -2.0), 0.0)
+    for name in ("seed000_lemniscate", "seed000_lemniscate_feasible", "seed002_gust_only",
+                 "calm"):
+        ours, plant = read_scenario(name), load_scenario(name, 0)
+        for t in (0.0, 0.13, 0.37, 4.99, 5.0, 7.3):
+            a, b = ours.sample(t, 1e-3, state), plant.sample(t, 1e-3, state)
+            assert np.allclose(a.force_ned_n, b.force_ned_n) and \
+                np.allclose(a.torque_frd_nm, b.torque_frd_nm), (name, t, a, b)
+    assert read_scenario("seed001_wind_feasible") is None    # wind, noise: not read
 
 
 def test_lqr_gain_on_the_linearised_model_grows_with_q():

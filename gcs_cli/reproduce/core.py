@@ -40,6 +40,7 @@ class Column:
     measure: str
     k: int | None = None
     fmt: str = ".3f"
+    scale: float = 1.0     # shown as measure x scale (004's units: ISE x 1e3)
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,7 @@ class RowResult:
             its = self.iterations[col.k]
         else:
             return math.nan
-        return float(its.get(col.measure, math.nan))
+        return float(its.get(col.measure, math.nan)) * col.scale
 
 
 def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
