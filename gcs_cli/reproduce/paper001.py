@@ -112,7 +112,8 @@ XYZ_COLUMNS = tuple(Column(f"max k={k}", "EMAX_POS", k - 1, ".3f") for k in K001
 def _mission(seg: str, law: str, iterations: int, paper: dict) -> Row:
     return Row(id=f"001-{seg.replace('_', '')}-{law.split('_')[0]}", label=f"{law} on {seg}",
                traj="quintic", traj_set={"segment": seg}, controller=law, airframe=AF,
-               scenario=FEASIBLE, iterations=iterations, quick_iterations=2, paper=paper,
+               scenario=FEASIBLE, iterations=iterations,
+               quick_iterations=2 if seg == "xy_short" else 1, paper=paper,
                setting=f"001 sec. 5 {seg} (eq. 27), seed001_wind_feasible, torque mode 100 Hz",
                deviation=("flown about 2 m (001: Z = 0, the ground here); " if seg in
                           ("xy_short", "xy_long", "line_3d") else "")

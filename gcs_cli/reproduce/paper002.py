@@ -23,13 +23,15 @@ SETTING = "seed002, calm, 0.2 rad step at 1 s, 6 s, torque mode 250 Hz"
 
 
 def _step(law: str, label: str, axis: str, paper, scenario: str = "calm",
-          duration: float | None = None, tag: str = "", setting: str = SETTING) -> Row:
+          duration: float | None = None, tag: str = "", setting: str = SETTING,
+          quick_duration: float | None = None) -> Row:
     col = PAPER_COLUMN[axis]
     value = paper[list(PAPER_COLUMN).index(axis)] if paper else None
     return Row(id=f"002-{tag or 't4'}-{law.replace('_002', '').replace('_', '')}-{axis}",
                label=f"{label} (`{law}`), {axis} step", traj="att_step",
                traj_set={"axis": axis, **({"duration_s": duration} if duration else {})},
                controller=law, airframe="seed002", scenario=scenario, rate_hz=250.0,
+               quick_set={"duration_s": quick_duration} if quick_duration else {},
                paper={col: value} if value is not None else {}, setting=setting,
                deviation="step size, band and run length not in 002 (ours: 0.2 rad, 2 %, 6 s);"
                          " the plant's actuators (1.25 / 1.25 / 0.16 N m, 002: +-5 N m)")
@@ -49,13 +51,14 @@ DIST_COLUMNS = (Column("IAE roll rad s", "IAE_R", None, ".3f"),
 
 def _gust() -> tuple[Row, ...]:
     return tuple(_step(law, label, "roll", None, "seed002_gust_only", 15.0, "gust",
-                       "seed002_gust_only: 0.5 N m roll step from 5 s; roll step, 15 s")
+                       "seed002_gust_only: 0.5 N m roll step from 5 s; roll step, 15 s", 8.0)
                  for law, label, _ in LAWS)
 
 
 def _fault() -> tuple[Row, ...]:
     return tuple(_step(law, label, "roll", None, "seed002_fault", 15.0, "fault",
-                       "seed002_fault: 0.2 rad roll sensor bias from 10 s, calm; roll step, 15 s")
+                       "seed002_fault: 0.2 rad roll sensor bias from 10 s, calm; roll step, 15 s",
+                       12.0)
                  for law, label, _ in (LAWS[2], LAWS[3]))
 
 

@@ -29,7 +29,7 @@ def _rows(key: str, scenario: str, claims: dict) -> tuple[Row, ...]:
     rows = tuple(Row(id=f"003-{key}-{law.replace('_003', '').replace('_', '')}",
                      label=f"{label} (`{law}`)", traj="square", traj_set={"profile": "smooth"},
                      controller=law, airframe="seed003", scenario=scenario,
-                     quick_set={"duration_s": 20.0},
+                     quick_set={"duration_s": 12.0},
                      paper={"rmse pos": claims[law]} if law in claims else {},
                      setting=f"seed003, {scenario}, smooth square 60 s, 100 Hz",
                      deviation="smooth blends between Table 2's waypoints (the table's steps "
