@@ -1,6 +1,7 @@
 """Seed 002 (sliding-mode backstepping, particle filter, fault-tolerant term): Table 4 (settling,
 overshoot, IAE of the three laws), the 0.5 N m gust, the 0.2 rad roll-bias fault at t = 10 s with
-and without the fault-tolerant term.
+and without the fault-tolerant term, and the particle filter's estimate against the true
+disturbance (the offboard streams d_hat during the run; the truth is the scenario file's).
 
 Setting: seed002 airframe hovering 5 m up, 0.2 rad attitude steps at t = 1 s (002 gives no step
 size, mavcore/model/trajectories/attitude.py), laws at 250 Hz in torque mode, metrics of the
