@@ -236,7 +236,12 @@ def _estimate(it, traj, row: Row, trace: dict) -> dict[str, float]:
 # A row that fails for one of these reasons failed for the machine (a starved process on a
 # loaded machine), not for its physics: it is flown once more, on a fresh pair.
 TRANSIENT = ("telemetry lost", "no answer for parameter", "no COMMAND_ACK", "no confirmation",
-             "no progress from the offboard", "no vehicle heartbeat", "could not start")
+             "no progress from the offboard", "no vehicle heartbeat", "could not start",
+             "low battery")
+# A shared pair flies many rows: its battery (which gates arming and the low-battery failsafe,
+# not thrust: sitl_plant/closed_loop.py) gets this capacity (mAh, BAT1_CAPACITY's maximum), so a
+# long group never runs it low; a row's own command spawns a vehicle with a full battery.
+SHARED_BATTERY_MAH = 100000.0
 # The lockstep's pace while a shared pair waits between campaigns (each campaign runs it at
 # full speed while it flies): the pair idles cheaply, its telemetry stays light, and a fresh
 # HEARTBEAT comes every quarter second.
@@ -348,6 +353,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
     one after the other (a campaign each on one connection, the learner reset between them);
     a row that leaves the pair failed, or the vehicle not hovering in Hold, gets a fresh pair
     for the next row. A row that failed for the machine (TRANSIENT) is flown once more."""
+    from gcs_cli import param
     from gcs_cli.connection import GcsError, connect
     from gcs_cli.spawn import spawned
     out: list[RowResult] = []
@@ -377,6 +383,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
                          log_dir=store_root / "logs" / first.id) as sp:
                 vehicle = connect(sp.gcs_url, timeout_s=10.0)
                 try:
+                    param.set_(vehicle, "BAT1_CAPACITY", SHARED_BATTERY_MAH)
                     while todo and not stop():
                         row = todo.pop(0)
                         if row.id in retried:
