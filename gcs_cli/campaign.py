@@ -37,6 +37,7 @@ from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_START, CMD_SIM_INFO, CMD_TRIA
 
 RESET_MODES = {"fly-back": 1, "sim": 2, "now": 0}
 DEFAULT_AIRFRAME, DEFAULT_SCENARIO = "x500", "calm"   # the plant's own defaults
+NOT_ARMED = "vehicle not armed"      # the offboard's refusal of a START (offboard/trial.py)
 SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as the peer)
 UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
 # START again when the offboard has said nothing for this long (wall s; it sends IN_PROGRESS
@@ -45,6 +46,8 @@ RESTART_S = 3.0
 MAX_RESTARTS = 5
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
+# a law's estimate streamed during RUN (DHAT_X, ...: docs/protocol.md): a trace, not a metric
+STREAMED = ("DHAT_",)
 
 
 @dataclass
@@ -227,7 +230,7 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
                        f"{vehicle.last_statustext or result}")
 
 
-def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
+def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False) -> None:
     """Arm and take off to altitude_m above home, then wait for Hold.
 
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
@@ -235,20 +238,28 @@ def _takeoff(vehicle: Vehicle, altitude_m: float) -> None:
     def plant_hb(m):
         return m.get_srcComponent() == PLANT_COMPID
 
-    # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz)
-    hb = vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
+    # connect() has just seen one (a new one could take a second: heartbeats are 1 Hz);
+    # fresh: the vehicle is known to be disarmed (the next heartbeats may predate it)
+    hb = None if fresh else \
+        vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
     if hb is not None and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and \
             (mode := Mode.from_custom_mode(hb.custom_mode)) is not None and mode.is_auto:
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
     action.arm(vehicle)
     action.takeoff(vehicle)
-    deadline = time.monotonic() + 60.0
+    t_arm = time.monotonic()
+    deadline = t_arm + 60.0
+    armed_seen = False   # a heartbeat sent before the arm, still queued, is not a disarm
     while time.monotonic() < deadline:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
         hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
         if hb is None:
             continue
-        if not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED:
+        armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        armed_seen = armed_seen or armed
+        if not armed and (armed_seen or time.monotonic() - t_arm > 3.0):
             raise GcsError(f"the vehicle disarmed during takeoff: "
                            f"{vehicle.last_statustext or 'see the plant log'}")
         if Mode.from_custom_mode(hb.custom_mode) is Mode.AUTO_LOITER:
@@ -286,8 +297,9 @@ def flight_log(vehicle: Vehicle, root: Path | None) -> Path | str | None:
 
 
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
-                  timeout_s: float) -> tuple[int, dict[str, float], str]:
+                  timeout_s: float, stop=None) -> tuple[int, dict[str, float], str]:
     """START iteration k and follow it to its final ack; every message goes to tlog.
+    stop() true (another thread's Ctrl-C): KeyboardInterrupt here, as a Ctrl-C would.
 
     Over a lossy link (docs/reliability.md) START is sent again, with MAVLink's confirmation
     count, when the offboard has said nothing for RESTART_S, and when its final ack counts more
@@ -309,6 +321,8 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
                              confirmation=confirmation)
 
     while time.monotonic() < deadline:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
         m = vehicle.conn.recv_match(blocking=True, timeout=0.2)
         if time.monotonic() - heard > RESTART_S and confirmation < MAX_RESTARTS:
             again()
@@ -331,7 +345,8 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
                 continue
             expected = getattr(m, "result_param2", 0) or 0
             if m.result == mavlink.MAV_RESULT_ACCEPTED and \
-                    len(metrics.keys() - {"T_RUN0"}) < expected and confirmation < MAX_RESTARTS:
+                    sum(1 for n in metrics if n != "T_RUN0" and not n.startswith(STREAMED)) \
+                    < expected and confirmation < MAX_RESTARTS:
                 again()   # some of the results were lost on the way: ask for them again
                 continue
             return m.result, metrics, reason
@@ -340,8 +355,13 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
 
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
-        out=sys.stdout, check=None) -> int:
+        out=sys.stdout, check=None, vehicle: Vehicle | None = None, stop=None) -> int:
     """Fly the campaign; returns the campaign id. Raises GcsError on failure to start.
+
+    vehicle: an open connection to fly on instead of connecting to connect_url (left open: a
+    caller that flies many campaigns on one vehicle, as `gcs reproduce`, connects once).
+    stop() true: the campaign ends as on Ctrl-C (interrupted, KeyboardInterrupt raised), for a
+    caller that flies campaigns in threads (the main thread alone gets the Ctrl-C).
 
     check(spec) -> note, if given, runs once the airframe is known and before anything moves
     (before spawning; with --connect once the vehicle has said what it flies): the planner's
@@ -364,8 +384,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             connect_url = sp.gcs_url
             root = sp.plant.root
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
-        vehicle = connect(connect_url, timeout_s=5.0)
-        stack.callback(vehicle.close)
+        if vehicle is None or spawn:
+            vehicle = connect(connect_url, timeout_s=5.0)
+            stack.callback(vehicle.close)
         info = sim_info(vehicle)
         spec = flown(spec, info, spawn)   # before anything moves: a mismatch is refused
         if not spawn:
@@ -374,7 +395,6 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                   file=out)
             if check is not None and spec.airframe != UNKNOWN:
                 spec = dataclasses.replace(spec, note=check(spec))
-            full_speed(vehicle, info, stack, out)
         try:   # a parameter read answers at once (heartbeats come only once a second)
             param.get(vehicle, "OFB_CTRL", OFFBOARD_COMPID)
         except GcsError:
@@ -385,8 +405,10 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                        mavlink.MAVLINK_MSG_ID_ATTITUDE):
             vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)
         _record_payload(vehicle, spec.controller)
+        if not spawn:   # configured at the plant's own pace (little telemetry to wade through)
+            full_speed(vehicle, info, stack, out)
         start = spec.trajectory().start_sample()
-        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]))
+        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop)
         ulog = flight_log(vehicle, root)      # armed: the flight's log is open now
         cid = store.create_campaign(_campaign_config(spec, spawn))
         progress = Progress(spec.iterations)
@@ -398,10 +420,22 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 iid = store.begin_iteration(cid, k, math.nan)
                 tlog_path = store.tlog_path(cid, k)
                 from gcs_cli.tlog import TlogWriter
-                with TlogWriter(tlog_path) as tlog:
-                    result, metrics, reason = fly_iteration(
-                        vehicle, k, RESET_MODES[spec.reset], tlog, progress,
-                        timeout_s=max(30.0, 3 * spec.trajectory().duration_s))
+                for attempt in range(3):
+                    with TlogWriter(tlog_path) as tlog:
+                        result, metrics, reason = fly_iteration(
+                            vehicle, k, RESET_MODES[spec.reset], tlog, progress,
+                            timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop)
+                    if not (k > 0 and spec.reset == "sim" and attempt < 2 and
+                            result != mavlink.MAV_RESULT_ACCEPTED and NOT_ARMED in reason):
+                        break
+                    # the last iteration crashed or landed and the vehicle disarmed; the sim
+                    # reset puts it at the reference's start anyway, so take off again and fly
+                    # k as if nothing had happened (else the campaign's length would hang on
+                    # a race between the disarm and this START)
+                    print(f"  k = {k}: the vehicle disarmed after k = {k - 1}; taking off "
+                          "again", file=out)
+                    vehicle.last_heartbeat = None
+                    _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, fresh=True)
                 if result != mavlink.MAV_RESULT_ACCEPTED:
                     store.fail_iteration(iid, reason or f"offboard result {result}")
                     progress.done(k, f"FAILED: {reason or result}")
@@ -411,8 +445,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 if memory is not None and memory.exists():
                     learner_path = store.learner_path(cid, k)
                     shutil.copyfile(memory, learner_path)
-                store.finish_iteration(iid, {n: v for n, v in metrics.items()
-                                             if n not in NOT_METRICS}, tlog_path, learner_path,
+                kept = {n: v for n, v in metrics.items()
+                        if n not in NOT_METRICS and not n.startswith(STREAMED)}
+                store.finish_iteration(iid, kept, tlog_path, learner_path,
                                        sim_start_s=metrics.get("T_RUN0", math.nan),
                                        sim_end_s=metrics.get("T_RUN0", math.nan)
                                        + metrics.get("DUR", math.nan), ulog_path=ulog)

@@ -48,6 +48,7 @@ from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFF
 # A trial reset (31010, 31013) not acked within this wall time is asked again (a lost request or
 # ack): the reset is idempotent and its trial starts from the same state whenever it lands.
 RESET_RETRY_S = 0.3
+ESTIMATE_RATE_HZ = 20   # a law's own estimate on the wire during RUN (sim time; docs/protocol.md)
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
 ATT_MASK = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
@@ -98,6 +99,7 @@ class OffboardNode(TrialProtocol):
         self._next_hb = self._next_progress = 0.0
         self._lockstep_sent = self._mode_asked = 0.0
         self._run_started = None
+        self._estimate_slot = -1   # the last ESTIMATE_RATE_HZ slot a law's estimate went out in
         self._att: AttitudeAccumulator | None = None   # attitude metrics of the current RUN
         self._pld: PayloadAccumulator | None = None     # payload metrics of the current RUN
         self._last_setpoint: bytes | None = None        # the newest setpoint frame sent
@@ -271,6 +273,7 @@ class OffboardNode(TrialProtocol):
                 self._pld = PayloadAccumulator.for_law(ctrl) if self.law.payload else None
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
+            self._publish_estimate(ctrl, stamp_us)
         elif step.want_reset or (step.phase is Phase.RESET and
                                  time.monotonic() - self._reset_sent > RESET_RETRY_S):
             step = step._replace(want_reset=True)   # (again: the request or its ack was lost)
@@ -326,6 +329,21 @@ class OffboardNode(TrialProtocol):
         if self._pld is not None and est.payload is not None:
             self._pld.add(est.t_s, est.payload.pos_ned_m, ref.pos_ned_m)
         return cmd
+
+    def _publish_estimate(self, ctrl, stamp_us: int) -> None:
+        """A law's own estimate (estimate_named_values(): e.g. 002's particle-filter d_hat) as
+        NAMED_VALUE_FLOAT at ESTIMATE_RATE_HZ of sim time during RUN (docs/protocol.md), so a
+        recorder can set it against the true disturbance; laws without one send nothing."""
+        values = getattr(ctrl, "estimate_named_values", None)
+        if values is None:
+            return
+        slot = stamp_us * ESTIMATE_RATE_HZ // 1_000_000
+        if slot == self._estimate_slot:
+            return
+        self._estimate_slot = slot
+        for name, value in values().items():
+            self.link.send(self.link.mav.named_value_float_encode(
+                (stamp_us // 1000) & 0xFFFFFFFF, name.encode(), value))
 
     def _request_offboard(self) -> None:
         """DO_SET_MODE OFFBOARD, at most every 0.3 s wall while the plant is not there yet (the

@@ -52,9 +52,21 @@ def ranking(table: Table, results: dict) -> str:
     return f"Ranked by {col.name} (lowest first): " + "; ".join(parts) + "."
 
 
+def _computed(table: Table) -> tuple[list[str], list[list[str]]]:
+    """A computed table's head and rows (computed once per table and run)."""
+    if table.key not in _COMPUTED:
+        _COMPUTED[table.key] = table.computed()
+    return _COMPUTED[table.key]
+
+
+_COMPUTED: dict[str, tuple[list[str], list[list[str]]]] = {}
+
+
 def text_table(table: Table, results: dict) -> str:
     head = ["row"] + [c.name for c in table.columns]
     rows = [[row.label] + cells(table, results.get(row.id)) for row in table.rows]
+    if table.computed is not None:
+        head, rows = _computed(table)
     widths = [max(len(r[i]) for r in [head] + rows) for i in range(len(head))]
     widths = [min(w, 60) for w in widths]
     fmt = "  ".join(f"{{:<{w}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths))
@@ -93,6 +105,13 @@ def page(paper: str, doc: str, tables: list[Table], results: dict, store: str, h
         out += [f"## {table.title}", ""]
         if table.note:
             out += [table.note, ""]
+        if table.computed is not None:
+            head, rows = _computed(table)
+            out.append("| " + " | ".join(_md_escape(h) for h in head) + " |")
+            out.append("|---" * len(head) + "|")
+            out += ["| " + " | ".join(_md_escape(c) for c in r) + " |" for r in rows]
+            out.append("")
+            continue
         out.append("| row | " + " | ".join(_md_escape(c.name) for c in table.columns) + " |")
         out.append("|---" * (len(table.columns) + 1) + "|")
         for row in table.rows:
@@ -104,6 +123,8 @@ def page(paper: str, doc: str, tables: list[Table], results: dict, store: str, h
             out += ["", rank]
         if table.plot != "none":
             out += ["", f"![{table.key}]({png_dir}/{paper}-{table.key}.png)"]
+        if table.plot_estimate:
+            out += ["", f"![{table.key} estimate]({png_dir}/{paper}-{table.key}-estimate.png)"]
         out += ["", "Rows (setting; deviation from the paper and why; the command that reruns "
                 "the row alone):", ""]
         for row in table.rows:
@@ -124,6 +145,13 @@ def write_csv(path: Path, tables: list[Table], results: dict, store: str) -> Non
         w.writerow(["paper", "table", "row", "label", "column", "measure", "k", "ours", "paper_value",
                     "status", "command"])
         for table in tables:
+            if table.computed is not None:   # computed cells: row = the first cell, as text
+                head, rows = _computed(table)
+                for cells_ in rows:
+                    for name, v in zip(head[1:], cells_[1:]):
+                        w.writerow([table.paper, table.key, cells_[0], cells_[0], name, name, "",
+                                    v, "", "computed", ""])
+                continue
             for row in table.rows:
                 r = results.get(row.id)
                 cmd = "" if row.pending or r is None else r.row.command(f"{store}/{row.id}")
@@ -177,6 +205,36 @@ def plot(path: Path, table: Table, results: dict) -> Path | None:
         ax2.set_yscale("log")
         ax2.grid(True, alpha=0.3)
         ax2.legend(fontsize=6, ncol=2)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path
+
+
+def plot_estimate(path: Path, table: Table, results: dict) -> Path | None:
+    """The rows' streamed disturbance estimate d_hat (roll, N m) against the true torque."""
+    from matplotlib.figure import Figure
+    flown = [results[r.id] for r in table.rows
+             if r.id in results and results[r.id].traces.get("dhat_t_s")]
+    fig = Figure(figsize=(9.0, 4.2), dpi=100, layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    truth_drawn = False
+    for r in flown:
+        tr = r.traces
+        ax.plot(tr["dhat_t_s"], [d[0] for d in tr["dhat_nm"]], lw=1,
+                label=f"{r.row.id}: d_hat roll (DEST_RMS {r.value_of('DEST_RMS'):.3f} N m)")
+        if "dtrue_nm" in tr and not truth_drawn:
+            ax.plot(tr["dhat_t_s"], [d[0] for d in tr["dtrue_nm"]], "k--", lw=1.2,
+                    label="true roll torque (scenario)")
+            truth_drawn = True
+    if not flown:
+        ax.text(0.5, 0.5, "no row with a streamed estimate was flown", ha="center",
+                transform=ax.transAxes)
+    ax.set_xlabel("time since the reference's start (s, sim)")
+    ax.set_ylabel("roll disturbance torque (N m, FRD)")
+    ax.grid(True, alpha=0.3)
+    if flown:
+        ax.legend(fontsize=7)
+    ax.set_title(table.title + ": the particle filter's estimate", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path)
     return path
