@@ -48,6 +48,7 @@ from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_TRIAL, OFF
 # A trial reset (31010, 31013) not acked within this wall time is asked again (a lost request or
 # ack): the reset is idempotent and its trial starts from the same state whenever it lands.
 RESET_RETRY_S = 0.3
+LOCKSTEP_WATCHDOG_S = 1.5   # the telemetry watchdog in lockstep (s of wall time)
 ESTIMATE_RATE_HZ = 20   # a law's own estimate on the wire during RUN (sim time; docs/protocol.md)
 HOLD_LAW = "baseline_pid"   # flies everything but a trial's RUN phase (PX4-like position hold)
 # ignore roll/pitch rates: attitude + thrust, yaw rate as feed-forward
@@ -454,8 +455,13 @@ class OffboardNode(TrialProtocol):
                 and (not self.lockstep_on or period != self.lockstep_period_us):
             self.plant_command(CMD_LOCKSTEP, 1, period)
             self._lockstep_sent, self._lockstep_asked_us = now, period
+        # In lockstep a silent plant is a paused one (no time passes without our setpoint), so
+        # the watchdog waits out the plant's own lockstep timeout (1 s: then it runs on in real
+        # time and its telemetry comes back) instead of failing a trial on a starved CPU.
+        timeout = max(self.cfg.telemetry_timeout_s, LOCKSTEP_WATCHDOG_S) if self.lockstep_on \
+            else self.cfg.telemetry_timeout_s
         if idle and self.last_odom_wall is not None and not self.telemetry_lost and \
-                now - self.last_odom_wall > self.cfg.telemetry_timeout_s:
+                now - self.last_odom_wall > timeout:
             self.telemetry_lost = True
             self.lockstep_on = False
             self.notify("offboard: plant telemetry lost, setpoints stopped", 3)
