@@ -196,3 +196,44 @@ def test_the_payload_disturbance_is_compensated_as_a_force_on_the_payload():
     law.rd_filter.reset()
     u0 = law._thrust_vector(est, ref, geo, dt)
     assert u0[0] == pytest.approx(-(mq + ml) * d[0], abs=1e-9)
+
+
+def test_ftc_keeps_the_vertical_parts_of_tension_and_thrust_while_the_cascade_lags():
+    """t_vertical: the tension command's vertical part is F_d's while the cable is off r_d;
+    f_vertical: the thrust's vertical part is u_Q's while the body is tilted off b3_d (the
+    projections lose (1 - cos) of the weight: the z sag of a hard manoeuvre)."""
+    from mavcore.model.payload import PayloadParams
+    from mavcore.model.trajectories.base import ReferenceSample
+    from offboard.controllers.base import ModelParams
+    from offboard.controllers.ftc004 import FtcGains
+    from offboard.controllers.payload_cascade import PayloadCascade
+
+    class Still(PayloadCascade):     # hover command; the swing loop asks for nothing
+        def payload_accel(self, t, e, ev, ref, geo, dt):
+            return (0.0, 0.0, 0.0)
+
+        def swing_accel(self, eq, eqd, rdd_d, geo, dt):
+            return (0.0, 0.0, 0.0)
+
+    model, pm = ModelParams.of(AF), PayloadParams()
+    c, s = math.cos(0.15), math.sin(0.15)                 # cable 0.3 rad off the vertical
+    r = (math.sin(0.3), 0.0, math.cos(0.3))
+    from mavcore.model.payload import PayloadState
+    from offboard.controllers.base import VehicleEstimate
+    pl = (0.0, 0.0, -1.0)
+    veh = tuple(pl[i] - 0.8 * r[i] for i in range(3))
+    est = VehicleEstimate(0.0, veh, (0.0,) * 3, (c, 0.0, s, 0.0), (0.0,) * 3,
+                          PayloadState(pl, (0.0,) * 3))   # body pitched 0.3 rad
+    ref = ReferenceSample(0.0, pl, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, 0.0, 0.0, 0.0)
+    out = {}
+    for flag in (0.0, 1.0):
+        law = Still(model, FtcGains(t_vertical=flag, f_vertical=flag), pm)
+        e, rf, dt, geo = law._prepare(est, ref, 0.01)
+        law.rd_filter.x = [0.0, 0.0, 1.0]                 # r_d (hanging) != r: the cable lags
+        f, _ = law._thrust_and_attitude(e, rf, dt, geo)
+        out[flag] = (f * geo["b3"][2], law.last_u_q[2], f)
+    ml, mq, g = pm.mass_kg, model.mass_kg, 9.80665
+    # the tension T_d with T_d r_z = m_L g: the pair's whole weight in u_Q's vertical part
+    assert out[1.0][1] == pytest.approx(-(mq + ml) * g, rel=1e-9)
+    assert out[1.0][0] == pytest.approx(-out[1.0][1], rel=1e-9)   # thrust carries it all
+    assert out[0.0][0] < 0.95 * (mq + ml) * g                      # the projections do not
