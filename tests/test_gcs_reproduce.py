@@ -63,7 +63,8 @@ def test_quick_subset_flies_and_writes_the_report(quick_run):
     pid = [c for c in cells if c["row"] == "000-feasible-pid" and c["column"] == "pos k=0"][0]
     assert float(pid["ours"]) < 0.35, pid
     # the printed table: ours [the paper's]
-    assert "[0.0802]" in run.stdout and "[45.7]" in run.stdout, run.stdout[-2000:]
+    assert "[0.0802]" in run.stdout and "[tracks in finite time]" in run.stdout, \
+        run.stdout[-2000:]
     # 002's particle filter: its streamed d_hat against the scenario's 0.5 N m step, a number
     # and a PNG (0.014 N m measured: the lag of the step; 0.5 would be no estimate at all)
     dest = [c for c in cells if c["row"] == "002-gust-smbpf-roll" and c["measure"] == "DEST_RMS"]
