@@ -83,7 +83,10 @@ def run_heartbeats(it: Iteration) -> list:
     out, running = [], False
     for m in it.msgs:
         if m.get_type() == "NAMED_VALUE_FLOAT" and m.get_srcComponent() == 191:
-            running = m.name == "T_RUN0"
+            if m.name == "T_RUN0":
+                running = True
+            elif not m.name.startswith("DHAT_"):   # a law's estimate streams during RUN
+                running = False                    # the results: RUN is over
         elif running and m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1 and \
                 (m.custom_mode >> 16) & 0xFF == OFFBOARD_MAIN:
             out.append(m)
