@@ -10,10 +10,10 @@ success and non-zero (with the reason on stderr) on the first failed step or tim
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import math
 import sys
 
+from client_steps import StepFailed, first, log
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.offboard import Attitude, OffboardAsync, PositionNedYaw
@@ -25,27 +25,6 @@ ARRIVAL_RADIUS_M = 0.3
 ROLL_DEG = 5.0
 ROLL_TOLERANCE_DEG = 1.0
 HOLD_S = 6.0
-
-
-class StepFailed(Exception):
-    """A flight step did not reach its condition in time."""
-
-
-def log(text: str) -> None:
-    print(f"-- {text}", flush=True)
-
-
-async def first(subscription, predicate, timeout_s: float, what: str):
-    """First item of a telemetry subscription satisfying predicate, within timeout_s."""
-    async def scan():
-        async with contextlib.aclosing(subscription) as updates:
-            async for item in updates:
-                if predicate(item):
-                    return item
-    try:
-        return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
-        raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
 async def fly(url: str, offboard_part: bool = True) -> None:

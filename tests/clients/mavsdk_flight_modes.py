@@ -18,6 +18,7 @@ import math
 import sys
 import time
 
+from client_steps import StepFailed, first, log
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.follow_me import FollowMeAsync
@@ -27,26 +28,6 @@ from mavsdk.plugins.action import OrbitYawBehavior
 from mavsdk.plugins.follow_me import Config, TargetLocation
 
 EARTH_R = 6371000.0
-
-
-class StepFailed(Exception):
-    pass
-
-
-def log(text: str) -> None:
-    print(f"-- {text}", flush=True)
-
-
-async def first(subscription, predicate, timeout_s: float, what: str):
-    async def scan():
-        async with contextlib.aclosing(subscription) as updates:
-            async for item in updates:
-                if predicate(item):
-                    return item
-    try:
-        return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
-        raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
 class Recorder:

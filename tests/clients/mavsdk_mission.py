@@ -16,6 +16,7 @@ import contextlib
 import math
 import sys
 
+from client_steps import StepFailed, first, log
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.mission import MissionAsync, MissionItem, MissionPlan
@@ -24,26 +25,6 @@ from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 LEGS_NE_M = ((8.0, 0.0), (8.0, 8.0), (0.0, 8.0))
 ALT_M = 4.0
 REACH_M = 2.5          # NAV_ACC_RAD 2 m, plus the lag of one telemetry sample
-
-
-class StepFailed(Exception):
-    pass
-
-
-def log(text: str) -> None:
-    print(f"-- {text}", flush=True)
-
-
-async def first(subscription, predicate, timeout_s: float, what: str):
-    async def scan():
-        async with contextlib.aclosing(subscription) as updates:
-            async for item in updates:
-                if predicate(item):
-                    return item
-    try:
-        return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
-        raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
 def ne_of(home, lat: float, lon: float) -> tuple[float, float]:
