@@ -23,6 +23,8 @@ log = logging.getLogger("sitl_plant")
 
 
 class VehicleActions:
+    _last_reset = None   # (position, yaw, velocity) of the newest trial reset (31010)
+
     def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
         before = self.commander.mode
         result = self.commander.request_mode(mode, self.view())
@@ -83,7 +85,7 @@ class VehicleActions:
         (rotors at hover speed above ground; on the ground at rest): a trial starts
         (ClosedLoop.restart: healthy, the scenario's faults re-armed, its clock at 0)."""
         key = (tuple(pos_ned_m), yaw_rad, tuple(vel_ned_m_s))
-        if self.sim_us == self.reset_us and key == getattr(self, "_last_reset", None):
+        if self.sim_us == self.reset_us and key == self._last_reset:
             # the same reset again within its period (a duplicated or retried datagram): it is
             # done already, and doing it again would undo a 31013 that came in between
             return mavlink.MAV_RESULT_ACCEPTED
