@@ -218,12 +218,6 @@ class OffboardNode(TrialProtocol):
 
     # ---- the tick -----------------------------------------------------------------------------
     def on_odometry(self, msg: OdometryFrame) -> None:
-        if self.cfg.lockstep and self.law.payload and self.payload_feed.state is not None and \
-                self.payload_feed.stamp_us != msg.time_usec:
-            # the 30 Hz stream's copy of a state, sent before that period's payload: in lockstep
-            # a payload law ticks on the exchange's pair of one stamp (payload, then vehicle),
-            # never with the payload of the period before (determinism)
-            return
         if msg.time_usec <= self.last_stamp_us:   # the stream and lockstep copies of one state
             if msg.time_usec == self.last_stamp_us and self.cfg.lockstep and \
                     self._last_setpoint is not None:

@@ -33,6 +33,8 @@ from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
 from sitl_plant.firmware.payload_component import PayloadComponent
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
+
+ODOMETRY_ID = mavlink.MAVLINK_MSG_ID_ODOMETRY
 from sitl_plant.firmware.ulog import default_root
 from sitl_plant.firmware.vehicle_files import VehicleFiles
 from sitl_plant.vehicle_actions import VehicleActions
@@ -224,8 +226,14 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
         if self.payload_component.interval_us:
             self.payload_component.send_due(self.sim_us)
         self.send_flight_mode_telemetry()   # ORBIT_EXECUTION_STATUS (flight_mode_actions.py)
+        exchange = self.lockstep.link if self.lockstep.active else None
         for link in self.links:
             for mid in self.streams[link.name].due(self.sim_us, wall, cap):
+                if link is exchange and mid == ODOMETRY_ID:
+                    # the lockstep exchange carries every period's state (with the payload's
+                    # first); a stream copy sent after the advance would reach the peer before
+                    # that period's payload sample
+                    continue
                 if cap and link.batch_streams:   # batched, flushed every TELEMETRY_FLUSH_S
                     link.defer(BUILDERS[mid](self, link.mav))
                 else:

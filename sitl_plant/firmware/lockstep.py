@@ -114,8 +114,8 @@ class Lockstep:
         """One lockstep period: send the state, wait for its setpoint, advance."""
         p = self.plant
         if self.waiting_for_us is None:
-            # From here a setpoint for this state counts, also one that answers the ODOMETRY
-            # stream's copy of it (30 Hz on this link) while the paced wait below goes on.
+            # From here a setpoint for this state counts. (The exchange's link carries no
+            # ODOMETRY stream while lockstep runs: Plant.send_telemetry.)
             self.waiting_for_us, self.arrived, self._sent = p.sim_us, False, False
         if not self._sent:
             factor = p.speed_factor
