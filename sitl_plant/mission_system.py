@@ -22,7 +22,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavcore.px4_mode import Mode
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.geofence import Geofence
-from sitl_plant.firmware.mission import MissionRunner, rtl_destination
+from sitl_plant.firmware.mission import MissionRunner, rtl_plan
 from sitl_plant.firmware.mission_protocol import MissionProtocol
 from sitl_plant.firmware.mission_store import FENCE, MISSION, MissionStore
 
@@ -44,9 +44,11 @@ class MissionSystem:
         self.protocol = MissionProtocol(self.store, plant.sysid, 1, self.flying_mission,
                                         plant.notify, self._changed)
         plant.navigator.mission = self.runner
-        plant.navigator.rtl_destination = lambda pos: rtl_destination(
-            plant.params, self.store, geo.to_local, self.runner.home_ned, pos)
+        plant.navigator.rtl_destination = lambda pos, seq: rtl_plan(
+            plant.params, self.store, geo.to_local, self.runner.home_ned, pos,
+            self.runner.home_alt_m, seq)
         plant.commander.mission_problem = self.runner.problem
+        self.home_global = (geo.lat_e7, geo.lon_e7, geo.alt_mm)   # HOME_POSITION's lat, lon, alt
         self._reached_left = 0
         self._next_reached_us = 0
         self._handlers = self._make_handlers()
@@ -102,6 +104,35 @@ class MissionSystem:
             return mavlink.MAV_RESULT_DENIED
         return self.p.request_mode(Mode.AUTO_MISSION)
 
+    def cmd_set_home(self, prm, msg, link):
+        return self.set_home(prm)
+
+    def set_home(self, prm) -> int:
+        """MAV_CMD_DO_SET_HOME, as a command and as a mission item (PX4 commander
+        Commander::handle_command, HomePosition::setManually): param1 > 0.5 the current
+        position; else param5..7 latitude, longitude (deg) and altitude (m AMSL), DENIED unless
+        all three are finite. Here also DENIED: a latitude outside [-90, 90] or a longitude
+        outside [-180, 180] (PX4 checks only finiteness). Home moves: HOME_POSITION, RTL, the
+        geofence distances and relative altitudes follow; the local frame's origin stays."""
+        if prm[0] > 0.5:
+            pos = self.p.est.pos_ned_m
+            self.runner.home_ned, self.home_global = pos, self.p.geo.to_global(pos)
+            return mavlink.MAV_RESULT_ACCEPTED
+        lat, lon, alt = prm[4], prm[5], prm[6]
+        if not all(math.isfinite(v) for v in (lat, lon, alt)) or abs(lat) > 90 or \
+                abs(lon) > 180:
+            return mavlink.MAV_RESULT_DENIED
+        self.runner.home_ned = self.p.geo.to_local(lat, lon, alt)
+        self.home_global = (round(lat * 1e7), round(lon * 1e7), round(alt * 1000))
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def home_message(self, mav):
+        """HOME_POSITION: home's latitude, longitude, altitude AMSL and its local x, y, z."""
+        h = self.runner.home_ned
+        lat, lon, alt_mm = self.home_global
+        return mav.home_position_encode(lat, lon, alt_mm, h[0], h[1], h[2],
+                                        (1.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0, self.p.time_usec)
+
     def cmd_pause_continue(self, prm, msg, link):
         """param1 0: pause (Hold), 1: continue the mission."""
         if not math.isfinite(prm[0]):
@@ -125,6 +156,11 @@ class MissionSystem:
                 p.notify(ev[1], ev[2])
             elif kind == "rtl":
                 p.request_mode(Mode.AUTO_RTL)
+            elif kind == "set_home":
+                param1, lat, lon, alt = ev[1]
+                if self.set_home((param1, 0.0, 0.0, 0.0, lat, lon, alt)) != \
+                        mavlink.MAV_RESULT_ACCEPTED:
+                    p.notify(C.SEVERITY_WARNING, "Mission: DO_SET_HOME position invalid")
         if self._reached_left and p.sim_us >= self._next_reached_us and r.reached >= 0:
             self._reached_left -= 1
             self._next_reached_us = p.sim_us + 1_000_000

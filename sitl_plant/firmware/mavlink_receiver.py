@@ -100,6 +100,8 @@ class MavlinkReceiver:
             mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
             mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
+            mavlink.MAV_CMD_DO_SET_HOME: lambda prm, msg, link:
+                self.p.missions.cmd_set_home(prm, msg, link),
         })
         # MANUAL_CONTROL, RC_CHANNELS_OVERRIDE, FOLLOW_TARGET, GCS heartbeats, DO_ORBIT
         from sitl_plant.firmware.flight_modes_rx import register

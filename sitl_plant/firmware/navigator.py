@@ -28,14 +28,16 @@ class Navigator:
         self.hold_yaw_rad = 0.0
         self.takeoff_down_m = -2.5
         self.rtl_phase = "climb"
-        self.rtl_target = (0.0, 0.0)
+        self.rtl_plan = None          # a mission.RtlPlan (RTL_TYPE), set on entering RTL
+        self._rtl_leg = 0
+        self._mode: Mode | None = None
         self.takeoff_done = False
         self._carrot: Vec3 | None = None
         self.reposition_speed_m_s = 5.0
         # Mission mode and rally-point RTL (sitl_plant/firmware/mission.py), set by the plant:
-        # mission: a MissionRunner; rtl_destination(pos) -> (north, east)
+        # mission: a MissionRunner; rtl_destination(pos, mission_seq) -> mission.RtlPlan
         self.mission = None
-        self.rtl_destination = lambda pos: (0.0, 0.0)
+        self.rtl_destination = None
 
     def enter(self, mode: Mode, state: VehicleState, takeoff_down_m: float | None = None) -> None:
         """Capture what the new mode needs from the state at entry."""
@@ -47,9 +49,13 @@ class Navigator:
             alt = self.params["MIS_TAKEOFF_ALT"]
             self.takeoff_down_m = (takeoff_down_m if takeoff_down_m is not None
                                    else state.pos_ned_m[2] - alt)
+        prev, self._mode = self._mode, mode
         if mode is Mode.AUTO_RTL:
-            self.rtl_phase = "climb"
-            self.rtl_target = self.rtl_destination(state.pos_ned_m)
+            from_mission = prev is Mode.AUTO_MISSION and self.mission is not None
+            self.rtl_plan = self._rtl_plan(state.pos_ned_m,
+                                           self.mission.current if from_mission else None)
+            self.rtl_phase = "climb" if self.rtl_plan.climb_down is not None else "return"
+            self._rtl_leg = 0
         if mode is Mode.AUTO_MISSION and self.mission is not None:
             self.mission.activate(state, state.pos_ned_m[2] > -0.05)
 
@@ -111,21 +117,33 @@ class Navigator:
                                   (NAN, NAN, self.params["MPC_LAND_SPEED"]),
                                   yaw_rad=self.hold_yaw_rad)
 
+    def _rtl_plan(self, pos: Vec3, mission_seq: int | None):
+        if self.rtl_destination is not None:
+            return self.rtl_destination(pos, mission_seq)
+        from sitl_plant.firmware.mission import RtlPlan, return_altitude_down
+        down = return_altitude_down(self.params, (0.0, 0.0, 0.0), pos)   # home, no mission
+        return RtlPlan("direct", down, ((0.0, 0.0, down),), 0)
+
     def _rtl(self, state: VehicleState, landed: bool, dt_s: float) -> TrajectorySetpoint | None:
+        """Climb (if the plan says), fly the plan's path point by point, land at its last."""
         p = self.params
         pos = state.pos_ned_m
-        return_down = min(pos[2], -p["RTL_RETURN_ALT"]) if self.rtl_phase == "climb" else None
+        plan = self.rtl_plan
         if self.rtl_phase == "climb":
-            self.hold_ned_m = (self.hold_ned_m[0], self.hold_ned_m[1], return_down)
-            if abs(pos[2] - return_down) < ARRIVE_M:
+            self.hold_ned_m = (self.hold_ned_m[0], self.hold_ned_m[1], plan.climb_down)
+            if abs(pos[2] - plan.climb_down) < ARRIVE_M:
                 self.rtl_phase = "return"
             return self._toward(self.hold_ned_m, p["MPC_TKO_SPEED"] * 2, dt_s, pos)
         if self.rtl_phase == "return":
-            dest = self.rtl_target    # home, or the closest rally point (RTL_TYPE)
-            target = (dest[0], dest[1], self.hold_ned_m[2])
+            target = plan.path[self._rtl_leg]
+            last = self._rtl_leg == len(plan.path) - 1
             sp = self._toward(target, p["MPC_XY_CRUISE"], dt_s, pos)
-            if math.hypot(pos[0] - dest[0], pos[1] - dest[1]) < ARRIVE_M:
+            horiz = math.hypot(pos[0] - target[0], pos[1] - target[1])
+            if last and horiz < ARRIVE_M:
                 self.rtl_phase = "land"
-                self.hold_ned_m = (dest[0], dest[1], pos[2])
+                self.hold_ned_m = (target[0], target[1], pos[2])
+            elif not last and horiz <= p["NAV_ACC_RAD"] and \
+                    abs(pos[2] - target[2]) <= p["NAV_MC_ALT_RAD"]:
+                self._rtl_leg += 1     # a mission path's waypoint: no hold, on to the next
             return sp
         return None if landed else self._land()

@@ -215,14 +215,13 @@ def _global_position_int(p: "Plant", mav):
     v = p.est.vel_ned_m_s
     hdg = int(math.degrees(p.euler_rad[2]) % 360 * 100)
     return mav.global_position_int_encode(p.time_boot_ms, lat, lon, alt_mm,
-                                          int(-p.est.pos_ned_m[2] * 1000), int(v[0] * 100),
+                                          int((p.missions.runner.home_ned[2] -  # above home
+                                               p.est.pos_ned_m[2]) * 1000), int(v[0] * 100),
                                           int(v[1] * 100), int(v[2] * 100), hdg)
 
 
 def _home_position(p: "Plant", mav):
-    g = p.geo
-    return mav.home_position_encode(g.lat_e7, g.lon_e7, g.alt_mm, 0.0, 0.0, 0.0,
-                                    (1.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0, p.time_usec)
+    return p.missions.home_message(mav)     # DO_SET_HOME moves it (sitl_plant/mission_system.py)
 
 
 def _extended_sys_state(p: "Plant", mav):
