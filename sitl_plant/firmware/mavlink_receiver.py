@@ -100,8 +100,7 @@ class MavlinkReceiver:
             mavlink.MAV_CMD_MISSION_START: self.cmd_mission_start,
             mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: self.cmd_set_mission_current,
             mavlink.MAV_CMD_DO_PAUSE_CONTINUE: self.cmd_pause_continue,
-            mavlink.MAV_CMD_DO_SET_HOME: lambda prm, msg, link:
-                self.p.missions.cmd_set_home(prm, msg, link),
+            mavlink.MAV_CMD_DO_SET_HOME: self.cmd_set_home,
         })
         # MANUAL_CONTROL, RC_CHANNELS_OVERRIDE, FOLLOW_TARGET, GCS heartbeats, DO_ORBIT
         from sitl_plant.firmware.flight_modes_rx import register
@@ -304,6 +303,9 @@ class MavlinkReceiver:
 
     def cmd_mission_start(self, prm, msg, link):
         return self.p.missions.cmd_mission_start(prm, msg, link)
+
+    def cmd_set_home(self, prm, msg, link):
+        return self.p.missions.cmd_set_home(prm, msg, link)
 
     def cmd_set_mission_current(self, prm, msg, link):
         return self.p.missions.cmd_set_mission_current(prm, msg, link)
