@@ -14,9 +14,16 @@ wrote comes back byte for byte.
   `GeoFenceController.cc`, `RallyPointController.cc`): JSON with `mission.items` (SimpleItem:
   frame, command, params[7] with null for NaN, autoContinue, doJumpId), `geoFence.polygons`
   (inclusion, polygon [[lat, lon], ...]) and `geoFence.circles` (inclusion, circle {center,
-  radius}), `rallyPoints.points` ([lat, lon, alt]). A DO_JUMP's param1 in a .plan is the target's
-  doJumpId (1-based, QGC's home is item 0); on a PX4 vehicle, which has no home item, it is the
-  seq + 1 (QGC `src/MissionManager/PlanManager.cc` writeMissionItems), and is converted so.
+  radius}), `rallyPoints.points` ([lat, lon, alt]). Checked as QGC loads a plan: fileType
+  "Plan", version 1, groundStation a string (JsonHelper.cc validateExternalQGCJsonFile); mission
+  version 2 with plannedHomePosition, items and firmwareType; items of the older forms (param1..4
+  keys, a "coordinate") converted as MissionItem.cc does; geoFence and rallyPoints of version 1
+  ignored as QGC ignores them, version 2 read. A DO_JUMP's param1 in a .plan is the doJumpId of
+  its target: the first SimpleItem with that doJumpId (MissionController.cc
+  _loadJsonMissionFileV2; none: "could not find doJumpId"), uploaded as that item's seq (QGC's
+  sequence number less its home item, PlanManager.cc writeMissionItems). Written as QGC saves:
+  doJumpId = the item's QGC sequence number (seq + 1, home is 0), a DO_JUMP's param1 its
+  target's doJumpId. A ComplexItem (survey, structure scan, landing pattern) is refused.
 - `.waypoints` (pymavlink `mavwp.py` MAVWPLoader.load/save): "QGC WPL 110", then one line per
   item: seq, current, frame, command, param1..4, x (lat), y (lon), z (alt), autocontinue,
   separated by tabs (any whitespace read). Mission items only.
@@ -158,8 +165,25 @@ def read_plan(path: Path) -> Lists:
     if not isinstance(data, dict) or data.get("fileType") != "Plan":
         raise MissionFormatError(f"{path}: fileType must be \"Plan\" (a QGroundControl .plan "
                                  "file); fix the file or save it again from QGroundControl")
+    # QGC JsonHelper::validateExternalQGCJsonFile and PlanMasterController (plan version 1)
+    if not isinstance(data.get("groundStation"), str):
+        raise MissionFormatError(f"{path}: missing field 'groundStation' (a string, "
+                                 "\"QGroundControl\" in the files it writes); fix the file")
+    if _qt_int(data.get("version")) != 1:
+        raise MissionFormatError(f"{path}: version = {data.get('version')!r}: a .plan file is "
+                                 "version 1; fix the file or save it again from QGroundControl")
     out = Lists()
     mission = _table(data, "mission", f"{path}")
+    if _qt_int(mission.get("version")) != 2:
+        raise MissionFormatError(f"{path}: mission version = {mission.get('version')!r}: only "
+                                 "version 2 (QGroundControl 3.2 and later) is read; fix: open "
+                                 "and save the plan in QGroundControl")
+    for key, kind in (("plannedHomePosition", list), ("items", list), ("firmwareType", float)):
+        value = mission.get(key)
+        if kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))) \
+                or kind is list and not isinstance(value, list):
+            raise MissionFormatError(f"{path}: mission: missing field {key!r} "
+                                     f"({'a number' if kind is float else 'an array'})")
     home = mission.get("plannedHomePosition")
     if isinstance(home, list) and len(home) == 3 and all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in home):
@@ -167,11 +191,13 @@ def read_plan(path: Path) -> Lists:
     items = mission.get("items", [])
     if not isinstance(items, list):
         raise MissionFormatError(f"{path}: mission.items must be a list")
+    jump_ids: dict[int, int] = {}    # doJumpId -> seq, the first SimpleItem that has it
     for n, it in enumerate(items):
         where = f"{path}: mission item {n}"
         if not isinstance(it, dict):
             raise MissionFormatError(f"{where}: must be an object")
-        if it.get("type", "SimpleItem") != "SimpleItem":
+        it = _item_as_v3(it, where)
+        if it.get("type") != "SimpleItem":
             raise MissionFormatError(
                 f"{where}: type = {it.get('type')!r}: only SimpleItem is supported (a "
                 "ComplexItem such as a survey or structure scan is planned by QGroundControl "
@@ -183,8 +209,10 @@ def read_plan(path: Path) -> Lists:
             raise MissionFormatError(f"{where}: params must be a list of 7 values (null for "
                                      f"NaN), got {params!r}")
         p = [_param(v, f"{where}: params[{k}]") for k, v in enumerate(params[:4])]
-        if command == mavlink.MAV_CMD_DO_JUMP and math.isfinite(p[0]):
-            p[0] = p[0] - 1.0    # the target's doJumpId -> its seq on PX4 (no home item)
+        jump_id = it.get("doJumpId", -1)
+        if isinstance(jump_id, bool) or not isinstance(jump_id, (int, float)):
+            raise MissionFormatError(f"{where}: doJumpId = {jump_id!r} must be a number")
+        jump_ids.setdefault(_qt_int(jump_id), n)
         if _is_global(frame):
             x = _deg7(params[4], f"{where}: params[4] (latitude)")
             y = _deg7(params[5], f"{where}: params[5] (longitude)")
@@ -196,9 +224,15 @@ def read_plan(path: Path) -> Lists:
         if not isinstance(auto, bool):
             raise MissionFormatError(f"{where}: autoContinue = {auto!r} must be true or false")
         out.mission.append(WireItem(frame, command, int(auto), *p, x, y, z))
+    out.mission = _resolve_jumps(out.mission, jump_ids, path)
     fence = data.get("geoFence", {})
     if not isinstance(fence, dict):
         raise MissionFormatError(f"{path}: geoFence must be an object")
+    if "version" not in fence or _qt_int(fence.get("version")) == 1:
+        fence = {}           # GeoFenceController::load ignores version 1 (and unversioned) data
+    elif _qt_int(fence.get("version")) != 2:
+        raise MissionFormatError(f"{path}: geoFence version = {fence.get('version')!r}: "
+                                 "GeoFence supports version 2; fix the file")
     for n, poly in enumerate(fence.get("polygons", [])):
         where = f"{path}: geoFence polygon {n}"
         inclusion = _inclusion(poly, where)
@@ -226,6 +260,12 @@ def read_plan(path: Path) -> Lists:
     rally = data.get("rallyPoints", {})
     if not isinstance(rally, dict):
         raise MissionFormatError(f"{path}: rallyPoints must be an object")
+    if _qt_int(rally.get("version", 2)) == 1:
+        rally = {}           # RallyPointController::load ignores version 1 data
+    elif _qt_int(rally.get("version")) != 2:
+        raise MissionFormatError(f"{path}: rallyPoints version = {rally.get('version')!r}: "
+                                 "rally points of version 2 ([lat, lon, alt]) are read; fix "
+                                 "the file")
     for n, pt in enumerate(rally.get("points", [])):
         where = f"{path}: rally point {n}"
         if not isinstance(pt, list) or len(pt) != 3:
@@ -235,6 +275,55 @@ def read_plan(path: Path) -> Lists:
         if not math.isfinite(alt):
             raise MissionFormatError(f"{where}: alt = {pt[2]!r} must be a finite number (m)")
         out.rally.append(WireItem(FRAME_REL, RALLY_POINT, 1, 0.0, 0.0, 0.0, 0.0, lat, lon, alt))
+    return out
+
+
+def _item_as_v3(it: dict, where: str) -> dict:
+    """A mission item of an older .plan in today's form, as QGroundControl converts it on load
+    (MissionItem.cc _convertJsonV1ToV2: param1..param4 keys into params, type "missionItem";
+    _convertJsonV2ToV3: coordinate [lat, lon, alt] appended to params as params[4..6])."""
+    if "type" not in it:
+        raise MissionFormatError(f"{where}: missing field 'type' (\"SimpleItem\")")
+    it = dict(it)
+    if "params" not in it and all(f"param{k}" in it for k in (1, 2, 3, 4)):
+        it["params"] = [it.pop(f"param{k}") for k in (1, 2, 3, 4)]
+        if it["type"] == "missionItem":
+            it["type"] = "SimpleItem"
+    if "coordinate" in it:
+        coord = it.pop("coordinate")
+        if not isinstance(coord, list) or len(coord) != 3 or not isinstance(it.get("params"),
+                                                                            list):
+            raise MissionFormatError(f"{where}: coordinate = {coord!r} must be [lat, lon, alt] "
+                                     "(with params of 4 values)")
+        it["params"] = list(it["params"]) + coord
+    return it
+
+
+def _qt_int(value: Any) -> int | None:
+    """A JSON number as Qt's QJsonValue::toInt reads it (None for anything else)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+            not math.isfinite(value):
+        return None
+    return int(value) if float(value).is_integer() else None
+
+
+def _resolve_jumps(mission: list[WireItem], jump_ids: dict[int, int],
+                   path: Path) -> list[WireItem]:
+    """A DO_JUMP's param1 in a .plan is its target's doJumpId; QGroundControl finds the first
+    SimpleItem with that doJumpId and jumps to its sequence number (MissionController.cc
+    _loadJsonMissionFileV2, "Could not find doJumpId"), which on a PX4 vehicle (no home item
+    uploaded) is the item's index here (PlanManager.cc writeMissionItems takes 1 off it)."""
+    out = []
+    for n, it in enumerate(mission):
+        if it.command == mavlink.MAV_CMD_DO_JUMP:
+            target = jump_ids.get(int(it.param1)) if math.isfinite(it.param1) else None
+            if target is None:
+                raise MissionFormatError(
+                    f"{path}: mission item {n}: params[0] = {_num(it.param1)!r}: could not find "
+                    "doJumpId (a DO_JUMP's param1 is the doJumpId of the item it jumps to); "
+                    "fix: give that item's doJumpId")
+            it = dataclasses.replace(it, param1=float(target))
+        out.append(it)
     return out
 
 

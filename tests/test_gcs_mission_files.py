@@ -44,6 +44,8 @@ def full_plan() -> dict:
         _item(19, 3, [2.0, 0, 0, None, *_ll(0, 6), 5.1], auto=False),
         _item(20, 2, [0, 0, 0, 0, 0, 0, 0]),
     ]
+    for n, it in enumerate(items):
+        it["doJumpId"] = n + 1          # as QGroundControl saves them (its sequence numbers)
     doc["mission"]["items"] = items
     doc["geoFence"]["polygons"] = [{"inclusion": True, "polygon": [
         _ll(-30, -30), _ll(-30, 30), _ll(30, 30), _ll(30, -30)], "version": 1}]
@@ -199,3 +201,75 @@ def test_plot_draws_items_fence_rally_and_a_track(tmp_path):
     shutil.copy(DATA / "rally_return.plan", shipped)
     assert cli.main(["mission", "plot", str(shipped)]) == 0
     assert shipped.with_suffix(".png").is_file()
+
+
+def qgc_shaped_plan() -> dict:
+    """A .plan in the shape QGroundControl's own test plan has (QGC
+    src/MissionManager/UnitTest/SectionTest.plan: plan version 1, mission version 2 with items
+    of the older form, params of 4 and a "coordinate", doJumpIds 1.., a geoFence and
+    rallyPoints of version 1, which QGC ignores), here about the plant's home and with a DO_JUMP
+    back to the second waypoint. The doJumpIds are not the items' positions (QGC matches them
+    by value): 5, 10, 15, ..."""
+    def simple(jump_id, cmd, frame, params, coord):
+        return {"autoContinue": True, "command": cmd, "coordinate": coord,
+                "doJumpId": jump_id, "frame": frame, "params": params, "type": "SimpleItem"}
+    return {
+        "fileType": "Plan",
+        "geoFence": {"polygon": [], "version": 1},
+        "groundStation": "QGroundControl",
+        "mission": {
+            "cruiseSpeed": 15, "firmwareType": 12, "hoverSpeed": 5,
+            "items": [
+                simple(5, 22, 3, [0, 0, 0, None], [*_ll(0, 0), 4]),
+                simple(10, 16, 3, [0, 0, 0, None], [*_ll(6, 0), 4]),
+                simple(15, 16, 3, [0, 0, 0, None], [*_ll(6, 6), 4]),
+                simple(20, 177, 2, [10, 1, 0, 0], [0, 0, 0]),      # to doJumpId 10, once
+                simple(25, 21, 3, [0, 0, 0, None], [*_ll(0, 6), 0]),
+            ],
+            "plannedHomePosition": [*_ll(0, 0), 488],
+            "vehicleType": 2, "version": 2},
+        "rallyPoints": {"points": [], "version": 1},
+        "version": 1,
+    }
+
+
+def test_a_qgc_shaped_plan_resolves_do_jump_by_do_jump_id(tmp_path):
+    src = tmp_path / "qgc.plan"
+    src.write_text(json.dumps(qgc_shaped_plan(), indent=4))
+    lists = fmt.read_plan(src)
+    assert [it.command for it in lists.mission] == [22, 16, 16, 177, 21]
+    jump = lists.mission[3]
+    assert (jump.param1, jump.param2) == (1.0, 1.0), "doJumpId 10 is the item at seq 1"
+    assert lists.fence == [] and lists.rally == [], "version 1 sections are ignored, as QGC"
+    # QGC saves doJumpId = its sequence number (1.., home is 0), a DO_JUMP's param1 the target's
+    doc = fmt.plan_document(lists)
+    assert [it["doJumpId"] for it in doc["mission"]["items"]] == [1, 2, 3, 4, 5]
+    assert doc["mission"]["items"][3]["params"][:2] == [2, 1]
+    assert (doc["fileType"], doc["version"], doc["groundStation"]) == ("Plan", 1,
+                                                                        "QGroundControl")
+    assert (doc["mission"]["version"], doc["geoFence"]["version"],
+            doc["rallyPoints"]["version"]) == (2, 2, 2)
+    again = tmp_path / "again.plan"
+    fmt.write_plan(again, lists)
+    assert fmt.read_plan(again).mission == lists.mission
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda d: d["mission"]["items"][3]["params"].__setitem__(0, 11),
+     "mission item 3: params[0] = 11: could not find doJumpId"),
+    (lambda d: d.pop("groundStation"), "missing field 'groundStation'"),
+    (lambda d: d.__setitem__("version", 2), "version = 2: a .plan file is version 1"),
+    (lambda d: d["mission"].__setitem__("version", 1), "mission version = 1: only version 2"),
+    (lambda d: d["mission"].pop("firmwareType"), "mission: missing field 'firmwareType'"),
+    (lambda d: d["mission"]["items"][1].pop("type"), "mission item 1: missing field 'type'"),
+    (lambda d: d.__setitem__("geoFence", {"version": 3, "circles": [], "polygons": []}),
+     "geoFence version = 3: GeoFence supports version 2"),
+])
+def test_a_qgc_shaped_plan_refused_as_qgc_refuses_it(tmp_path, edit, expected):
+    doc = qgc_shaped_plan()
+    edit(doc)
+    path = tmp_path / "bad.plan"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(fmt.MissionFormatError) as exc:
+        fmt.read_plan(path)
+    assert str(exc.value).startswith(f"{path}: ") and expected in str(exc.value), exc.value

@@ -18,7 +18,8 @@ from gcs_cli.args import EXIT_OK, EXIT_REFUSED
 from gcs_cli.tlog import read_tlog
 from mavcore.geo import DEFAULT_HOME, Geo
 from mavcore.px4_mode import Mode
-from test_gcs_mission_files import _ll, full_plan
+from gcs_cli.mission_transfer import download
+from test_gcs_mission_files import _ll, full_plan, qgc_shaped_plan
 
 GEO = Geo(*DEFAULT_HOME)
 
@@ -60,6 +61,27 @@ def test_plan_round_trip_through_the_vehicle_is_exact(sitl_plant, capsys, tmp_pa
     assert code == EXIT_OK
     code, out, _ = gcs(capsys, sitl_plant, "status")
     assert "mission: 7 items" in out and "fence: 0 items" in out and "rally: 0 points" in out
+
+
+def test_qgc_plan_do_jump_uploads_as_the_target_seq_and_downloads_as_its_do_jump_id(
+        sitl_plant, mavlink_peer, capsys, tmp_path):
+    """QGroundControl's .plan names a DO_JUMP's target by doJumpId; on the vehicle it is the
+    target's seq (QGC MissionController.cc, PlanManager.cc), and a download saves it back as
+    the doJumpId QGC would write (its sequence number, home 0)."""
+    src = tmp_path / "qgc.plan"
+    src.write_text(json.dumps(qgc_shaped_plan(), indent=4))
+    ok(capsys, sitl_plant, "upload", src)
+    peer = mavlink_peer(sitl_plant.api_url)
+    onboard = download(peer.conn, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+    assert [it.command for it in onboard] == [22, 16, 16, 177, 21]
+    assert (onboard[3].param1, onboard[3].param2) == (1.0, 1.0), "jump to seq 1, once"
+    got = tmp_path / "got.plan"
+    ok(capsys, sitl_plant, "download", got)
+    doc = json.loads(got.read_text())
+    items = doc["mission"]["items"]
+    assert [it["doJumpId"] for it in items] == [1, 2, 3, 4, 5]
+    assert items[3]["command"] == 177 and items[3]["params"][:2] == [2, 1]
+    assert fmt.read_plan(got).mission == fmt.read_plan(src).mission
 
 
 def test_waypoints_and_toml_round_trips(sitl_plant, capsys, tmp_path):
