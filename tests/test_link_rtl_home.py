@@ -61,13 +61,16 @@ def f32(v: float) -> float:
     return struct.unpack("<f", struct.pack("<f", v))[0]
 
 
-def _home(peer, how: int = mavlink.MAV_CMD_REQUEST_MESSAGE):
-    args = (mavlink.MAVLINK_MSG_ID_HOME_POSITION,) if how == mavlink.MAV_CMD_REQUEST_MESSAGE \
-        else ()
-    assert _command(peer, how, *args) == mavlink.MAV_RESULT_ACCEPTED
-    msg = peer.wait("HOME_POSITION", 2.0)
-    assert msg is not None
-    return msg
+def _home(peer, how: int = mavlink.MAV_CMD_REQUEST_MESSAGE, predicate=lambda m: True):
+    """HOME_POSITION as the request answers it (the plant sends it before the COMMAND_ACK)."""
+    args = [float(mavlink.MAVLINK_MSG_ID_HOME_POSITION)] if \
+        how == mavlink.MAV_CMD_REQUEST_MESSAGE else []
+    for _ in range(3):
+        peer.mav.command_long_send(1, 1, how, 0, *(args + [0.0] * (7 - len(args))))
+        msg = peer.wait("HOME_POSITION", 2.0, predicate)
+        if msg is not None:
+            return msg
+    raise AssertionError(f"no HOME_POSITION answering command {how}")
 
 
 def test_do_set_home_moves_home_position_and_refuses_bad_coordinates(sitl_plant_factory,
@@ -97,7 +100,7 @@ def test_do_set_home_moves_home_position_and_refuses_bad_coordinates(sitl_plant_
     assert gpi is not None and abs(gpi.relative_alt - (gpi.alt - 500000)) <= 1, \
         "relative_alt is above the new home"
     assert _command(peer, cmd, 1) == mavlink.MAV_RESULT_ACCEPTED     # here (on the ground)
-    here = _home(peer)
+    here = _home(peer, predicate=lambda m: m.altitude != 500000)
     assert math.hypot(here.x, here.y) < 0.1 and abs(here.latitude - GEO.lat_e7) <= 2
 
 
