@@ -326,8 +326,8 @@ class MissionRunner:
 
 # PX4 item_contains_position (mission_block.cpp): the items RTL's mission paths fly through
 _POSITION_ITEMS = frozenset((
-    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TIME,
-    mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM,
+    mavlink.MAV_CMD_NAV_LOITER_TIME, mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LOITER_TO_ALT,
     mavlink.MAV_CMD_NAV_VTOL_TAKEOFF, mavlink.MAV_CMD_NAV_VTOL_LAND,
     mavlink.MAV_CMD_CONDITION_GATE))
 _LANDS = (mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_VTOL_LAND)
@@ -470,10 +470,9 @@ def rtl_plan(params: ParamStore, store: MissionStore,
         return _mission_reverse(ctx, kind)
     if kind in (2, 4):
         return _direct(params, ctx, kind, home_ned, -1)
-    min_dist = math.inf
+    min_dist = math.inf       # rtl.cpp: home out of the race for 1 (and 5)
     if kind != 5:
-        dest: Vec3 = home_ned
-        if kind not in (1,):
+        if kind != 1:
             min_dist = math.hypot(home_ned[0] - pos_ned_m[0], home_ned[1] - pos_ned_m[1])
         if kind in (1, 3) and has_land:
             q = ctx.land_point(range(start, land), land)
@@ -484,7 +483,7 @@ def rtl_plan(params: ParamStore, store: MissionStore,
                     return _mission_land(params, ctx, kind, start, land, q)
                 return _direct(params, ctx, kind, rally, k)
         k, rally = ctx.closest_rally(min_dist, kind)
-        return _direct(params, ctx, kind, rally if k >= 0 else dest, k)
+        return _direct(params, ctx, kind, rally if k >= 0 else home_ned, k)
     k, rally = ctx.closest_rally(min_dist, kind)
     return _direct(params, ctx, kind, rally if k >= 0 else pos_ned_m, k)
 
