@@ -237,3 +237,29 @@ def test_ftc_keeps_the_vertical_parts_of_tension_and_thrust_while_the_cascade_la
     assert out[1.0][1] == pytest.approx(-(mq + ml) * g, rel=1e-9)
     assert out[1.0][0] == pytest.approx(-out[1.0][1], rel=1e-9)   # thrust carries it all
     assert out[0.0][0] < 0.95 * (mq + ml) * g                      # the projections do not
+
+
+def test_ftc_keeps_its_torques_within_the_collectives_headroom():
+    """tau_headroom: the torques scaled (direction kept) so that the mix u_i = T + 1/2 sum
+    +-tau_j stays within [0, 1] at the collective T (no rotor saturates, so the mixer never cuts
+    the collective: the z sag of torque mode), T capped at 1 - tau_headroom; 0 leaves both."""
+    from mavcore.model.payload import PayloadParams
+    from offboard.controllers.base import ModelParams
+    from offboard.controllers.ftc004 import Ftc004, FtcGains
+
+    model = ModelParams.of(AF)
+    fm, tm = model.max_total_thrust_n, model.max_torque_frd_nm
+    law = Ftc004(model, FtcGains(tau_headroom=0.2), PayloadParams())
+    tau = (0.5 * tm[0], -tm[1], 0.1 * tm[2])
+    f, out = law._thrust_priority(0.75 * fm, tau)
+    assert f == pytest.approx(0.75 * fm)
+    need = 0.5 * sum(abs(out[i]) / tm[i] for i in range(3))
+    assert need == pytest.approx(0.25, rel=1e-9)                       # 1 - T exactly
+    assert out[0] / tau[0] == pytest.approx(out[1] / tau[1]) == pytest.approx(out[2] / tau[2])
+    f, out = law._thrust_priority(0.95 * fm, tau)                      # collective capped
+    assert f == pytest.approx(0.8 * fm)
+    assert 0.5 * sum(abs(out[i]) / tm[i] for i in range(3)) == pytest.approx(0.2, rel=1e-9)
+    small = (0.01 * tm[0], 0.0, 0.0)
+    assert law._thrust_priority(0.5 * fm, small) == (pytest.approx(0.5 * fm), small)
+    off = Ftc004(model, FtcGains(tau_headroom=0.0), PayloadParams())
+    assert off._thrust_priority(0.95 * fm, tau) == (0.95 * fm, tau)

@@ -5,6 +5,8 @@ payload's trajectory over three iterations. The laws on the pure harness:
 tests/test_payload_harness.py (docs/controllers/results-seed004.md)."""
 from __future__ import annotations
 
+import pytest
+
 from gcs_cli.compare import TESTS
 from gcs_cli.store import Store
 from helpers.process import gcs
@@ -22,18 +24,22 @@ def _campaigns(store) -> dict[str, list[dict]]:
         st.close()
 
 
-def test_compare_payload_helix_ftc_beats_bsmc_on_every_axis(tmp_path):
+@pytest.mark.parametrize("laws", [None, ("ftc_004", "bsmc_004")], ids=["attitude", "torque"])
+def test_compare_payload_helix_ftc_beats_bsmc_on_every_axis(tmp_path, laws):
     """004's comparison over the link on its whole 25 s helix, as 004's table (no --set
-    duration_s: about 10 s wall on a quiet machine), with the test's default laws (the
-    attitude-mode pair; measured here: ISE x 1e-3 FTC 37.4 / 0.3 / 0.8 against BSMC 46.9 / 1.1 /
-    1.0): FTC's ISE below BSMC's on x, y and z and its funnel excess no larger, the table
-    printing both with 004's rows beside them. (On a machine loaded by other work BSMC's trial
-    can fail with "plant telemetry lost": docs/controllers/results-seed004.md.)"""
+    duration_s: about 10 s wall on a quiet machine), in attitude mode (the test's default laws,
+    ftc_004_att and bsmc_004_att; measured: ISE x 1e-3 FTC 37.3 / 0.2 / 0.6 against BSMC
+    46.9 / 1.1 / 1.0) and in torque mode (ftc_004 and bsmc_004, the whole cascade offboard;
+    measured: see docs/controllers/results-seed004.md): FTC's ISE below BSMC's on x, y and z
+    and its funnel excess no larger, the table printing both with 004's rows beside them. (On a
+    machine loaded by other work BSMC's trial can fail with "plant telemetry lost":
+    docs/controllers/results-seed004.md.)"""
     store, png = tmp_path / "store", tmp_path / "payload.png"
-    run = gcs("compare", "--test", "payload-helix", "--spawn", "--store", store, "--plot", png,
-              timeout_s=240)
+    extra = ("--controllers", ",".join(laws)) if laws else ()
+    run = gcs("compare", "--test", "payload-helix", *extra, "--spawn", "--store", store,
+              "--plot", png, timeout_s=240)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-3000:]
-    ftc, bsmc = TESTS["payload-helix"].controllers
+    ftc, bsmc = laws or TESTS["payload-helix"].controllers
     assert ftc.startswith("ftc") and bsmc.startswith("bsmc")
     lines = run.stdout.splitlines()
     assert any(line.startswith(ftc + " ") for line in lines), run.stdout

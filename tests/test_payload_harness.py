@@ -83,6 +83,22 @@ def test_ftc_att_beats_bsmc_att_on_every_axis_in_the_harness():
     assert f.max_violation_m < b.max_violation_m, (f.max_violation_m, b.max_violation_m)
 
 
+def test_ftc_beats_bsmc_in_torque_mode_on_every_axis_in_the_harness():
+    """004's comparison in torque mode (the whole cascade offboard), 12 s of the helix. FTC's z
+    sagged while its attitude loop's torques saturated and the mixer cut the collective; with
+    the torques kept within the collective's headroom and the thrust keeping u_Q's vertical
+    part (``tau_headroom``, ``f_vertical``: docs/controllers/ftc004.md) it does not, and FTC is
+    below BSMC on every axis (measured here, ISE x 1e-3: see the test's printout)."""
+    f = fly(make_controller("ftc_004", AF), 12.0, 100.0).metrics
+    b = fly(make_controller("bsmc_004", AF), 12.0, 100.0).metrics
+    print("ISE x 1e-3 FTC", [round(v * 1e3, 3) for v in f.ise_m2_s], "BSMC",
+          [round(v * 1e3, 3) for v in b.ise_m2_s])
+    assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)
+    old = fly(make_controller("ftc_004", AF, tau_headroom=0.0, f_vertical=0.0), 12.0,
+              100.0).metrics
+    assert f.ise_m2_s[2] < 0.2 * old.ise_m2_s[2], (f.ise_m2_s[2], old.ise_m2_s[2])
+
+
 class _Recorded:
     """A payload law whose observer estimate (d_hat_v) and error are kept every update."""
 

@@ -60,7 +60,16 @@ Reconstructions (004 gives the structure, not these):
   estimate already enters the swing channel, and in torque mode the attitude observer's
   estimate of the rotors' 30 ms lag is a delayed echo that destabilises the attitude loop.
 - The tension and thrust commands keep their vertical parts at any tilt (``t_vertical``,
-  ``f_vertical``: payload_cascade.py).
+  ``f_vertical``: payload_cascade.py), in both modes.
+- Torque mode's z (issue 13): the payload sagged up to 7 cm in the first second, not from the
+  observer (its z estimate has the right sign) but from the attitude loop: its pitch torque
+  saturated, and the plant's mixer (airmode off) then cuts the collective, so the thrust the
+  law commanded (31 N) was not produced. ``tau_headroom`` 0.2 keeps the torques within the
+  rotors' headroom above the collective (payload_cascade.py). The two go together: either
+  alone is worse (f_vertical alone z ISE 5.4, tau_headroom alone diverges: the tilt then lags
+  and the projected thrust sags); together z ISE 2.6 -> 0.11 x 1e-3 in the harness, the same
+  for tau_headroom 0.15 to 0.25, and on two other helices: 2.6 -> 0.11 (radius 1 m, 0.4 rad/s)
+  and 19.2 -> 0.10 (0.8 rad/s, climbing 0.2 m/s) (docs/controllers/ftc004.md).
 
 Gains: 004 gives none ("tuned to achieve satisfactory performance"). Tuned on the plant's
 payload physics (studies/payload_harness.py: elastic cable, rotors with 30 ms lag, 004's helix
@@ -74,11 +83,8 @@ docs/controllers/ftc004.md and results-seed004.md.
 
 Modes: ``ftc_004`` torque mode (the whole cascade offboard: TorqueCommand); ``ftc_004_att``
 attitude mode (payload and swing loops here, (f, R_d) to the plant's PX4-like cascade: its
-attitude loop replaces ours). ``ftc_ilc_004`` (not in 004): ftc_004_att plus an
-iteration-domain feed-forward on the payload acceleration command, a PD-ILC update
-(learning.py's IterativeLearner, AdaptivePdUpdate with the tanh schedule off, a phase lead and
-a zero-phase Q filter, as sm_ailc's SEED000_AILC), so a campaign learns a repeated payload
-trajectory.
+attitude loop replaces ours). ``ftc_ilc_004`` (not in 004, ftc_ilc004.py): ftc_004_att with a
+learner.
 """
 from __future__ import annotations
 
@@ -89,10 +95,9 @@ from typing import Any
 from mavcore.model.payload import PayloadParams
 
 from .abftsmc import gamma_fts
-from .base import G_M_S2, Gains, Law, LearningController, PayloadController
+from .base import G_M_S2, Gains, Law, PayloadController
 from .ftdo import Ftdo, sig
 from .funnel import transform, transform_log
-from .learning import AdaptivePdUpdate, IterativeLearner, LearnerReport
 from .payload_cascade import PayloadCascade, _dot, _perp, model_params_of
 
 V3 = tuple[float, float, float]
@@ -162,12 +167,14 @@ class FtcGains(Gains):
     thrust_lag_s: float = 0.0     # first-order lag of the applied thrust in the observers' G
     # cascade
     t_vertical: float = 1.0       # 1: the tension command keeps F_d's vertical part
-    f_vertical: float = 0.0       # 1: the thrust keeps u_Q's vertical part at any tilt
+    f_vertical: float = 1.0       # 1: the thrust keeps u_Q's vertical part at any tilt
     rd_filter_rad_s: float = 9.8
     wd_lp_hz: float = 10.0
     tilt_max_rad: float = math.radians(40.0)
     a_max_m_s2: float = 12.0
     torque_frac: float = 1.0      # torque mode: |tau_i| <= torque_frac * the model's maximum
+    tau_headroom: float = 0.2     # torque mode: torques within the collective's headroom, the
+                                  # collective capped at 1 - this (payload_cascade.py); 0 off
 
 
 # ftc_004_att's (and ftc_ilc_004's) own tuning: the plant's PX4-like attitude loop below the
@@ -326,47 +333,6 @@ class Ftc004Att(Ftc004):
     mode = "attitude"
 
 
-@dataclasses.dataclass(frozen=True)
-class FtcIlcGains(Gains):
-    """The learner of ftc_ilc_004 (not in 004): PD-ILC on the payload acceleration (m/s^2)."""
-
-    ilc_kp_1_s2: float = 2.0      # on the payload physics (docs/controllers/ftc004.md): 3+
-    ilc_kd_1_s: float = 0.5       # grows the error from the 2nd iteration on
-    ilc_mu: float = 1e6           # 1/m: |tanh(mu De)| = 1, a plain PD update
-    ilc_lead_s: float = 0.5       # phase lead (s): the cascade's lag from a_cmd to the payload
-    ilc_q_hz: float = 1.0         # zero-phase Q filter cut-off (Hz)
-    sample_dt_s: float = 0.01     # the learner's grid: the offboard control period
-
-
-class FtcIlc004(Ftc004Att):
-    """ftc_004_att + iteration-domain feed-forward on the payload acceleration command."""
-
-    name = "ftc_ilc_004"
-    mode = "attitude"
-
-    def __init__(self, model, gains: FtcGains, ilc: FtcIlcGains, payload_model: PayloadParams,
-                 k_rot: V3 = (0.0, 0.0, 0.0)) -> None:
-        self.ilc = ilc
-        lead = int(round(ilc.ilc_lead_s / ilc.sample_dt_s))
-        self.learner = IterativeLearner(("x", "y", "z"), ilc.sample_dt_s, AdaptivePdUpdate(
-            (ilc.ilc_kp_1_s2,) * 3, (ilc.ilc_kd_1_s,) * 3, ilc.ilc_mu, False, lead, 1,
-            ilc.ilc_q_hz))
-        super().__init__(model, gains, payload_model, k_rot)
-
-    def feedforward(self, t_s: float) -> V3:
-        return self.learner.feedforward(t_s)   # type: ignore[return-value]
-
-    def observe(self, t_s: float, e: V3, ev: V3) -> None:
-        # learning.py's convention: e = y_d - y (a positive update raises the command)
-        self.learner.record(t_s, tuple(-x for x in e), tuple(-x for x in ev))
-
-    def begin_iteration(self, k: int) -> None:
-        self.learner.begin_iteration(k)
-
-    def end_iteration(self) -> LearnerReport:
-        return self.learner.end_iteration()
-
-
 def payload_model_of(gains: dict[str, Any]) -> tuple[PayloadParams, dict[str, Any]]:
     """payload_model= (a PayloadParams) out of the factory's keyword arguments."""
     gains = dict(gains)
@@ -385,20 +351,9 @@ def _factory(cls, defaults=None):
     return make
 
 
-def ftc_ilc_004(model_airframe: Any, **gains: Any) -> FtcIlc004:
-    pm, gains = payload_model_of(gains)
-    names = {f.name for f in dataclasses.fields(FtcIlcGains)}
-    ilc = FtcIlcGains.build(**{k: v for k, v in gains.items() if k in names})
-    model, k_rot = model_params_of(model_airframe)
-    return FtcIlc004(model, FtcGains.build(**{**ATT_DEFAULTS, **{
-        k: v for k, v in gains.items() if k not in names}}), ilc, pm, k_rot)
-
-
 ftc_004 = _factory(Ftc004)
 ftc_004_att = _factory(Ftc004Att, ATT_DEFAULTS)
 
 LAWS = (Law("ftc_004", 18, ftc_004, (PayloadController,)),
-        Law("ftc_004_att", 19, ftc_004_att, (PayloadController,)),
-        Law("ftc_ilc_004", 22, ftc_ilc_004, (PayloadController, LearningController)))
-__all__ = ["Ftc004", "Ftc004Att", "FtcIlc004", "FtcGains", "FtcIlcGains", "ftntsm", "ATT_DEFAULTS",
-           "payload_model_of"]
+        Law("ftc_004_att", 19, ftc_004_att, (PayloadController,)))
+__all__ = ["Ftc004", "Ftc004Att", "FtcGains", "ftntsm", "ATT_DEFAULTS", "payload_model_of"]

@@ -55,6 +55,13 @@ observer:
    model's authority (a saturated torque makes the mixer cut the collective thrust, PX4's
    airmode off, and the pair then drops).
    (e_R_dot = e_W is used, exact at e_R = 0: reconstruction.)
+   Thrust priority (FTC's ``tau_headroom`` h > 0, torque mode; not in 004): the collective is
+   capped at (1 - h) of the model's maximum and the torques scaled, direction kept, so that
+   1/2 sum_j |tau_j| / tau_max_j <= min(1 - T, T) at the normalised collective T (the mix
+   u_i = T + 1/2 sum_j +-tau_j of docs/onboard-control.md within [0, 1] for either geometry):
+   no rotor saturates, so the mixer never cuts the collective for the torques. Without it the
+   torque-mode attitude loop's saturating pitch torques (the first second, while the cascade
+   tilts to move the payload) cut the thrust and the payload sagged 7 cm (issue 13).
 
 The payload's state comes from ``est.payload`` (PayloadState, NED); the vehicle's from the
 rest of the estimate; the reference is the payload's. Without ``est.payload`` the law raises
@@ -272,8 +279,25 @@ class PayloadCascade:
         tm = tuple(g.torque_frac * t for t in self.model.max_torque_frd_nm)
         tau = tuple(clamp(J[i] * wdot[i] + gyro[i] + self.k_rot[i] * w[i], -tm[i], tm[i])
                     for i in range(3))
+        f, tau = self._thrust_priority(f, tau)
         self.last_torque_nm = tau                                    # type: ignore[assignment]
+        self.last_thrust_n = f
         return TorqueCommand(f, tau)                                 # type: ignore[arg-type]
+
+    def _thrust_priority(self, f: float, tau: V3) -> tuple[float, V3]:
+        """FTC's ``tau_headroom`` h_min > 0: the torques scaled into the rotors' headroom left by
+        the collective f (module doc), the collective lowered only so far that h_min of it
+        remains; 0: unchanged (the mixer then cuts the collective when the torques saturate)."""
+        h_min = getattr(self.gains, "tau_headroom", 0.0)
+        if not h_min > 0.0:
+            return f, tau
+        fm, tm = self.model.max_total_thrust_n, self.model.max_torque_frd_nm
+        t_norm = min(f / fm, 1.0 - h_min)
+        need = 0.5 * sum(abs(tau[i]) / tm[i] for i in range(3))
+        head = min(1.0 - t_norm, t_norm)
+        if need > head > 0.0:
+            tau = tuple(c * head / need for c in tau)              # type: ignore[assignment]
+        return t_norm * fm, tau
 
 
 __all__ = ["PayloadCascade", "clean_payload", "model_params_of", "NO_PAYLOAD"]
