@@ -2,7 +2,7 @@
 ISE and IAE per axis, the largest funnel violation and the settling time, for 004's FTC and
 BSMC, in torque mode and attitude mode.
 
-Setting: seed004 airframe (m_Q 2.0 kg), scenario seed004_helix (0.6 kg payload on a 1 m cable,
+Setting: seed004 airframe (m_Q 2.0 kg), scenario seed004_helix (0.6 kg payload on a 0.8 m cable,
 the trial reset 0.25 m north of the reference: e_px(0) = 0.25 m), 004's helix for 25 s, 100 Hz,
 one trial (the laws do not learn), as `gcs compare --test payload-helix`
 (docs/controllers/results-seed004.md). The measures are the payload's (offboard/metrics.py,
@@ -38,7 +38,7 @@ ROWS = tuple(Row(id=f"004-{law.replace('_004', '').replace('_', '')}", label=f"{
                  f"(`{law}`)", traj="helix", controller=law, airframe="seed004",
                  scenario="seed004_helix",
                  paper=_paper(key) if law in ("ftc_004", "bsmc_004") else {},
-                 setting="seed004, seed004_helix (0.6 kg on 1 m, e_px(0) = 0.25 m), helix 25 s, "
+                 setting="seed004, seed004_helix (0.6 kg on 0.8 m, e_px(0) = 0.25 m), helix 25 s, "
                          "100 Hz",
                  deviation="004's rotor and cable model replaced by the plant's physics; "
                            + ("004 flies its laws in torque mode only" if law.endswith("_att")
