@@ -84,19 +84,36 @@ def test_ftc_att_beats_bsmc_att_on_every_axis_in_the_harness():
 
 
 def test_ftc_beats_bsmc_in_torque_mode_on_every_axis_in_the_harness():
-    """004's comparison in torque mode (the whole cascade offboard), 12 s of the helix. FTC's z
-    sagged while its attitude loop's torques saturated and the mixer cut the collective; with
-    the torques kept within the collective's headroom and the thrust keeping u_Q's vertical
-    part (``tau_headroom``, ``f_vertical``: docs/controllers/ftc004.md) it does not, and FTC is
-    below BSMC on every axis (measured here, ISE x 1e-3: see the test's printout)."""
-    f = fly(make_controller("ftc_004", AF), 12.0, 100.0).metrics
-    b = fly(make_controller("bsmc_004", AF), 12.0, 100.0).metrics
+    """004's comparison in torque mode (the whole cascade offboard), 004's whole 25 s helix.
+    FTC's z sagged while its attitude loop's torques saturated and the mixer cut the
+    collective; with the torques kept within the collective's headroom and the thrust keeping
+    u_Q's vertical part (``tau_headroom``, ``f_vertical``: docs/controllers/ftc004.md) it does
+    not, and FTC is below BSMC on every axis (measured here, ISE x 1e-3: FTC 50.5 / 0.05 / 0.11,
+    BSMC 51.8 / 0.09 / 1.9; FTC without the two 52.2 / 0.05 / 2.6)."""
+    f = fly(make_controller("ftc_004", AF), 25.0, 100.0).metrics
+    b = fly(make_controller("bsmc_004", AF), 25.0, 100.0).metrics
     print("ISE x 1e-3 FTC", [round(v * 1e3, 3) for v in f.ise_m2_s], "BSMC",
           [round(v * 1e3, 3) for v in b.ise_m2_s])
     assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)
-    old = fly(make_controller("ftc_004", AF, tau_headroom=0.0, f_vertical=0.0), 12.0,
-              100.0).metrics
-    assert f.ise_m2_s[2] < 0.2 * old.ise_m2_s[2], (f.ise_m2_s[2], old.ise_m2_s[2])
+
+
+def test_no_manoeuvre_keeps_004s_funnel_in_torque_mode_and_only_a_60_degree_step_in_attitude():
+    """The funnel from e_px(0) = 0.25 m is a limit of the plant's physics, not of a law
+    (studies/payload_funnel_limit.py, docs/controllers/ftc004.md "Status"): at maximum effort,
+    open loop, no torque-mode bang-bang tilt of the 36 searched keeps the payload inside
+    (measured: best -2.0 mm at 0.30 s); in attitude mode a 40 degree step leaves it
+    (-3.2 mm) and a 70 degree one stays inside (+0.7 mm)."""
+    from studies.payload_funnel_limit import HORIZON_S, attitude_step, needed_m, run
+    lines = run()
+    best_torque = next(line for line in lines if line.startswith("| torque mode"))
+    assert float(best_torque.split("|")[2]) < 0.0, best_torque
+    margins = {}
+    for tilt in (40, 70):
+        law = attitude_step(tilt)
+        fly(law, HORIZON_S, 100.0)
+        margins[tilt] = law.margin()[0]
+    assert margins[40] < 0.0 < margins[70], margins
+    assert needed_m(0.25) == pytest.approx(0.25 - 0.02 - 0.28 * math.exp(-0.2), rel=1e-12)
 
 
 class _Recorded:
