@@ -6,7 +6,7 @@ maximum effort, against what the funnel needs.
 
 004's funnel kappa(t) = (0.3 - 0.02) e^(-0.8 t) + 0.02 m starts 0.05 m above the error and falls
 at 0.224 m/s, so the payload must move 0.25 - kappa(t) relative to the reference by every t:
-0.8 mm by 0.25 s, 9.8 mm by 0.30 s, 42 mm by 0.50 s ("needed" below).
+0.8 mm by 0.25 s, 9.7 mm by 0.30 s, 42 mm by 0.50 s ("needed" below).
 The payload hangs from the vehicle: it accelerates only once the cable tilts, the cable only
 once the vehicle has moved, the vehicle only once it has tilted, and the tilt only once the
 rotors have changed speed (30 ms) and the torque has turned the body (J 0.03 kg m^2). The linear
@@ -20,11 +20,14 @@ The manoeuvres, each on the plant's closed loop (studies.payload_harness.fly, 00
   the error at t = 0, the thrust holding the pair's weight (capped at the rotors' maximum),
   held for 0.35 s;
 - torque mode (the rotors' maximum): full collective, the pitch torque at its maximum until
-  t1, at minus its maximum until t2 (the time-optimal tilt), then 0; t1 and t2 searched.
+  t1, at minus its maximum until t2 (t2 = t1: no braking, the body keeps turning), then 0; t1
+  and t2 searched.
 
-The result (docs/controllers/ftc004.md, "The funnel"): in torque mode no manoeuvre keeps the
-payload inside (best -2 mm at t = 0.30 s); in attitude mode a step of 60 degrees or more keeps
-it inside by less than a millimetre, and any less tilt leaves it (30 degrees: -8 mm).
+The result (docs/controllers/ftc004.md, "Status"): the funnel can be kept, but only at the edge
+of the physics: in attitude mode by a tilt step of 60 degrees or more (+0.2 to +0.9 mm; 50
+degrees: -0.6 mm, 30 degrees: -8 mm), in torque mode by a maximum-torque kick of 0.03 to
+0.06 s that leaves the body turning, through about 60 degrees at t = 0.3 s (at best +1.5 mm;
+with the turn braked, at best -2 mm).
 """
 from __future__ import annotations
 
@@ -51,12 +54,14 @@ class _OpenLoop:
         self.log: list[tuple[float, float]] = []
 
     def update(self, est, ref, dt):
-        self.log.append((ref.t_s, est.payload.pos_ned_m[0] - ref.pos_ned_m[0]))
+        b3 = dcm(est.q_wxyz)[2][2]
+        self.log.append((ref.t_s, est.payload.pos_ned_m[0] - ref.pos_ned_m[0],
+                         math.degrees(math.acos(max(-1.0, min(1.0, b3))))))
         return self.command(ref.t_s, est)
 
-    def margin(self) -> tuple[float, float]:
-        """(min over t of kappa(t) - e_px(t) (m), the t of it)."""
-        return min((FUNNEL.at(t)[0] - e, t) for t, e in self.log)
+    def margin(self) -> tuple[float, float, float]:
+        """(min over t of kappa(t) - e_px(t) (m), the t of it, the tilt then (deg))."""
+        return min((FUNNEL.at(t)[0] - e, t, tilt) for t, e, tilt in self.log)
 
 
 def attitude_step(tilt_deg: float, hold_s: float = 0.35) -> _OpenLoop:
@@ -102,22 +107,26 @@ def run(argv=None) -> list[str]:
         "instant 10 m/s^2, linear pendulum (mm): " + ", ".join(
         f"{t:.2f} s {pendulum_m(t, 10.0) * 1e3:.1f}" for t in (0.25, 0.3, 0.4, 0.5)),
         "", "| manoeuvre | min margin (mm) | at t (s) |", "|---|---|---|"]
+    lines[-2:] = ["| manoeuvre | min margin (mm) | at t (s) | tilt then (deg) |",
+                  "|---|---|---|---|"]
     for tilt in (20, 30, 40, 50, 60, 70, 80):
         law = attitude_step(tilt)
         fly(law, HORIZON_S, 100.0)
-        m, t = law.margin()
-        lines.append(f"| attitude mode, {tilt} deg step | {m * 1e3:+.1f} | {t:.2f} |")
-    best = None
-    for t1 in (0.03, 0.05, 0.06, 0.07, 0.08, 0.1, 0.12, 0.16, 0.3):
-        for k in (1.5, 1.8, 2.0, 2.2):
+        m, t, tl = law.margin()
+        lines.append(f"| attitude mode, {tilt} deg step | {m * 1e3:+.1f} | {t:.2f} | {tl:.0f} |")
+    for label, ks in (("braked", (1.5, 1.8, 2.0, 2.2)), ("not braked", (1.0,))):
+        best = None
+        grid = [(t1, k) for t1 in (0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.1, 0.12, 0.16, 0.3)
+                for k in ks]
+        for t1, k in grid:
             law = torque_bang(t1, t1 * k)
             fly(law, HORIZON_S, 100.0)
-            m, t = law.margin()
+            m, t, tl = law.margin()
             if best is None or m > best[0]:
-                best = (m, t, t1, t1 * k)
-    m, t, t1, t2 = best
-    lines.append(f"| torque mode, best bang-bang (t1 {t1:.2f} s, t2 {t2:.3f} s, of 36) | "
-                 f"{m * 1e3:+.1f} | {t:.2f} |")
+                best = (m, t, tl, t1, t1 * k)
+        m, t, tl, t1, t2 = best
+        lines.append(f"| torque mode, max-torque kick {label}, best of {len(grid)} (t1 {t1:.2f} s, "
+                     f"t2 {t2:.3f} s) | {m * 1e3:+.1f} | {t:.2f} | {tl:.0f} |")
     return lines
 
 

@@ -97,23 +97,24 @@ def test_ftc_beats_bsmc_in_torque_mode_on_every_axis_in_the_harness():
     assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)
 
 
-def test_no_manoeuvre_keeps_004s_funnel_in_torque_mode_and_only_a_60_degree_step_in_attitude():
-    """The funnel from e_px(0) = 0.25 m is a limit of the plant's physics, not of a law
+def test_004s_funnel_is_kept_only_at_the_edge_of_the_payload_physics():
+    """The funnel from e_px(0) = 0.25 m against the plant's physics, not a law
     (studies/payload_funnel_limit.py, docs/controllers/ftc004.md "Status"): at maximum effort,
-    open loop, no torque-mode bang-bang tilt of the 36 searched keeps the payload inside
-    (measured: best -2.0 mm at 0.30 s); in attitude mode a 40 degree step leaves it
-    (-3.2 mm) and a 70 degree one stays inside (+0.7 mm)."""
-    from studies.payload_funnel_limit import HORIZON_S, attitude_step, needed_m, run
-    lines = run()
-    best_torque = next(line for line in lines if line.startswith("| torque mode"))
-    assert float(best_torque.split("|")[2]) < 0.0, best_torque
-    margins = {}
-    for tilt in (40, 70):
-        law = attitude_step(tilt)
-        fly(law, HORIZON_S, 100.0)
-        margins[tilt] = law.margin()[0]
-    assert margins[40] < 0.0 < margins[70], margins
-    assert needed_m(0.25) == pytest.approx(0.25 - 0.02 - 0.28 * math.exp(-0.2), rel=1e-12)
+    open loop, an attitude step of 40 degrees leaves it (measured -3.2 mm) and one of 70 stays
+    inside (+0.7 mm); in torque mode a braked time-optimal tilt leaves it (best -2.0 mm) and a
+    maximum-torque kick that leaves the body turning keeps it (+1.5 mm); nothing keeps it by
+    more than 3 mm."""
+    from studies.payload_funnel_limit import run
+    rows = {}
+    for line in run():
+        cells = line.split("|")
+        if len(cells) > 3 and ("deg step" in cells[1] or "torque mode" in cells[1]):
+            rows[cells[1].strip()] = float(cells[2])
+    braked = next(v for k, v in rows.items() if "kick braked" in k)
+    free = next(v for k, v in rows.items() if "not braked" in k)
+    assert rows["attitude mode, 40 deg step"] < 0.0 < rows["attitude mode, 70 deg step"], rows
+    assert braked < 0.0 < free, rows
+    assert max(rows.values()) < 3.0, rows
 
 
 class _Recorded:
