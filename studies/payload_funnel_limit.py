@@ -26,8 +26,9 @@ The manoeuvres, each on the plant's closed loop (studies.payload_harness.fly, 00
 The result (docs/controllers/ftc004.md, "Status"): the funnel can be kept, but only at the edge
 of the physics: in attitude mode by a tilt step of 60 degrees or more (+0.2 to +0.9 mm; 50
 degrees: -0.6 mm, 30 degrees: -8 mm), in torque mode by a maximum-torque kick of 0.03 to
-0.06 s that leaves the body turning, through about 60 degrees at t = 0.3 s (at best +1.5 mm;
-with the turn braked, at best -2 mm).
+0.06 s that leaves the body turning, through about 55 degrees at t = 0.3 s (at best +1.5 mm;
+with the turn braked, at best -2 mm). Started one control period (10 ms) late, as a law over
+the link starts, none of them keeps it (-0.8 mm in torque mode, -1.5 mm in attitude mode).
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ from offboard.controllers.funnel import Funnel
 from studies.payload_harness import AIRFRAME, fly
 
 HORIZON_S = 0.6
+LINK_START_S = 0.01              # the first command over the link: one 100 Hz period late
 FUNNEL = Funnel()
 
 
@@ -64,24 +66,30 @@ class _OpenLoop:
         return min((FUNNEL.at(t)[0] - e, t, tilt) for t, e, tilt in self.log)
 
 
-def attitude_step(tilt_deg: float, hold_s: float = 0.35) -> _OpenLoop:
+def attitude_step(tilt_deg: float, hold_s: float = 0.35, start_s: float = 0.0) -> _OpenLoop:
+    """The step from start_s (before it: level, the pair's weight), held until hold_s."""
     af = load_airframe(AIRFRAME)
     w = (af.mass_kg + 0.6) * GRAVITY_M_S2          # the pair's weight (004's 0.6 kg payload)
     tilt = math.radians(tilt_deg)
 
     def command(t, est):
-        s = -1.0 if t < hold_s else 0.0               # e_px > 0: accelerate south
+        s = -1.0 if start_s <= t < hold_s else 0.0    # e_px > 0: accelerate south
         u = (s * w * math.tan(tilt), 0.0, -w)
         f = min(math.hypot(u[0], u[2]), af.max_total_thrust_n)
         return AttitudeCommand(f, thrust_vector_attitude(u, 0.0, 1.5), 0.0)
     return _OpenLoop("attitude", command)
 
 
-def torque_bang(t1_s: float, t2_s: float) -> _OpenLoop:
+def torque_bang(t1_s: float, t2_s: float, start_s: float = 0.0) -> _OpenLoop:
+    """From start_s (before it: no torque, the hover collective), times counted from it."""
     af = load_airframe(AIRFRAME)
     tau = af.max_torque_frd_nm[1]
+    hover = (af.mass_kg + 0.6) * GRAVITY_M_S2
 
     def command(t, est):
+        if t < start_s:
+            return TorqueCommand(hover, (0.0, 0.0, 0.0))
+        t -= start_s
         pitch = tau if t < t1_s else (-tau if t < t2_s else 0.0)   # nose up: accelerate south
         return TorqueCommand(af.max_total_thrust_n, (0.0, pitch, 0.0))
     return _OpenLoop("torque", command)
@@ -127,6 +135,16 @@ def run(argv=None) -> list[str]:
         m, t, tl, t1, t2 = best
         lines.append(f"| torque mode, max-torque kick {label}, best of {len(grid)} (t1 {t1:.2f} s, "
                      f"t2 {t2:.3f} s) | {m * 1e3:+.1f} | {t:.2f} | {tl:.0f} |")
+    # over the link the law starts one control period after the reset (its node flies the
+    # reset period with its hold law, docs/closed-loop.md): the two best, 10 ms late
+    late = [("attitude mode, 80 deg step", attitude_step(80, start_s=LINK_START_S))]
+    late += [(f"torque mode, kick not braked (t1 {t1:.2f} s)", torque_bang(t1, t1, LINK_START_S))
+             for t1 in (0.03, 0.04, 0.05, 0.06)]
+    for label, law in late:
+        fly(law, HORIZON_S, 100.0)
+        m, t, tl = law.margin()
+        lines.append(f"| {label}, from 10 ms (as over the link) | {m * 1e3:+.1f} | {t:.2f} | "
+                     f"{tl:.0f} |")
     return lines
 
 

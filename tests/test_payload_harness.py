@@ -103,7 +103,7 @@ def test_004s_funnel_is_kept_only_at_the_edge_of_the_payload_physics():
     open loop, an attitude step of 40 degrees leaves it (measured -3.2 mm) and one of 70 stays
     inside (+0.7 mm); in torque mode a braked time-optimal tilt leaves it (best -2.0 mm) and a
     maximum-torque kick that leaves the body turning keeps it (+1.5 mm); nothing keeps it by
-    more than 3 mm."""
+    more than 3 mm, and nothing started one period late (as over the link) keeps it."""
     from studies.payload_funnel_limit import run
     rows = {}
     for line in run():
@@ -115,6 +115,8 @@ def test_004s_funnel_is_kept_only_at_the_edge_of_the_payload_physics():
     assert rows["attitude mode, 40 deg step"] < 0.0 < rows["attitude mode, 70 deg step"], rows
     assert braked < 0.0 < free, rows
     assert max(rows.values()) < 3.0, rows
+    late = [v for k, v in rows.items() if "as over the link" in k]
+    assert len(late) == 5 and max(late) < 0.0, rows
 
 
 class _Recorded:
