@@ -83,6 +83,42 @@ def test_ftc_att_beats_bsmc_att_on_every_axis_in_the_harness():
     assert f.max_violation_m < b.max_violation_m, (f.max_violation_m, b.max_violation_m)
 
 
+def test_ftc_beats_bsmc_in_torque_mode_on_every_axis_in_the_harness():
+    """004's comparison in torque mode (the whole cascade offboard), 004's whole 25 s helix.
+    FTC's z sagged while its attitude loop's torques saturated and the mixer cut the
+    collective; with the torques kept within the collective's headroom and the thrust keeping
+    u_Q's vertical part (``tau_headroom``, ``f_vertical``: docs/controllers/ftc004.md) it does
+    not, and FTC is below BSMC on every axis (measured here, ISE x 1e-3: FTC 50.5 / 0.05 / 0.11,
+    BSMC 51.8 / 0.09 / 1.9; FTC without the two 52.2 / 0.05 / 2.6)."""
+    f = fly(make_controller("ftc_004", AF), 25.0, 100.0).metrics
+    b = fly(make_controller("bsmc_004", AF), 25.0, 100.0).metrics
+    print("ISE x 1e-3 FTC", [round(v * 1e3, 3) for v in f.ise_m2_s], "BSMC",
+          [round(v * 1e3, 3) for v in b.ise_m2_s])
+    assert all(x < y for x, y in zip(f.ise_m2_s, b.ise_m2_s)), (f.ise_m2_s, b.ise_m2_s)
+
+
+def test_004s_funnel_is_kept_only_at_the_edge_of_the_payload_physics():
+    """The funnel from e_px(0) = 0.25 m against the plant's physics, not a law
+    (studies/payload_funnel_limit.py, docs/controllers/ftc004.md "Status"): at maximum effort,
+    open loop, an attitude step of 40 degrees leaves it (measured -3.2 mm) and one of 70 stays
+    inside (+0.7 mm); in torque mode a braked time-optimal tilt leaves it (best -2.0 mm) and a
+    maximum-torque kick that leaves the body turning keeps it (+1.5 mm); nothing keeps it by
+    more than 3 mm, and nothing started one period late (as over the link) keeps it."""
+    from studies.payload_funnel_limit import run
+    rows = {}
+    for line in run():
+        cells = line.split("|")
+        if len(cells) > 3 and ("deg step" in cells[1] or "torque mode" in cells[1]):
+            rows[cells[1].strip()] = float(cells[2])
+    braked = next(v for k, v in rows.items() if "kick braked" in k)
+    free = next(v for k, v in rows.items() if "not braked" in k)
+    assert rows["attitude mode, 40 deg step"] < 0.0 < rows["attitude mode, 70 deg step"], rows
+    assert braked < 0.0 < free, rows
+    assert max(rows.values()) < 3.0, rows
+    late = [v for k, v in rows.items() if "as over the link" in k]
+    assert len(late) == 5 and max(late) < 0.0, rows
+
+
 class _Recorded:
     """A payload law whose observer estimate (d_hat_v) and error are kept every update."""
 
