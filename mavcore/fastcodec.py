@@ -6,7 +6,14 @@ for ODOMETRY's 42 covariance floats is most of their ~6-10 µs. Here framing, CR
 crc_extra: pymavlink's x25crc) and the payload layout (the message class's struct and field
 order) are still pymavlink's own; only the generic object construction is skipped. The frames
 are byte-identical to pymavlink's (tests/test_mavfast.py). Any frame this does not handle
-(signed, another message, a bad CRC) returns None and goes through pymavlink as usual.
+(another message, a bad CRC, a signature it cannot accept) returns None and goes through
+pymavlink as usual.
+
+Signing (mavcore/signing.py): an encoder whose `mav.signing.sign_outgoing` is set gets signed
+frames (incompat flag 0x01, the signature block with its link id and next timestamp), as
+pymavlink would pack them. A decoder given a link's signing state with a key accepts only
+frames signed with it (`signing.verify`: signature, stream timestamp); an unsigned frame then
+returns None, and pymavlink's parser applies the link's unsigned-message policy and counts it.
 """
 from __future__ import annotations
 
@@ -16,6 +23,8 @@ import struct
 from typing import NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from mavcore import signing as _signing
 
 ODOMETRY_ID = mavlink2.MAVLINK_MSG_ID_ODOMETRY
 
@@ -59,11 +68,12 @@ _UNPACK_FROM = _ODOM.unpacker.unpack_from
 _new = tuple.__new__
 
 
-def _header_ok(frame: bytes, msg_id: int) -> bool:
-    """An unsigned MAVLink 2 frame of msg_id filling the whole datagram (header check only)."""
-    return (len(frame) >= 12 and frame[0] == 0xFD and not frame[2] & 0x01 and
+def _header_ok(frame: bytes, msg_id: int, signed: bool) -> bool:
+    """A MAVLink 2 frame of msg_id, signed or not as asked, filling the whole datagram (header
+    check only)."""
+    return (len(frame) >= 12 and frame[0] == 0xFD and bool(frame[2] & 0x01) == signed and
             frame[7] == (msg_id & 0xFF) and frame[8] == msg_id >> 8 and
-            frame[9] == 0 and len(frame) == 12 + frame[1])
+            frame[9] == 0 and len(frame) == 12 + frame[1] + (13 if signed else 0))
 
 
 def skippable(datagram: bytes, wanted_ids) -> bool:
@@ -76,14 +86,19 @@ def skippable(datagram: bytes, wanted_ids) -> bool:
             (datagram[7] | datagram[8] << 8 | datagram[9] << 16) not in wanted_ids)
 
 
-def _payload(frame: bytes, msg_id: int, crc_extra: bytes, size: int) -> bytes | None:
-    """The payload of one unsigned MAVLink 2 frame of msg_id, zero-filled back to size bytes
-    (MAVLink 2 trims trailing zeros) and cut to it (extension fields dropped); None if the
-    datagram is not exactly one such frame or its CRC (x25 with crc_extra) fails."""
-    if not _header_ok(frame, msg_id):
+def _payload(frame: bytes, msg_id: int, crc_extra: bytes, size: int,
+             signing=None) -> bytes | None:
+    """The payload of one MAVLink 2 frame of msg_id, zero-filled back to size bytes (MAVLink 2
+    trims trailing zeros) and cut to it (extension fields dropped); None if the datagram is not
+    exactly one such frame or its CRC (x25 with crc_extra) fails. Without a key in signing the
+    frame must be unsigned; with one, signed with that key (module docstring)."""
+    keyed = signing is not None and signing.secret_key is not None
+    if not _header_ok(frame, msg_id, keyed):
         return None
     n = frame[1]
     if mavlink2.x25crc(frame[1:10 + n] + crc_extra).crc != frame[10 + n] | frame[11 + n] << 8:
+        return None
+    if keyed and not _signing.verify(signing, frame):
         return None
     payload = frame[10:10 + n]
     return payload + bytes(size - n) if n < size else payload[:size]
@@ -94,9 +109,10 @@ def source(frame: bytes) -> tuple[int, int]:
     return frame[5], frame[6]
 
 
-def decode_odometry(frame: bytes) -> OdometryFrame | None:
-    """The ODOMETRY fields of one unsigned MAVLink 2 frame; None if not one or its CRC fails."""
-    payload = _payload(frame, ODOMETRY_ID, _EXTRA, _SIZE)
+def decode_odometry(frame: bytes, signing=None) -> OdometryFrame | None:
+    """The ODOMETRY fields of one MAVLink 2 frame; None if not one, its CRC fails or (with a
+    key in signing, the link's signing state) it is not validly signed."""
+    payload = _payload(frame, ODOMETRY_ID, _EXTRA, _SIZE, signing)
     return None if payload is None else _new(OdometryFrame, _GET(_UNPACK_FROM(payload)))
 
 
@@ -133,7 +149,7 @@ class OdometryMessage(NamedTuple):
 
 
 def pack_odometry(mav, template: list, fields: tuple) -> bytes:
-    """One ODOMETRY frame from mav (its seq, sysid, compid; unsigned), byte-identical to
+    """One ODOMETRY frame from mav (its seq, sysid, compid, signing), byte-identical to
     mav.odometry_encode(...).pack(mav); fields are OdometryFrame's 14 values in its order.
     Does not advance mav.seq (the caller's Link.send_frame does)."""
     values = template
@@ -143,13 +159,18 @@ def pack_odometry(mav, template: list, fields: tuple) -> bytes:
 
 
 def _frame(mav, msg_id: int, crc_extra: bytes, payload: bytes) -> bytes:
-    """An unsigned MAVLink 2 frame around payload, as pymavlink's MAVLink_message._pack."""
+    """A MAVLink 2 frame around payload, as pymavlink's MAVLink_message._pack: signed (flag
+    0x01 and the signature block; mav.signing's timestamp advances) when mav signs."""
     n = len(payload)
     while n > 1 and payload[n - 1] == 0:   # MAVLink 2 trims trailing zero bytes
         n -= 1
-    body = _HEADER.pack(0xFD, n, 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
-                        msg_id & 0xFFFF, msg_id >> 16) + payload[:n]
-    return body + _CRC.pack(mavlink2.x25crc(body[1:] + crc_extra).crc)
+    signing = mav.signing
+    signed = signing.sign_outgoing
+    body = _HEADER.pack(0xFD, n, _signing.IFLAG_SIGNED if signed else 0, 0, mav.seq,
+                        mav.srcSystem, mav.srcComponent, msg_id & 0xFFFF,
+                        msg_id >> 16) + payload[:n]
+    frame = body + _CRC.pack(mavlink2.x25crc(body[1:] + crc_extra).crc)
+    return frame + _signing.signature_block(signing, frame) if signed else frame
 
 
 # ---- SET_ATTITUDE_TARGET, decoding (the offboard's per-period setpoint) --------------------
@@ -193,10 +214,11 @@ _SAT_IDX = {name: _wire_index(_SAT, name) for name in (
 _SAT_Q = _wire_index(_SAT, "q")
 
 
-def decode_set_attitude_target(frame: bytes) -> AttitudeTargetFrame | None:
-    """SET_ATTITUDE_TARGET from one unsigned MAVLink 2 frame; None if not one or its CRC fails
-    (the caller then hands the datagram to pymavlink, which rejects or decodes it)."""
-    payload = _payload(frame, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_SIZE)
+def decode_set_attitude_target(frame: bytes, signing=None) -> AttitudeTargetFrame | None:
+    """SET_ATTITUDE_TARGET from one MAVLink 2 frame; None if not one, its CRC fails or (with a
+    key in signing) it is not validly signed (the caller then hands the datagram to pymavlink,
+    which refuses or decodes it)."""
+    payload = _payload(frame, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_SIZE, signing)
     if payload is None:
         return None
     v = _SAT_UNPACK_FROM(payload)
@@ -215,8 +237,8 @@ def pack_set_attitude_target(mav, time_boot_ms: int, target_system: int,
                              target_component: int, type_mask: int, q_wxyz, body_roll_rate: float,
                              body_pitch_rate: float, body_yaw_rate: float,
                              thrust: float) -> bytes:
-    """mav.set_attitude_target_encode(...).pack(mav), byte for byte (unsigned; the thrust_body
-    extension left out, as pymavlink packs it). Does not advance mav.seq."""
+    """mav.set_attitude_target_encode(...).pack(mav), byte for byte (signed when mav signs; the
+    thrust_body extension left out, as pymavlink packs it). Does not advance mav.seq."""
     return _frame(mav, SET_ATTITUDE_TARGET_ID, _SAT_EXTRA, _SAT_PACK(
         time_boot_ms, q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3], body_roll_rate,
         body_pitch_rate, body_yaw_rate, thrust, target_system, target_component, type_mask))
@@ -232,8 +254,6 @@ class FastMessage(NamedTuple):
 
     def pack(self, mav) -> bytes:
         t = self.msgtype
-        if mav.signing.sign_outgoing:   # signed links: pymavlink's own pack (it signs)
-            return t(*self.values).pack(mav)
         order = _WIRE_ORDER.get(t)
         if order is None:
             order = _WIRE_ORDER[t] = _wire_order(t)

@@ -8,6 +8,12 @@ Routing follows the MAVLink routing rules (mavlink.io/en/guide/routing.html): a 
 to a system/component seen on another link is forwarded there unchanged; broadcasts go to every
 other link; nothing goes back out of the link it came from; messages for the plant itself (sysid,
 compid 1) are not forwarded.
+
+Signing (mavcore/signing.py, `Link.enable_signing`): one signing state per link, shared by its
+encoders and its parser, so everything the link originates is signed with its link id and one
+increasing timestamp, and every frame it reads is checked. A refused frame (unsigned where the
+link's policy does not allow it, a wrong signature, a replayed timestamp) is never handed on:
+it is counted in `signing_refused` and reported once through `on_refused`.
 """
 from __future__ import annotations
 
@@ -16,6 +22,8 @@ import socket
 from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import common as mavlink
+
+from mavcore import signing
 
 log = logging.getLogger("sitl_plant.links")
 
@@ -57,11 +65,56 @@ class Link:
         self.remote = (remote.host, remote.port)
         self.peer_heard = False
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
+        self.parser = self._new_parser()
         self.tx_errors = 0
         self._pending = bytearray()   # deferred frames (defer / flush)
         self._encoders: dict[int, mavlink.MAVLink] = {compid: self.mav}
+        self.signing_refused = 0      # frames refused by the signing checks
+        self.on_refused: Callable[["Link", int], None] | None = None   # (link, message id)
+
+    def _new_parser(self) -> "mavlink.MAVLink":
+        parser = signing.Parser(None)
+        parser.robust_parsing = True
+        parser.signing = self.mav.signing
+        return parser
+
+    @property
+    def signing(self) -> "mavlink.MAVLinkSigning":
+        """The link's signing state (secret_key None: not signed), for mavcore.fastcodec."""
+        return self.mav.signing
+
+    def enable_signing(self, secret: bytes, link_id: int, timestamp: int = 0,
+                       allow_unsigned: Callable[[int], bool] | None = None,
+                       streams: dict | None = None) -> None:
+        """Sign everything this link sends from now on and accept only frames signed with
+        secret, except unsigned ones allow_unsigned(message id) admits (None: none). streams:
+        the stream timestamps, shared by a process's links so a frame cannot be replayed on
+        another link (PX4's global signing streams)."""
+        def allow(_mav, msg_id: int) -> bool:
+            if allow_unsigned is not None and allow_unsigned(msg_id):
+                return True
+            self.signing_refused += 1
+            if self.on_refused is not None:
+                self.on_refused(self, msg_id)
+            return False
+
+        state = signing.Signing(secret, link_id, timestamp, streams, allow)
+        self.mav.signing = self.parser.signing = state
+        for enc in self._encoders.values():
+            enc.signing = state
+
+    def disable_signing(self) -> None:
+        """Back to unsigned frames, every frame accepted (SETUP_SIGNING with a blank key)."""
+        state = mavlink.MAVLinkSigning()
+        self.mav.signing = self.parser.signing = state
+        for enc in self._encoders.values():
+            enc.signing = state
+
+    def resigned(self, frame: bytes) -> bytes:
+        """A frame this link sent, ready to be sent again: with a fresh signature when the
+        link signs (the same timestamp twice is a replay to the receiver), else as it was."""
+        return signing.resign(self.mav.signing, frame) if self.mav.signing.sign_outgoing \
+            else frame
 
     def encoder(self, compid: int) -> "mavlink.MAVLink":
         """This link's encoder for another component of the same system (the plant's payload,
@@ -71,6 +124,7 @@ class Link:
         if enc is None:
             enc = self._encoders[compid] = mavlink.MAVLink(None, srcSystem=self.mav.srcSystem,
                                                            srcComponent=compid)
+            enc.signing = self.mav.signing
         return enc
 
     def send_as(self, compid: int, msg) -> None:
@@ -151,18 +205,25 @@ class Link:
         directly, CRC checked, without pymavlink's byte-wise stream parser (5x faster)."""
         n = len(data)
         if n >= 12 and data[0] == 0xFD and n == 12 + data[1] + (13 if data[2] & 1 else 0):
+            refused = self.signing_refused
             try:
                 return [self.parser.decode(bytearray(data))]
-            except Exception as exc:  # bad CRC, bad length, undecodable payload
+            except Exception as exc:  # bad CRC, bad length, undecodable payload, signature
+                if self.signing_refused != refused:   # counted by the signing policy
+                    return []
                 log.debug("%s: bad frame: %s", self.name, exc)
                 return [None]
+        refused = self.signing_refused
         try:
-            return self.parser.parse_buffer(data) or []
+            msgs = self.parser.parse_buffer(data) or []
         except Exception as exc:  # pymavlink raises on some malformed input despite robust mode
             log.debug("%s: parse error %s", self.name, exc)
-            self.parser = mavlink.MAVLink(None)
-            self.parser.robust_parsing = True
+            self.parser = self._new_parser()
             return [None]
+        if self.signing_refused != refused:   # refused frames come back as BAD_DATA: drop them
+            msgs = [m for m in msgs if not (m.get_type() == "BAD_DATA" and
+                                            "signature" in str(getattr(m, "reason", "")))]
+        return msgs
 
     def close(self) -> None:
         self.flush()
