@@ -7,7 +7,7 @@ import sys
 import time
 
 from gcs_cli.args import UsageError, check_airframe, parse_pairs
-from gcs_cli.connection import DEFAULT_URL, GcsError
+from gcs_cli.connection import DEFAULT_URL, GcsError, add_signing_argument
 
 # seed 000 Table 4 (position RMSE, m) at iterations 0, 3, 7
 PAPER_000 = {0: 0.25, 3: 0.08, 7: 0.02}
@@ -201,6 +201,7 @@ def add_campaign_commands(sub, trial_sub, common) -> None:
                         f"nothing answers on {DEFAULT_URL})")
     p.add_argument("--connect", metavar="URL",
                    help="use processes already running, e.g. udpin:0.0.0.0:14550")
+    add_signing_argument(p)
     output_options(p)
     p.set_defaults(fn=cmd_trial_run, command="trial run")
 

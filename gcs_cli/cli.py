@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from gcs_cli.args import EXIT_FILES, EXIT_INTERRUPTED, exit_code, exit_codes_text, mode_name
-from gcs_cli.connection import DEFAULT_URL, GcsError, mavlink
+from gcs_cli.connection import DEFAULT_URL, GcsError, add_signing_argument, mavlink
 from mavcore.process import output_closed
 from mavcore.px4_mode import Mode
 
@@ -111,12 +111,14 @@ def build_parser() -> argparse.ArgumentParser:
         prog="gcs", description=__doc__.split("\n\n")[0].replace("\n", " "),
         epilog="Start with `gcs demo`; docs/user-guide.md walks through the rest.\n\n"
                + exit_codes_text(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_signing_argument(ap, dest="signing_key_global")   # `gcs --signing-key FILE COMMAND`
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
                         help=f"MAVLink URL of the vehicle's GCS link (default {DEFAULT_URL}, "
                              "where sitl-plant and PX4 SITL send, as QGroundControl listens)")
     common.add_argument("--timeout", type=float, default=5.0, metavar="S",
                         help="seconds to wait for the vehicle's heartbeat (default 5)")
+    add_signing_argument(common)
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("status", parents=[common], help="show mode, armed, position, attitude, "
@@ -205,6 +207,8 @@ def _run(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
     args = ap.parse_args(argv_with_fly(argv_with_action(
         list(sys.argv[1:] if argv is None else argv))))
     try:
+        from gcs_cli.connection import use_signing_key
+        use_signing_key(getattr(args, "signing_key", None) or args.signing_key_global)
         code = args.fn(args)
         sys.stdout.flush()   # a reader gone shows here, not at the interpreter's exit
         return code

@@ -129,14 +129,67 @@ class Vehicle:
         self.conn.close()
 
 
+# MAVLink 2 signing for every connection this process opens and every pair it spawns
+# (`--signing-key FILE`, use_signing_key): the key file's path and its key.
+_signing: tuple[str, object] | None = None
+
+
+def add_signing_argument(p, dest: str = "signing_key") -> None:
+    """`--signing-key FILE` on a parser (gcs_cli/cli.py: global, and on each connecting
+    command; a subcommand's own dest differs, or its default would hide the global one)."""
+    p.add_argument("--signing-key", dest=dest, metavar="FILE",
+                   help="MAVLink 2 signing key file (32 bytes, or PX4's 40): sign every "
+                        "message and accept only signed ones; a spawned plant and offboard get "
+                        "it too (docs/reliability.md, Signing)")
+
+
+def use_signing_key(path: str | None) -> None:
+    """Sign with the key in path from now on (None: no signing). Raises FilesError (exit 3)
+    naming the fix for a file that cannot be used."""
+    global _signing
+    if path is None:
+        _signing = None
+        return
+    from gcs_cli.args import FilesError
+    from mavcore.signing import KeyFileError, read_key_file
+    try:
+        key = read_key_file(path)
+    except KeyFileError as exc:
+        raise FilesError(str(exc)) from None
+    if key is None:
+        raise FilesError(f"signing key file {path!r} holds a blank key (zeros: signing off); "
+                         "make a key with `head -c 32 /dev/urandom > FILE`")
+    _signing = (os.path.abspath(path), key)
+
+
+def signing_key_path() -> str | None:
+    """The key file in use (use_signing_key), for the processes a command spawns."""
+    return _signing[0] if _signing else None
+
+
+def _enable_signing(conn) -> None:
+    """conn signs everything and accepts only frames signed with the key (and the unsigned
+    messages PX4 accepts: mavcore.signing.UNSIGNED_ACCEPTED), with mavcore.signing's checks."""
+    from mavcore import signing
+    key = _signing[1]
+    mav = conn.mav
+    mav.signing = signing.Signing(key.secret, 0, key.timestamp,
+                                  allow_unsigned=lambda _mav, msg_id:
+                                  msg_id in signing.UNSIGNED_ACCEPTED)
+    mav.check_signature = lambda buf, _sys, _comp: signing.verify(mav.signing, buf)
+
+
 def connect(url: str = DEFAULT_URL, timeout_s: float = 5.0) -> Vehicle:
-    """Open url and wait for an autopilot HEARTBEAT (compid 1). Raises GcsError with the fix."""
+    """Open url and wait for an autopilot HEARTBEAT (compid 1). Raises GcsError with the fix.
+    Signed when a key is in use (use_signing_key)."""
     try:
         conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID,
                                           source_component=GCS_COMPID, autoreconnect=False)
     except Exception as exc:  # pymavlink raises many types for a bad URL or busy port
         raise GcsError(f"cannot open {url!r}: {exc}. Use a URL such as udpin:0.0.0.0:14550, "
                        "udpout:127.0.0.1:18570 or tcp:127.0.0.1:5760") from None
+    if _signing is not None:
+        _enable_signing(conn)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
@@ -147,8 +200,10 @@ def connect(url: str = DEFAULT_URL, timeout_s: float = 5.0) -> Vehicle:
                                     mavlink.MAV_STATE_ACTIVE)
             return Vehicle(conn, url, hb.get_srcSystem(), last_heartbeat=hb)
     conn.close()
-    raise GcsError(f"no vehicle heartbeat on {url} within {timeout_s:g} s. Start one with "
-                   "`sitl-plant` (it sends to 127.0.0.1:14550), or pass --connect URL")
+    hint = (" (a vehicle signing with another key is not heard: check --signing-key)"
+            if _signing is not None else "")
+    raise GcsError(f"no vehicle heartbeat on {url} within {timeout_s:g} s{hint}. Start one "
+                   "with `sitl-plant` (it sends to 127.0.0.1:14550), or pass --connect URL")
 
 
 def finite_or_none(v: float):

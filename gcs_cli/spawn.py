@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Iterator, Sequence
 
 from gcs_cli.args import EXIT_USAGE, UsageError
-from gcs_cli.connection import GcsError
+from gcs_cli.connection import GcsError, signing_key_path
 from mavcore.spawn import (FULL_SPEED, OffboardProcess, PlantStartError, SitlPlant,
                            start_with_offboard, stop_all)
 
@@ -59,6 +59,10 @@ def spawned(airframe: str = "x500", scenario: str = "calm", seed: int | None = N
     log_dir = Path(log_dir or tempfile.mkdtemp(prefix="gcs-spawn-"))
     cpu = _cpu_args(cpu)
     plant_args = [*cpu] + (["--lockstep", "--lockstep-wait", "20"] if lockstep else [])
+    key = signing_key_path()   # `--signing-key`: both processes sign with the same key
+    signed = ["--signing-key", key] if key else []
+    plant_args += signed
+    offboard_args = [*offboard_args, *signed]
     try:
         plant, off = start_with_offboard(
             log_dir, [*cpu, "--airframe", airframe, *(["--lockstep"] if lockstep else []),

@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "same CPU for the fastest lockstep)")
     ap.add_argument("--duration", type=float, metavar="S", help="stop after S wall seconds")
     ap.add_argument("--list-params", action="store_true", help="print the parameters and exit")
+    ap.add_argument("--signing-key", metavar="FILE",
+                    help="MAVLink 2 signing key file (the plant's): sign everything, accept "
+                         "only frames signed with it (docs/reliability.md, Signing)")
     ap.add_argument("--log-file", metavar="FILE")
     ap.add_argument("-v", "--verbose", action="store_true")
     return ap
@@ -95,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = NodeConfig(instance=args.instance, bind=args.bind, plant=args.plant,
                      airframe=args.airframe, lockstep=args.lockstep, memory=args.memory,
                      telemetry_timeout_s=args.telemetry_timeout, overrides=overrides,
-                     duration_s=args.duration)
+                     duration_s=args.duration, signing_key=args.signing_key)
     try:
         node = OffboardNode(cfg)
     except (OSError, ValueError, TypeError, KeyError) as exc:

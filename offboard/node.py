@@ -28,6 +28,7 @@ from mavcore import statustext
 from mavcore.link import Endpoint, Link
 from mavcore.params.protocol import ParamProtocol, ParamRejected
 from mavcore.params.store import ParamStore
+from mavcore.signing import UNSIGNED_ACCEPTED, read_key_file
 from mavcore.fastcodec import (OdometryFrame, decode_odometry,
                                 pack_set_attitude_target, skippable, source)
 from mavcore.model.airframe import load_airframe
@@ -67,6 +68,7 @@ class NodeConfig:
     telemetry_timeout_s: float = 0.5
     overrides: dict[str, float] = field(default_factory=dict)  # parameter values at start
     duration_s: float | None = None
+    signing_key: str | None = None        # MAVLink 2 signing key file (mavcore/signing.py)
 
 
 class OffboardNode(TrialProtocol):
@@ -81,7 +83,11 @@ class OffboardNode(TrialProtocol):
         self.params = ParamStore(P.OFFBOARD_PARAMS, cfg.overrides)
         bind = cfg.bind or Endpoint("0.0.0.0", 14540 + n if n <= 9 else 14549)
         plant = cfg.plant or Endpoint("127.0.0.1", 14580 + n)
+        key = read_key_file(cfg.signing_key) if cfg.signing_key else None   # KeyFileError
         self.link = Link("api", bind, plant, self.sysid, OFFBOARD_COMPID)
+        if key is not None:   # sign everything; accept unsigned only what PX4 accepts
+            self.link.enable_signing(key.secret, 0, key.timestamp,
+                                     UNSIGNED_ACCEPTED.__contains__)
         self._text_id = 0   # STATUSTEXT chunk id counter (mavcore.statustext)
         self.protocol = ParamProtocol(self.params, lambda: [self.link])
         self.running = True
@@ -223,7 +229,7 @@ class OffboardNode(TrialProtocol):
                     self._last_setpoint is not None:
                 # the plant sent this period's state again (our setpoint, or its state, was
                 # lost): the same setpoint again, not a new tick (docs/reliability.md)
-                self.link.send_bytes(self._last_setpoint)
+                self.link.send_bytes(self.link.resigned(self._last_setpoint))
                 self.repeats += 1
                 self.last_odom_wall = time.monotonic()   # the plant is there, waiting for us
             return
@@ -474,7 +480,8 @@ class OffboardNode(TrialProtocol):
                 continue
             if ready:
                 for data, _addr in self.link.receive():
-                    odom = decode_odometry(data)   # the per-tick message: fast path
+                    # the per-tick message: fast path (verified when the link signs)
+                    odom = decode_odometry(data, self.link.signing)
                     if odom is not None:
                         src = source(data)
                         if src == self._plant_id:

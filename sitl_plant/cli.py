@@ -89,6 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--cpu", type=int, metavar="N",
                     help="pin the process to CPU N; pinning the plant and its lockstep peer to the"
                          " same CPU avoids cross-CPU wake-ups (about 1.7x faster lockstep here)")
+    ap.add_argument("--signing-key", metavar="FILE",
+                    help="MAVLink 2 signing key file (32-byte secret, or PX4's 40 bytes: "
+                         "secret and timestamp): every link signs what it sends and refuses "
+                         "unsigned control messages (MAV_SIGN_CFG 1); a missing FILE is "
+                         "written by the first SETUP_SIGNING (docs/reliability.md, Signing)")
     ap.add_argument("--log-file", metavar="FILE", help="write the plant's log to FILE")
     ap.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     return ap
@@ -114,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration, root=args.root,
                       lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0,
-                      dataman=args.dataman)
+                      dataman=args.dataman, signing_key=args.signing_key)
     if not pin_to_cpu("sitl-plant", args.cpu):
         return 2
     try:

@@ -32,6 +32,7 @@ from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.mavlink_receiver import MavlinkReceiver
 from sitl_plant.firmware.lockstep import RESYNC_S, Lockstep
 from sitl_plant.firmware.payload_component import PayloadComponent
+from sitl_plant.firmware.sign_control import SIGN_NON_USB, SignControl
 from sitl_plant.firmware.telemetry import BUILDERS, StreamSet
 
 ODOMETRY_ID = mavlink.MAVLINK_MSG_ID_ODOMETRY
@@ -70,6 +71,7 @@ class PlantConfig:
     lockstep_wait_s: float = 0.0   # > 0: start paused at t = 0, waiting for a lockstep peer
     root: str | None = None        # the vehicle's root directory (logs, FTP); None: default_root
     dataman: str | None = None     # keep missions, fences and rally points in this file
+    signing_key: str | None = None  # MAVLink 2 signing key file (firmware/sign_control.py)
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -94,6 +96,8 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
         params = plant_params(airframe)
         params.set("MAV_SYS_ID", self.sysid)
         params.set("SIM_SPEED_FAC", cfg.speed_factor)
+        if cfg.signing_key:   # signing required on every link (the plant has no USB link)
+            params.set("MAV_SIGN_CFG", SIGN_NON_USB)
         ClosedLoop.__init__(self, airframe, scenario, seed=cfg.seed, params=params,
                             physics_rate_hz=cfg.physics_rate_hz,
                             control_rate_hz=cfg.control_rate_hz)
@@ -109,6 +113,8 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
                                    batch_streams=name == "gcs"))
             self.streams[name] = StreamSet(api_link=name == "api")
         self.router = Router(self.links, self.sysid)
+        self.rx_rejected = 0
+        self.signing = SignControl(self, cfg.signing_key)   # MAVLink 2 signing, as PX4
         self.payload_component = PayloadComponent(self)
         if self.payload is not None:   # component 169 exists only with a payload
             self.router.also_own.add(PAYLOAD_COMPID)
@@ -120,7 +126,6 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
         self.running = True
         self._hb_state = None
         self._next_flush_s = 0.0
-        self.rx_rejected = 0
         self.load_permille = 0.0
         self._euler_at = -1
         self._euler = (0.0, 0.0, 0.0)
@@ -198,7 +203,8 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
                 link.flush()
         for link in ready:
             for data, _addr in link.receive():
-                sat = decode_set_attitude_target(data)   # the per-period setpoint: fast path
+                # the per-period setpoint: fast path (signed with the link's key when it signs)
+                sat = decode_set_attitude_target(data, link.signing)
                 if sat is not None and sat.target_system == self.sysid and \
                         sat.target_component == PLANT_COMPID:   # for us: nothing to forward
                     self.router.learn(sat, link)

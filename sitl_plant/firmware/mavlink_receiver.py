@@ -69,6 +69,7 @@ class MavlinkReceiver:
             "SET_POSITION_TARGET_LOCAL_NED": self.set_position_target,
             "SET_ACTUATOR_CONTROL_TARGET": self.set_actuator_control_target,
             "HEARTBEAT": None,   # MANUAL_CONTROL, HEARTBEAT: flight_modes_rx.register
+            "SETUP_SIGNING": self.setup_signing,
         }
         self.by_type.update(dict.fromkeys(VEHICLE_FILE_MESSAGES, self.vehicle_files))
         # COMMAND_LONG / COMMAND_INT by command number; any other is acked UNSUPPORTED
@@ -104,6 +105,10 @@ class MavlinkReceiver:
         # MANUAL_CONTROL, RC_CHANNELS_OVERRIDE, FOLLOW_TARGET, GCS heartbeats, DO_ORBIT
         from sitl_plant.firmware.flight_modes_rx import register
         register(self)
+
+    def setup_signing(self, msg, link) -> None:
+        """SETUP_SIGNING that passed the signing checks (firmware/sign_control.py)."""
+        self.p.signing.setup_signing(msg, link)
 
     def vehicle_files(self, msg, link) -> None:
         """LOG_* and FILE_TRANSFER_PROTOCOL: the vehicle's files (firmware/vehicle_files.py)."""

@@ -36,6 +36,10 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
              reboot_required=True),
     ParamDef("MAV_TYPE", _I, 2, 0, 30, "", "MAV_TYPE in HEARTBEAT (2 quadrotor)",
              reboot_required=True),
+    ParamDef("MAV_SIGN_CFG", _I, 0, 0, 2, "", "MAVLink signing (PX4's): 0 unsigned messages "
+             "accepted, 1 refused except on USB links, 2 always refused; the plant's links are "
+             "UDP, so 1 and 2 refuse alike; --signing-key sets 1 (sitl_plant/firmware/"
+             "sign_control.py)"),
     # The simulator's own (PX4 has the environment variable PX4_SIM_SPEED_FACTOR instead): a
     # parameter, so that any ground station (gcs param set, MAVProxy, QGC) can read and change
     # it at run time and every change is broadcast as PARAM_VALUE; a campaign sets it to 0 on a
