@@ -113,4 +113,4 @@ class SignControl:
             self.p.say(link, mavlink.MAV_SEVERITY_WARNING,
                        f"Refused unsigned or badly signed {_name(msg_id)}: this vehicle "
                        f"requires MAVLink signing (MAV_SIGN_CFG "
-                       f"{self.p.params.values['MAV_SIGN_CFG']}); use its key")
+                       f"{int(self.p.params.values['MAV_SIGN_CFG'])}); use its key")
