@@ -56,6 +56,9 @@ JOBS = (
         ("--rate-hz", "100", "--periods", "300"), {}, "rtf", "x real time", 100.0),
     Job("lockstep_250hz", "benchmarks.lockstep", ("--rate-hz", "250", "--periods", "5000"),
         ("--rate-hz", "250", "--periods", "500"), {}, "rtf", "x real time", 50.0),
+    Job("lockstep_signed", "benchmarks.lockstep",
+        ("--rate-hz", "100", "--periods", "3000", "--signed"),
+        ("--rate-hz", "100", "--periods", "300", "--signed"), {}, "rtf", "x real time", 100.0),
     Job("lockstep_100hz_1cpu", "benchmarks.lockstep",
         ("--rate-hz", "100", "--periods", "3000", "--pin-cpu", "0"),
         ("--rate-hz", "100", "--periods", "300", "--pin-cpu", "0"), {}, "rtf", "x real time",
@@ -155,6 +158,11 @@ def table(results: dict[str, dict]) -> str:
         value = results.get(name, {}).get(key)
         if value is not None:
             lines.append(f"  {label}: {value:.4g} {unit}")
+    plain, signed = (results.get(n, {}).get("rtf") for n in ("lockstep_100hz",
+                                                               "lockstep_signed"))
+    if plain and signed:   # the cost of MAVLink 2 signing, measured in the same run
+        lines.append(f"  lockstep 100 Hz signed / unsigned: {signed / plain:.2f} "
+                     f"(signing costs {100 * (1 - signed / plain):.0f} % of the rate)")
     if rotorpy and results.get("ours_circle", {}).get("rtf"):
         lines.append(f"  circle job RTF ours / RotorPy: "
                      f"{results['ours_circle']['rtf'] / rotorpy:.2f}")

@@ -8,6 +8,8 @@ period's wall time goes: the peer's own code (decode, law, encode + send) versus
 in recv waiting for the plant (plant processing + kernel + scheduling), and the CPU time each
 process used per period (plant from /proc/<pid>/stat, so 10 ms tick resolution over the run).
 
+``--signed`` runs both ends with MAVLink 2 signing (a fresh key; the plant's `--signing-key`):
+every frame signed and verified, the cost of a secured link.
 ``--pin-cpu N`` runs both processes on one CPU: on this kind of machine that is about twice as
 fast, since a wake-up then needs no inter-processor interrupt and both stay cache-warm.
 ``--profile DIR`` also samples the plant with py-spy (if on PATH or given by $PY_SPY) and writes
@@ -55,7 +57,7 @@ def _pin(pid: int, cpu: int | None) -> None:
 
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
         airframe: str = "x500", profile_dir: Path | None = None,
-        pin_cpu: int | None = None) -> dict:
+        pin_cpu: int | None = None, signed: bool = False) -> dict:
     from pymavlink.dialects.v20 import common as mavlink2
 
     from mavcore.spawn import FULL_SPEED, start_plant, stop_plant
@@ -64,13 +66,19 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
     period_us = 1_000_000 // rate_hz
     hover = _hover_throttle(airframe)
     with tempfile.TemporaryDirectory(prefix="bench-lockstep-") as tmp:
+        key = os.urandom(32) if signed else None
+        extra = ["--lockstep-timeout", "5"]
+        if key is not None:
+            (Path(tmp) / "signing.key").write_bytes(key)
+            extra += ["--signing-key", str(Path(tmp) / "signing.key")]
         plant = start_plant(Path(tmp), airframe=airframe, scenario=scenario, seed=seed,
-                            speed_factor=FULL_SPEED, extra_args=["--lockstep-timeout", "5"])
+                            speed_factor=FULL_SPEED, extra_args=extra)
         spy = prof = None
         _pin(0, pin_cpu)
         _pin(plant.process.pid, pin_cpu)
         try:
-            with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port)) as peer:
+            with LockstepPeer(plant.api_remote_port, ("127.0.0.1", plant.api_bind_port),
+                              signing_key=key) as peer:
                 result = peer.enable(period_us)
                 if result != mavlink2.MAV_RESULT_ACCEPTED:
                     raise LockstepError(f"lockstep enable at {period_us} us: ack {result}")
@@ -98,7 +106,8 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         out["plant_cpu_us_per_period"] = (plant_cpu1 - plant_cpu0) / periods * 1e6
     out["peer_cpu_us_per_period"] = (peer_cpu1 - peer_cpu0) / periods * 1e6
     out["wall_us_per_period"] = rep.wall_s / periods * 1e6
-    out.update(rate_hz=rate_hz, scenario=scenario, pin_cpu=pin_cpu, target_rtf=TARGET_RTF.get(rate_hz),
+    out.update(rate_hz=rate_hz, scenario=scenario, pin_cpu=pin_cpu, signed=signed,
+               target_rtf=TARGET_RTF.get(rate_hz),
                plant_stop=failure, profiled=profile_dir is not None)
     return out
 
@@ -111,9 +120,10 @@ def main() -> None:
     ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
     ap.add_argument("--pin-cpu", type=int, default=None, metavar="N",
                     help="run plant and peer on CPU N (default: wherever the OS puts them)")
+    ap.add_argument("--signed", action="store_true", help="MAVLink 2 signing on both ends")
     args = ap.parse_args()
     emit(run(args.rate_hz, args.periods, args.scenario, profile_dir=args.profile,
-             pin_cpu=args.pin_cpu))
+             pin_cpu=args.pin_cpu, signed=args.signed))
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from mavcore.px4_mode import Mode
 from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, OFFBOARD_COMPID, PLANT_COMPID
+from mavcore import signing
 from mavcore.fastcodec import OdometryFrame, decode_odometry  # noqa: F401 (re-export)
 
 from mavcore.model.airframe import GRAVITY_M_S2
@@ -132,13 +133,17 @@ class LockstepPeer:
     def __init__(self, bind_port: int = 0, plant_addr: tuple[str, int] | None = None,
                  sysid: int = 1, compid: int = OFFBOARD_COMPID,
                  target: tuple[int, int] = (1, PLANT_COMPID),
-                 bind_host: str = "127.0.0.1") -> None:
+                 bind_host: str = "127.0.0.1", signing_key: bytes | None = None) -> None:
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((bind_host, bind_port))
         self.port = self.sock.getsockname()[1]
         self.plant_addr = plant_addr     # learnt from the first datagram when None
         self.mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
+        if signing_key is not None:   # sign everything, accept only the plant's signed frames
+            self.mav = signing.Parser(None, srcSystem=sysid, srcComponent=compid)
+            self.mav.robust_parsing = True
+            self.mav.signing = signing.Signing(signing_key, link_id=0)
         self.target = target
         self.statustexts: list[str] = []
         self.acks: list[tuple[int, int]] = []
@@ -318,7 +323,7 @@ class LockstepPeer:
                                     f"plant said {self.statustexts[-3:]}") from None
             b = perf()
             if data[7:10] == _ODOM_ID_LE and data[6] == PLANT_COMPID:   # not the payload's
-                odom = decode_odometry(data)
+                odom = decode_odometry(data, mav.signing)
             else:
                 odom = None
                 self._decode(data)
