@@ -49,6 +49,7 @@ UNSIGNED_ACCEPTED = frozenset((mavlink.MAVLINK_MSG_ID_RADIO_STATUS,
                                mavlink.MAVLINK_MSG_ID_COLLISION))
 
 _TS = struct.Struct("<Q")
+_sha256 = hashlib.sha256
 
 
 def now_timestamp() -> int:
@@ -147,7 +148,7 @@ def signature_block(signing, signed_part: bytes) -> bytes:
     stamp = signing.timestamp
     head = struct.pack("<BQ", signing.link_id, stamp)[:7]
     signing.timestamp = stamp + 1
-    return head + hashlib.sha256(signing.secret_key + signed_part + head).digest()[:6]
+    return head + _sha256(signing.secret_key + signed_part + head).digest()[:6]
 
 
 def resign(signing, frame: bytes) -> bytes:
@@ -163,21 +164,20 @@ def verify(signing, frame) -> bool:
     """True if frame (one whole signed MAVLink 2 frame) carries a valid signature under
     signing.secret_key with a timestamp its stream has not seen; on success the stream's
     timestamp and the own timestamp are advanced (module docstring)."""
-    link_id = frame[-13]
-    stamp = int.from_bytes(frame[-12:-6], "little")
-    digest = hashlib.sha256(signing.secret_key + bytes(frame[:-6])).digest()[:6]
-    if digest != bytes(frame[-6:]):
+    if _sha256(signing.secret_key + frame[:-6]).digest()[:6] != frame[-6:]:
         return False
-    key = (link_id, frame[5], frame[6])
+    stamp = int.from_bytes(frame[-12:-6], "little")
+    key = (frame[-13], frame[5], frame[6])   # link id, sysid, compid
     streams = signing.stream_timestamps
     last = streams.get(key)
+    own = signing.timestamp
     if last is not None:
         if stamp <= last:
             return False
-    elif stamp + NEW_STREAM_WINDOW < signing.timestamp:
+    elif stamp + NEW_STREAM_WINDOW < own:
         return False
     streams[key] = stamp
-    if stamp > signing.timestamp:
+    if stamp > own:
         signing.timestamp = stamp
     return True
 
