@@ -106,11 +106,11 @@ class SignControl:
         self.refused += 1
         self.p.rx_rejected += 1
         if self.refused == 1 or self.refused % 100 == 0:
-            log.warning("signing: refused unsigned or badly signed %s on the %s link (%d "
-                        "refused so far)", _name(msg_id), link.name, self.refused)
+            log.warning("signing: refused an unsigned, wrongly signed or replayed %s on the %s "
+                        "link (%d refused so far)", _name(msg_id), link.name, self.refused)
         if link.name not in self._told:
             self._told.add(link.name)
             self.p.say(link, mavlink.MAV_SEVERITY_WARNING,
-                       f"Refused unsigned or badly signed {_name(msg_id)}: this vehicle "
-                       f"requires MAVLink signing (MAV_SIGN_CFG "
+                       f"Refused unsigned, wrongly signed or replayed {_name(msg_id)}: this "
+                       f"vehicle requires MAVLink signing (MAV_SIGN_CFG "
                        f"{int(self.p.params.values['MAV_SIGN_CFG'])}); use its key")
