@@ -13,7 +13,8 @@ Signing (mavcore/signing.py, `Link.enable_signing`): one signing state per link,
 encoders and its parser, so everything the link originates is signed with its link id and one
 increasing timestamp, and every frame it reads is checked. A refused frame (unsigned where the
 link's policy does not allow it, a wrong signature, a replayed timestamp) is never handed on:
-it is counted in `signing_refused` and reported once through `on_refused`.
+it is counted in `signing_refused` and reported once through `on_refused`. Nor does a datagram
+that is not signed with the key make a signed link adopt its sender as the peer.
 """
 from __future__ import annotations
 
@@ -192,10 +193,14 @@ class Link:
             except OSError:  # ICMP port unreachable reported on a later recv
                 continue
             if not self.peer_heard or addr != self.remote:
-                if addr != self.remote:
-                    log.info("%s: peer %s:%d", self.name, *addr)
-                self.remote = addr
-                self.peer_heard = True
+                if self.peer_heard and self.mav.signing.secret_key is not None and \
+                        not signing.signed_by(self.mav.signing, data):
+                    pass   # a signed link is not taken over by a sender without its key
+                else:
+                    if addr != self.remote:
+                        log.info("%s: peer %s:%d", self.name, *addr)
+                    self.remote = addr
+                    self.peer_heard = True
             out.append((data, addr))
 
     def parse(self, data: bytes) -> list:

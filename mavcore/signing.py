@@ -182,6 +182,18 @@ def verify(signing, frame) -> bool:
     return True
 
 
+def signed_by(signing, datagram: bytes) -> bool:
+    """True if the first frame of datagram is signed with signing's key (the signature only:
+    no timestamp rule, no state changed). Cheap enough to ask of a datagram from a new
+    address before a link adopts it as its peer."""
+    n = len(datagram)
+    if n < 25 or datagram[0] != 0xFD or not datagram[2] & IFLAG_SIGNED:
+        return False
+    end = 12 + datagram[1] + SIGNATURE_LEN
+    return end <= n and \
+        _sha256(signing.secret_key + datagram[:end - 6]).digest()[:6] == datagram[end - 6:end]
+
+
 class Parser(mavlink.MAVLink):
     """pymavlink's parser with `verify` as its signature check."""
 

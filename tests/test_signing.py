@@ -161,3 +161,36 @@ def test_key_files_read_and_write_as_px4(tmp_path):
         with pytest.raises(signing.KeyFileError, match=words):
             signing.read_key_file(target)
     assert signing.passphrase_key("abc").hex().startswith("ba7816bf")   # SHA-256, as MAVProxy
+
+
+def test_a_signed_link_is_not_taken_over_by_a_sender_without_the_key():
+    import socket
+    import time
+    link = Link("rx", Endpoint("127.0.0.1", 0), Endpoint("127.0.0.1", 9), 1, 1)
+    link.enable_signing(KEY, 0)
+    signer, _ = _signing_pair()
+    signer.signing.timestamp = signing.now_timestamp()
+    plain = mavlink.MAVLink(None, srcSystem=254, srcComponent=190)
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(3)]
+    try:
+        frames = (signer.heartbeat_encode(6, 8, 0, 0, 4).pack(signer),
+                  plain.heartbeat_encode(6, 8, 0, 0, 4).pack(plain),
+                  signer.heartbeat_encode(6, 8, 0, 0, 4).pack(signer))
+        remotes = []
+        for sock, frame in zip(socks, frames):
+            sock.bind(("127.0.0.1", 0))
+            sock.sendto(frame, ("127.0.0.1", link.bind.port))
+            deadline = time.monotonic() + 2.0
+            while not (got := link.receive()) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert len(got) == 1, got
+            link.parse(got[0][0])
+            remotes.append(link.remote)
+        first, _unsigned, last = (s.getsockname() for s in socks)
+        assert remotes == [first, first, last]   # the unsigned sender was not adopted
+        assert link.signing_refused == 1
+        assert not signing.signed_by(signing.Signing(bytes(32), 0), frames[0])
+    finally:
+        for sock in socks:
+            sock.close()
+        link.close()
