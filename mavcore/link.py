@@ -192,16 +192,20 @@ class Link:
                 return out
             except OSError:  # ICMP port unreachable reported on a later recv
                 continue
-            if not self.peer_heard or addr != self.remote:
-                if self.peer_heard and self.mav.signing.secret_key is not None and \
-                        not signing.signed_by(self.mav.signing, data):
-                    pass   # a signed link is not taken over by a sender without its key
-                else:
-                    if addr != self.remote:
-                        log.info("%s: peer %s:%d", self.name, *addr)
-                    self.remote = addr
-                    self.peer_heard = True
+            if (not self.peer_heard or addr != self.remote) and self._may_adopt(data):
+                if addr != self.remote:
+                    log.info("%s: peer %s:%d", self.name, *addr)
+                self.remote = addr
+                self.peer_heard = True
             out.append((data, addr))
+
+    def _may_adopt(self, data: bytes) -> bool:
+        """Whether the sender of data may become the peer: the first one always; once a peer
+        is heard, on a signed link only a sender whose datagram is signed with the key (one
+        hash, asked only of a datagram from a new address)."""
+        state = self.mav.signing
+        return not self.peer_heard or state.secret_key is None or \
+            signing.signed_by(state, data)
 
     def parse(self, data: bytes) -> list:
         """Messages in one datagram; bad frames come back as BAD_DATA messages or None.
