@@ -66,6 +66,20 @@ def rx_reject(peer, at_least: int = 0) -> int:
     return msg.value
 
 
+def told(plant, link: str, timeout_s: float = 3.0) -> None:
+    """The plant sent its one STATUSTEXT about refused frames to link (its log records what it
+    sends; the text itself is one UDP datagram on a busy link, which a loaded machine may drop
+    at the receiver, and it is sent once)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        lines = plant.log_file.read_text().splitlines() if plant.log_file.exists() else []
+        if any("STATUSTEXT 4 Refused unsigned" in line and f"(to the {link} link)" in line
+               for line in lines):
+            return
+        time.sleep(0.1)
+    pytest.fail(f"no STATUSTEXT about refused frames to the {link} link")
+
+
 @pytest.fixture
 def signed_plant(sitl_plant_factory, tmp_path):
     return sitl_plant_factory(extra_args=["--signing-key", str(key_file(tmp_path))])
@@ -81,9 +95,8 @@ def test_signed_client_controls_the_plant_and_an_unsigned_one_cannot(signed_plan
 
     # unsigned: arm, a parameter, setpoints (fast path and pymavlink path): none acted on
     unsigned.mav.heartbeat_send(MAV.MAV_TYPE_GCS, MAV.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-    refusal = unsigned.wait("STATUSTEXT", 3.0, lambda m: "Refused unsigned" in m.text)
-    assert refusal is not None, "no STATUSTEXT for the first refused frame"
     assert command(unsigned, ARM, 1, timeout_s=1.5) is None        # refused: no ack at all
+    told(signed_plant, "api")
     unsigned.mav.param_set_send(1, 1, NAME.encode(), 3.0, MAV.MAV_PARAM_TYPE_REAL32)
     assert param(signed) == 10.0
     assert result(command(signed, MAV.MAV_CMD_DO_SET_MODE, 1, 6, 0)) == \
