@@ -161,8 +161,8 @@ def table(results: dict[str, dict]) -> str:
     plain, signed = (results.get(n, {}).get("rtf") for n in ("lockstep_100hz",
                                                                "lockstep_signed"))
     if plain and signed:   # the cost of MAVLink 2 signing, measured in the same run
-        lines.append(f"  lockstep 100 Hz signed / unsigned: {signed / plain:.2f} "
-                     f"(signing costs {100 * (1 - signed / plain):.0f} % of the rate)")
+        lines.append(f"  lockstep 100 Hz, signed rate / unsigned rate: {signed / plain:.2f} "
+                     "(1: signing costs nothing)")
     if rotorpy and results.get("ours_circle", {}).get("rtf"):
         lines.append(f"  circle job RTF ours / RotorPy: "
                      f"{results['ours_circle']['rtf'] / rotorpy:.2f}")
