@@ -22,7 +22,7 @@ import pytest
 from pymavlink import mavutil
 
 from helpers.flight_log import armed_flight
-from helpers.link import MAV, command, result, take_off
+from helpers.link import MAV, command, result, set_param, take_off
 from mavcore.model.rotation import q_to_euler
 from test_link_mavproxy import MavProxySession
 
@@ -94,6 +94,22 @@ def test_pyulog_reads_the_flight_log_and_it_matches_the_tlog(sitl_plant_factory,
             matched += 1
     assert matched >= 20, matched
     assert max(-float(r["z"]) for r in pos.values()) > 2.0      # the takeoff is in it
+
+
+def test_sdlog_mode_off_writes_no_log_and_on_again_writes_one(sitl_plant, mavlink_peer):
+    # PX4's SDLOG_MODE (logger_params.c): -1 disables the logger, read at arming here; 0 (the
+    # default) logs from arming to disarming again.
+    peer = mavlink_peer(sitl_plant.gcs_url)
+    set_param(peer, "SDLOG_MODE", -1, int32=True)
+    for arm in (1, 0):
+        assert result(command(peer, MAV.MAV_CMD_COMPONENT_ARM_DISARM, arm)) == 0
+        peer.collect(0.3)
+    assert list(Path(sitl_plant.root).glob("log/*/*.ulg")) == []
+    set_param(peer, "SDLOG_MODE", 0, int32=True)
+    ulg = armed_flight(sitl_plant, seconds=0.3)
+    assert ulg.stat().st_size > 0
+    params = dict(line.split(",", 1) for line in _run(_tool("ulog_params"), ulg).splitlines())
+    assert params["SDLOG_MODE"] == "0"
 
 
 def _tlog(path):

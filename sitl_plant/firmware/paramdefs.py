@@ -36,6 +36,9 @@ PLANT_PARAMS: tuple[ParamDef, ...] = (
              reboot_required=True),
     ParamDef("MAV_TYPE", _I, 2, 0, 30, "", "MAV_TYPE in HEARTBEAT (2 quadrotor)",
              reboot_required=True),
+    ParamDef("SDLOG_MODE", _I, 0, -1, 0, "", "Flight log (ULog, docs/logs.md): -1 off, 0 from "
+             "arming to disarming (PX4's logger_params.c; its boot-time modes 1-4 are not "
+             "simulated); read at each arming"),
     # The simulator's own (PX4 has the environment variable PX4_SIM_SPEED_FACTOR instead): a
     # parameter, so that any ground station (gcs param set, MAVProxy, QGC) can read and change
     # it at run time and every change is broadcast as PARAM_VALUE; a campaign sets it to 0 on a

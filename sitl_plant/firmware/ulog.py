@@ -72,7 +72,6 @@ class Topic:
         self.interval_us = interval_us
         self.sample = sample                 # (plant) -> tuple of values after the timestamp
         self.msg_id = 0
-        self.next_us = 0
 
     @property
     def format(self) -> str:
@@ -235,7 +234,6 @@ class ULogFile:
             self.buf += param_entry(name, ptype, value)
         for i, t in enumerate(log_topics):
             t.msg_id = i
-            t.next_us = 0
             self.buf += _msg(b"A", struct.pack("<BH", 0, i) + t.name.encode())
         self._data_head = [struct.pack("<HcH", t.struct.size + 2, b"D", t.msg_id)
                            for t in log_topics]
@@ -274,6 +272,18 @@ def log_path(root: Path, wall_s: float | None = None) -> Path:
     return path
 
 
+class _Due:
+    """The topics of one logging interval: due together, on one grid of sim time from arming
+    (one comparison per interval, not per topic); each as (data header, pack, sample)."""
+
+    __slots__ = ("interval_us", "next_us", "items")
+
+    def __init__(self, interval_us: int, items: list):
+        self.interval_us = interval_us
+        self.next_us = 0
+        self.items = items
+
+
 class FlightLogger:
     """Logs each armed flight of a plant as one .ulg under root (SDLOG_MODE 0)."""
 
@@ -285,7 +295,9 @@ class FlightLogger:
         self._param_version = -1
         self._params: dict[str, float] = {}
         self.files: list[Path] = []      # every log written by this process, oldest first
-        self._next_us = 0                # the earliest next_us of the topics
+        self._next_us = 0                # the earliest next_us of the intervals
+        self._due: list[_Due] = []
+        self._armed = False
 
     def _params_now(self) -> list[tuple[str, str, float]]:
         store = self.p.params
@@ -307,8 +319,12 @@ class FlightLogger:
             return
         self._params = {n: v for n, _t, v in params}
         self._param_version = p.params.version
-        for t in self.topics:
-            t.next_us = p.sim_us
+        heads = self.current._data_head
+        self._due = [_Due(iv, [(heads[t.msg_id], t.struct.pack, t.sample) for t in self.topics
+                               if t.interval_us == iv])
+                     for iv in sorted({t.interval_us for t in self.topics})]
+        for d in self._due:
+            d.next_us = p.sim_us
         self._next_us = p.sim_us
         self.files.append(path)
         log.info("flight log %s", path)
@@ -327,17 +343,19 @@ class FlightLogger:
             self.current.raw(log_entry(severity, self.p.sim_us, text))
 
     def update(self) -> None:
-        """After each advance: open at arming, close at disarming, log what is due."""
-        armed = self.p.commander.armed
-        if self.current is None:
-            if armed:
+        """After each advance: open at arming (unless SDLOG_MODE is -1, read then, as PX4's
+        logger reads it), close at disarming, log what is due."""
+        p = self.p
+        armed = p.commander.armed
+        if armed != self._armed:
+            self._armed = armed
+            if not armed:
+                self.stop()
+            elif p.params.values["SDLOG_MODE"] >= 0:
                 self.start()
             return
-        if not armed:
-            self.stop()
-            return
-        p = self.p
-        if p.sim_us >= self._next_us or p.params.version != self._param_version:
+        if self.current is not None and (p.sim_us >= self._next_us
+                                         or p.params.version != self._param_version):
             self.sample()
 
     def sample(self, force: bool = False) -> None:
@@ -349,15 +367,16 @@ class FlightLogger:
                 if self._params.get(name) != value:
                     self._params[name] = value
                     f.raw(param_entry(name, ptype, value))
-        buf, heads = f.buf, f._data_head     # ULogFile.data, inlined: the hot loop
+        buf = f.buf                          # ULogFile.data, inlined: the hot loop
         next_us = None
-        for t in self.topics:
-            due = t.next_us
+        for d in self._due:
+            due = d.next_us
             if now >= due or force:   # on a fixed grid of sim time from arming
                 if now >= due:
-                    due = t.next_us = now - (now - due) % t.interval_us + t.interval_us
-                buf += heads[t.msg_id]
-                buf += t.struct.pack(now, *t.sample(p))
+                    due = d.next_us = now - (now - due) % d.interval_us + d.interval_us
+                for head, pack, sample in d.items:
+                    buf += head
+                    buf += pack(now, *sample(p))
             if next_us is None or due < next_us:
                 next_us = due
         self._next_us = next_us
@@ -381,6 +400,11 @@ class ScenarioTap:
         ext = self._scenario.sample(*args)
         self._plant.last_external = ext
         return ext
+
+    def sample_with_payload(self, *args):
+        ext, force = self._scenario.sample_with_payload(*args)
+        self._plant.last_external = ext
+        return ext, force
 
     def __getattr__(self, name):
         return getattr(self._scenario, name)
