@@ -64,6 +64,16 @@ JOBS = (
         ("--rate-hz", "250", "--periods", "5000", "--pin-cpu", "0"),
         ("--rate-hz", "250", "--periods", "500", "--pin-cpu", "0"), {}, "rtf", "x real time",
         50.0),
+    # The flight log's cost (issue 12): the same pinned lockstep runs with SDLOG_MODE -1, each
+    # run alternating with its logging twin (FLIGHT_LOG_PAIRS); the ratios are under the table.
+    Job("lockstep_100hz_1cpu_nolog", "benchmarks.lockstep",
+        ("--rate-hz", "100", "--periods", "3000", "--pin-cpu", "0", "--no-flight-log"),
+        ("--rate-hz", "100", "--periods", "300", "--pin-cpu", "0", "--no-flight-log"), {}, "rtf",
+        "x real time", 100.0),
+    Job("lockstep_250hz_1cpu_nolog", "benchmarks.lockstep",
+        ("--rate-hz", "250", "--periods", "5000", "--pin-cpu", "0", "--no-flight-log"),
+        ("--rate-hz", "250", "--periods", "500", "--pin-cpu", "0", "--no-flight-log"), {}, "rtf",
+        "x real time", 50.0),
     Job("controllers", "benchmarks.controllers", (), ("--samples", "300"), {},
         "worst_us", "us per update (slowest law)", None),
     Job("particle_filter", "benchmarks.particle_filter", (), ("--updates", "200"), {},
@@ -80,6 +90,9 @@ JOBS = (
     Job("ours_circle", "benchmarks.circle", (), ("--duration-s", "5"), {},
         "rtf", "x real time", None),
 )
+# (with the flight log, without it): their runs alternate, and the table's notes give the ratios.
+FLIGHT_LOG_PAIRS = (("lockstep_100hz_1cpu", "lockstep_100hz_1cpu_nolog"),
+                    ("lockstep_250hz_1cpu", "lockstep_250hz_1cpu_nolog"))
 # Extra figures printed under the table: (job, key, label, unit).
 DETAILS = (
     ("particle_filter", "us_per_update_500", "particle filter, 500 particles", "us per update"),
@@ -125,7 +138,7 @@ def _fmt(x: float | None, width: int, spec: str) -> str:
 def table(results: dict[str, dict]) -> str:
     base = results.get("baseline", {}).get("steps_per_s")
     rotorpy = results.get("rotorpy_circle", {}).get("rtf")
-    head = f"{'benchmark':<18} {'value':>10} {'unit':<12} {'target':>7} {'/target':>8} " \
+    head = f"{'benchmark':<25} {'value':>10} {'unit':<12} {'target':>7} {'/target':>8} " \
            f"{'vs RotorPy':>10} {'per baseline':>12}"
     lines = [head, "-" * len(head)]
     for job in JOBS:
@@ -133,13 +146,13 @@ def table(results: dict[str, dict]) -> str:
         if res is None:
             continue
         if "error" in res:
-            lines.append(f"{job.name:<18} ERROR {res['error'][:100]}")
+            lines.append(f"{job.name:<25} ERROR {res['error'][:100]}")
             continue
         v = res[job.metric]
         per_target = v / job.target if job.target else None
         vs_rp = v / rotorpy if rotorpy and job.unit.startswith("x real") else None
         per_base = v / (base / 1e6) if base and job.name != "baseline" else None
-        lines.append(f"{job.name:<18} {_fmt(v, 10, '.4g')} {job.unit:<12} "
+        lines.append(f"{job.name:<25} {_fmt(v, 10, '.4g')} {job.unit:<12} "
                      f"{_fmt(job.target, 7, '.0f')} {_fmt(per_target, 8, '.2f')} "
                      f"{_fmt(vs_rp, 10, '.2f')} {_fmt(per_base, 12, '.3g')}")
     lines.append("")
@@ -155,6 +168,13 @@ def table(results: dict[str, dict]) -> str:
         value = results.get(name, {}).get(key)
         if value is not None:
             lines.append(f"  {label}: {value:.4g} {unit}")
+    for on, off in FLIGHT_LOG_PAIRS:
+        a, b = results.get(on, {}), results.get(off, {})
+        if "rtf" in a and "rtf" in b:
+            cpu = (a.get("plant_cpu_us_per_period"), b.get("plant_cpu_us_per_period"))
+            cpu_ratio = f"{cpu[0] / cpu[1]:.3f}" if all(cpu) else "-"
+            lines.append(f"  flight log on / off, {on}: RTF {a['rtf'] / b['rtf']:.3f}, plant "
+                         f"CPU per period {cpu_ratio} (runs alternated)")
     if rotorpy and results.get("ours_circle", {}).get("rtf"):
         lines.append(f"  circle job RTF ours / RotorPy: "
                      f"{results['ours_circle']['rtf'] / rotorpy:.2f}")
@@ -163,7 +183,10 @@ def table(results: dict[str, dict]) -> str:
 
 def _median_run(job: Job, job_args: tuple[str, ...], repeat: int) -> dict:
     """Run a job `repeat` times; the result whose metric is the median (or the first error)."""
-    runs = [run_module(job.module, *job_args, env=job.env) for _ in range(repeat)]
+    return _median(job, [run_module(job.module, *job_args, env=job.env) for _ in range(repeat)])
+
+
+def _median(job: Job, runs: list[dict]) -> dict:
     good = sorted((r for r in runs if "error" not in r), key=lambda r: r[job.metric])
     if not good:
         return runs[0]
@@ -183,15 +206,31 @@ def main(argv: list[str] | None = None) -> int:
     repeat = args.repeat or (1 if args.quick else 3)
     wanted = set(args.only.split(",")) | {"baseline"} if args.only else None
     results: dict[str, dict] = {}
+    by_name = {job.name: job for job in JOBS}
+    twin = {on: by_name[off] for on, off in FLIGHT_LOG_PAIRS}
+
+    def job_args(job: Job) -> tuple[str, ...]:
+        a = job.quick_args if args.quick else job.args
+        if args.profile is not None and job.module == "benchmarks.lockstep":
+            a = (*a, "--profile", str(args.profile))
+        return a
+
     t0 = time.perf_counter()
     for job in JOBS:
-        if wanted is not None and job.name not in wanted:
+        if wanted is not None and job.name not in wanted or job.name in results:
             continue
-        job_args = job.quick_args if args.quick else job.args
-        if args.profile is not None and job.module == "benchmarks.lockstep":
-            job_args = (*job_args, "--profile", str(args.profile))
+        other = twin.get(job.name)
+        if other is not None and (wanted is None or other.name in wanted):
+            print(f"... {job.name} and {other.name}, alternating", file=sys.stderr, flush=True)
+            runs: dict[str, list[dict]] = {job.name: [], other.name: []}
+            for _ in range(repeat):       # on, off, on, off: both see the same machine load
+                for j in (job, other):
+                    runs[j.name].append(run_module(j.module, *job_args(j), env=j.env))
+            results[job.name] = _median(job, runs[job.name])
+            results[other.name] = _median(other, runs[other.name])
+            continue
         print(f"... {job.name}", file=sys.stderr, flush=True)
-        results[job.name] = _median_run(job, job_args, repeat)
+        results[job.name] = _median_run(job, job_args(job), repeat)
     total = time.perf_counter() - t0
     print(f"python {platform.python_version()} on {platform.machine()}, "
           f"{time.strftime('%Y-%m-%d %H:%M')}, total {total:.0f} s")

@@ -53,9 +53,38 @@ def _pin(pid: int, cpu: int | None) -> None:
         os.sched_setaffinity(pid, {cpu if cpu in allowed else min(allowed)})
 
 
+def _set_flight_log(plant, on: bool) -> None:
+    """SDLOG_MODE 0 (the default: a ULog from arming to disarming) or -1 (PX4's "disabled";
+    docs/logs.md) on the plant, over its GCS link as a ground station sets it, before the peer
+    arms. Done in both cases, so that a run with and one without the log start alike."""
+    import struct
+
+    from pymavlink import mavutil
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    gcs = mavutil.mavlink_connection(plant.gcs_url, source_system=255, source_component=190)
+    try:
+        if gcs.wait_heartbeat(timeout=10) is None:
+            raise RuntimeError("no HEARTBEAT on the plant's GCS link")
+        value = 0 if on else -1
+        wire = struct.unpack("<f", struct.pack("<i", value))[0]    # INT32 bytewise, as PX4
+        for _ in range(5):
+            gcs.mav.param_set_send(gcs.target_system, 1, b"SDLOG_MODE", wire,
+                                   mavlink2.MAV_PARAM_TYPE_INT32)
+            echo = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0)
+            while echo is not None and echo.param_id != "SDLOG_MODE":
+                echo = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.0)
+            if echo is not None and struct.pack("<f", echo.param_value) == struct.pack("<i",
+                                                                                      value):
+                return
+        raise RuntimeError(f"SDLOG_MODE {value} not acknowledged by the plant")
+    finally:
+        gcs.close()
+
+
 def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int = 1,
         airframe: str = "x500", profile_dir: Path | None = None,
-        pin_cpu: int | None = None) -> dict:
+        pin_cpu: int | None = None, flight_log: bool = True) -> dict:
     from pymavlink.dialects.v20 import common as mavlink2
 
     from mavcore.spawn import FULL_SPEED, start_plant, stop_plant
@@ -67,6 +96,7 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
         plant = start_plant(Path(tmp), airframe=airframe, scenario=scenario, seed=seed,
                             speed_factor=FULL_SPEED, extra_args=["--lockstep-timeout", "5"])
         spy = prof = None
+        _set_flight_log(plant, flight_log)
         _pin(0, pin_cpu)
         _pin(plant.process.pid, pin_cpu)
         try:
@@ -92,6 +122,7 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
                 spy.send_signal(signal.SIGINT)   # py-spy writes its output on SIGINT
                 spy.wait(20)
             failure = stop_plant(plant)
+        ulog_bytes = sum(f.stat().st_size for f in plant.root.rglob("*.ulg"))
     out = rep._asdict()
     out.pop("acks")
     if plant_cpu0 is not None and plant_cpu1 is not None:
@@ -99,7 +130,8 @@ def run(rate_hz: int, periods: int, scenario: str = "constant_wind", seed: int =
     out["peer_cpu_us_per_period"] = (peer_cpu1 - peer_cpu0) / periods * 1e6
     out["wall_us_per_period"] = rep.wall_s / periods * 1e6
     out.update(rate_hz=rate_hz, scenario=scenario, pin_cpu=pin_cpu, target_rtf=TARGET_RTF.get(rate_hz),
-               plant_stop=failure, profiled=profile_dir is not None)
+               plant_stop=failure, profiled=profile_dir is not None, flight_log=flight_log,
+               ulog_bytes=ulog_bytes)
     return out
 
 
@@ -111,9 +143,11 @@ def main() -> None:
     ap.add_argument("--profile", type=Path, default=None, metavar="DIR")
     ap.add_argument("--pin-cpu", type=int, default=None, metavar="N",
                     help="run plant and peer on CPU N (default: wherever the OS puts them)")
+    ap.add_argument("--no-flight-log", dest="flight_log", action="store_false",
+                    help="SDLOG_MODE -1 on the plant: no ULog (to measure what logging costs)")
     args = ap.parse_args()
     emit(run(args.rate_hz, args.periods, args.scenario, profile_dir=args.profile,
-             pin_cpu=args.pin_cpu))
+             pin_cpu=args.pin_cpu, flight_log=args.flight_log))
 
 
 if __name__ == "__main__":
