@@ -11,12 +11,13 @@ NoSessionsAvailable).
 Paths are those of the vehicle's root directory (``/`` = root; PX4's NuttX prefix
 ``/fs/microsd`` is accepted too): a path that leaves the root (``..``, or a symlink that points
 out) is refused (FileProtected) before anything is opened, so no request reads or writes outside
-it. There is no ``@PARAM/param.pck``: that packed parameter table is ArduPilot's
-(``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``); PX4's ``_workOpen`` finds no such file and
-answers NAK FailErrno ENOENT, so MAVProxy, which asks for it at connect, falls back to
-PARAM_REQUEST_LIST and learns each parameter's type from PARAM_VALUE (MAVProxy
-``modules/mavproxy_param.py``: after an FTP download it would send every PARAM_SET as REAL32,
-which PX4's ``mavlink_parameters.cpp`` refuses for an INT32 parameter).
+it. There is no ``@PARAM/param.pck`` (ArduPilot's packed parameter table,
+``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``): its open is answered NAK FileNotFound, so
+MAVProxy, which asks for it at connect, falls back to PARAM_REQUEST_LIST and learns each
+parameter's type from PARAM_VALUE. Serving it would not help: after an FTP download MAVProxy
+records every parameter as REAL32 whatever the file's type codes say, and sends every later
+PARAM_SET as REAL32, which PX4's ``mavlink_parameters.cpp`` refuses for an INT32 parameter
+(docs/logs.md, "MAVProxy and @PARAM/param.pck", has the lines).
 ``/etc/extras/parameters.json.xz`` is PX4's parameter metadata and
 ``/etc/extras/component_general.json.xz`` the general metadata file that points to it (what
 COMPONENT_METADATA names: mavcore/component_metadata.py), which QGroundControl reads at connect.

@@ -18,10 +18,11 @@ has a clock).
 
 Cost: topics are packed with precompiled structs into a buffer that goes to the file in chunks
 of at least CHUNK_BYTES (PX4 writes from a ring buffer in its own thread); the hot path per
-lockstep period is two comparisons while armed (the next due time of any topic, the parameter
+lockstep period is two comparisons while armed (the next due time of any interval, the parameter
 store's version) and one while disarmed; only a period in which topics are due (every 20 ms of
-sim time: one lockstep period in two at 100 Hz, one in five at 250 Hz) packs them
-(docs/benchmarks.md has what it costs).
+sim time: one lockstep period in two at 100 Hz, one in five at 250 Hz) packs them, with one
+comparison per logging interval (docs/benchmarks.md has what it costs: the lockstep rows with
+SDLOG_MODE -1 beside them). SDLOG_MODE -1 writes no log (PX4's "disabled"), read at arming.
 """
 from __future__ import annotations
 
