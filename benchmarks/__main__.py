@@ -171,10 +171,11 @@ def table(results: dict[str, dict]) -> str:
     for on, off in FLIGHT_LOG_PAIRS:
         a, b = results.get(on, {}), results.get(off, {})
         if "rtf" in a and "rtf" in b:
-            cpu = (a.get("plant_cpu_us_per_period"), b.get("plant_cpu_us_per_period"))
-            cpu_ratio = f"{cpu[0] / cpu[1]:.3f}" if all(cpu) else "-"
+            cpu = (a.get("plant_cpu_median_us"), b.get("plant_cpu_median_us"))
+            cpu_ratio = f"{cpu[0]:.0f} / {cpu[1]:.0f} us = {cpu[0] / cpu[1]:.3f}" \
+                if all(cpu) else "-"
             lines.append(f"  flight log on / off, {on}: RTF {a['rtf'] / b['rtf']:.3f}, plant "
-                         f"CPU per period {cpu_ratio} (runs alternated)")
+                         f"CPU per period (median of the runs) {cpu_ratio}; runs alternated")
     if rotorpy and results.get("ours_circle", {}).get("rtf"):
         lines.append(f"  circle job RTF ours / RotorPy: "
                      f"{results['ours_circle']['rtf'] / rotorpy:.2f}")
@@ -226,8 +227,12 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(repeat):       # on, off, on, off: both see the same machine load
                 for j in (job, other):
                     runs[j.name].append(run_module(j.module, *job_args(j), env=j.env))
-            results[job.name] = _median(job, runs[job.name])
-            results[other.name] = _median(other, runs[other.name])
+            for j in (job, other):
+                results[j.name] = _median(j, runs[j.name])
+                cpu = sorted(r["plant_cpu_us_per_period"] for r in runs[j.name]
+                             if r.get("plant_cpu_us_per_period") is not None)
+                if cpu:
+                    results[j.name]["plant_cpu_median_us"] = cpu[len(cpu) // 2]
             continue
         print(f"... {job.name}", file=sys.stderr, flush=True)
         results[job.name] = _median_run(job, job_args(job), repeat)
