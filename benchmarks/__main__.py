@@ -224,8 +224,8 @@ def main(argv: list[str] | None = None) -> int:
         if other is not None and (wanted is None or other.name in wanted):
             print(f"... {job.name} and {other.name}, alternating", file=sys.stderr, flush=True)
             runs: dict[str, list[dict]] = {job.name: [], other.name: []}
-            for _ in range(repeat):       # on, off, on, off: both see the same machine load
-                for j in (job, other):
+            for i in range(repeat):   # on, off, off, on, ...: both see the same load, and
+                for j in ((job, other) if i % 2 == 0 else (other, job)):   # in either order
                     runs[j.name].append(run_module(j.module, *job_args(j), env=j.env))
             for j in (job, other):
                 results[j.name] = _median(j, runs[j.name])
