@@ -3,7 +3,7 @@ MAVProxy's override_hz, modules/mavproxy_rc.py) flies the vehicle in Position mo
 
 As on PX4 SITL, the override counts only once COM_RC_IN_MODE takes RC (0, 2 or 3; SITL's 1 is
 the MAVLink joystick only): MAVProxy sets it with `param set`, as an INT32 (it learnt the type
-from PARAM_REQUEST_LIST: the vehicle has no ArduPilot @PARAM/param.pck, as PX4). MAVProxy then
+from PARAM_REQUEST_LIST: the vehicle has no @PARAM/param.pck, as PX4 v1.16; docs/logs.md). MAVProxy then
 arms in Position mode with the sticks centred, climbs on the throttle, pushes the pitch stick
 forward and centres the sticks; a pymavlink peer on the API link records the flight, and the test
 checks it climbed, moved forward (along the heading) and stopped when the sticks were centred.
