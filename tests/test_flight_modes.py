@@ -118,19 +118,55 @@ def test_other_manual_modes_fly_from_the_sticks(loop, mode):
     assert loop.state.vel_ned_m_s[1] > v0 + 0.3     # rolled right: moving east
 
 
-@pytest.mark.parametrize("action,mode", [(1, Mode.AUTO_LOITER), (2, Mode.AUTO_RTL),
-                                         (3, Mode.AUTO_LAND)])
-def test_manual_control_loss_takes_nav_rcl_act(loop, action, mode):
-    loop.params.set("NAV_RCL_ACT", action)
+HOLD_TEXT = "Failsafe activated: entering Hold for 5 seconds"    # COM_FAIL_ACT_T 5
+
+
+def test_manual_control_loss_with_hold_holds_at_once(loop):
+    loop.params.set("NAV_RCL_ACT", 1)
     loop.airborne()
     loop.fly(0.4, None)                  # less than COM_RC_LOSS_T = 0.5 s: nothing
     assert loop.commander.mode is Mode.POSCTL and "Manual control lost" not in loop.texts
     loop.fly(0.3, None)
-    assert loop.commander.mode is mode and loop.commander.failsafe
+    assert loop.commander.mode is Mode.AUTO_LOITER and loop.commander.failsafe
     assert loop.texts[-2:] == ["Manual control lost", "Failsafe activated"]
     loop.fly(0.1)
     assert re.fullmatch(r"Manual control regained after 0\.[5-9] s", loop.texts[-1])
-    assert loop.commander.mode is mode
+    assert loop.commander.mode is Mode.AUTO_LOITER
+
+
+@pytest.mark.parametrize("action,mode", [(2, Mode.AUTO_RTL), (3, Mode.AUTO_LAND)])
+def test_manual_control_loss_holds_com_fail_act_t_then_takes_nav_rcl_act(loop, action, mode):
+    loop.params.set("NAV_RCL_ACT", action)
+    loop.airborne()
+    loop.fly(0.4, None)
+    assert loop.commander.mode is Mode.POSCTL and "Manual control lost" not in loop.texts
+    loop.fly(0.3, None)
+    assert loop.commander.mode is Mode.AUTO_LOITER and loop.commander.failsafe
+    assert loop.texts[-2:] == ["Manual control lost", HOLD_TEXT]
+    loop.fly(0.1)             # regained: the action stays (PX4 clears it on a mode change)
+    assert re.fullmatch(r"Manual control regained after 0\.[5-9] s", loop.texts[-1])
+    loop.fly(4.0, None)
+    assert loop.commander.mode is Mode.AUTO_LOITER, "action before COM_FAIL_ACT_T"
+    loop.fly(1.0, None)                  # 5 s after the loss (0.5 s into the first 0.7 s)
+    assert loop.commander.mode is mode and loop.texts[-1] == "Failsafe activated"
+
+
+def test_a_mode_picked_during_the_failsafe_hold_takes_over(loop):
+    loop.airborne()                       # NAV_RCL_ACT 2: Return after the Hold
+    loop.fly(0.7, None)
+    assert loop.commander.mode is Mode.AUTO_LOITER and loop.texts[-1] == HOLD_TEXT
+    loop.fly(0.1)
+    assert loop.mode(Mode.POSCTL) == mavlink.MAV_RESULT_ACCEPTED
+    loop.fly(6.0)
+    assert loop.commander.mode is Mode.POSCTL and not loop.commander.failsafe
+
+
+def test_com_fail_act_t_zero_acts_at_once(loop):
+    loop.params.set("COM_FAIL_ACT_T", 0.0)
+    loop.airborne()
+    loop.fly(0.7, None)
+    assert loop.commander.mode is Mode.AUTO_RTL
+    assert loop.texts[-2:] == ["Manual control lost", "Failsafe activated"]
 
 
 def test_manual_control_loss_disabled_keeps_the_mode_centred(loop):
@@ -155,15 +191,17 @@ def test_data_link_loss(loop):
     loop.gcs_heartbeat_us = loop.sim_us
     loop.fly(0.1)
     assert loop.texts[-1] == "GCS connection regained"
-    loop.params.set("NAV_DLL_ACT", 3)      # Land
+    loop.params.set("NAV_DLL_ACT", 3)      # Land, after the COM_FAIL_ACT_T Hold
     loop.fly(10.5)
+    assert loop.commander.mode is Mode.AUTO_LOITER and loop.texts[-1] == HOLD_TEXT
+    loop.fly(5.0)
     assert loop.commander.mode is Mode.AUTO_LAND and loop.commander.failsafe
 
 
 @pytest.mark.parametrize("action,expected", [
     (0, (Mode.POSCTL, "Critical battery level, land now")),
-    (1, (Mode.AUTO_RTL, "Failsafe activated")),
-    (2, (Mode.AUTO_LAND, "Failsafe activated"))])
+    (1, (Mode.AUTO_LOITER, HOLD_TEXT)),      # Return, after the COM_FAIL_ACT_T Hold
+    (2, (Mode.AUTO_LOITER, HOLD_TEXT))])     # Land, after it
 def test_battery_failsafe_takes_com_low_bat_act(loop, action, expected):
     loop.params.set("COM_LOW_BAT_ACT", action)
     loop.airborne()
@@ -178,9 +216,14 @@ def test_battery_failsafe_takes_com_low_bat_act(loop, action, expected):
     loop.commander.update(loop.sim_us, loop.view())
     assert (loop.commander.mode, loop.texts[-1]) == expected
     assert loop.texts[-2] == "Low battery level"
+    if action:
+        loop.fly(5.1)
+        assert loop.commander.mode is (Mode.AUTO_RTL, Mode.AUTO_LAND)[action - 1]
+        assert loop.texts[-1] == "Failsafe activated"
 
 
 def test_orbit_keeps_radius_and_speed_and_exits_to_hold(loop):
+    loop.params.set("COM_RCL_EXCEPT", 2)     # the sticks are let go: no RC loss in auto modes
     loop.airborne(Mode.AUTO_LOITER)
     here = loop.state.pos_ned_m
     centre = (here[0] + 5.0, here[1])
@@ -211,6 +254,7 @@ def test_orbit_refuses_a_radius_outside_its_range(loop):
 
 def test_follow_target_keeps_distance_and_height_and_holds_when_lost(loop):
     loop.params.set("FLW_TGT_DST", 6.0)
+    loop.params.set("COM_RCL_EXCEPT", 2)     # the sticks are let go: no RC loss in auto modes
     loop.airborne(Mode.AUTO_FOLLOW_TARGET)
     t0 = loop.sim_us
     for _ in range(1500):        # the target drives east at 2 m/s, reported at 10 Hz

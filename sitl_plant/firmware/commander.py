@@ -68,6 +68,7 @@ class Commander:
         # manual control loss, data link loss, battery (sitl_plant/firmware/failsafes.py)
         self.failsafes = Failsafes(self)
         self.last_view_home_ok = True
+        self.last_view_global_ok = True
 
     # --- what the heartbeat shows -------------------------------------------------------
     def system_status(self, view: VehicleView) -> int:
@@ -148,6 +149,7 @@ class Commander:
             self.armed, self.armed_at_us, self.has_flown = True, now_us, not view.landed
             self.killed = False
             self.landed_since_us = now_us if view.landed else None
+            self.failsafes.armed(view)
             self.notify(SEVERITY_INFO, "Armed by external command")
             return mavlink.MAV_RESULT_ACCEPTED
         if not self.armed:
@@ -185,6 +187,7 @@ class Commander:
             return self.terminate()
         self.failsafe = False
         self._failsafe_hold_until_us = None
+        self.failsafes.user_mode_change()
         self._set_mode(mode)
         return mavlink.MAV_RESULT_ACCEPTED
 

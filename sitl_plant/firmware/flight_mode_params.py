@@ -61,6 +61,9 @@ FLIGHT_MODE_PARAMS: tuple[ParamDef, ...] = (
 ) + _rc_channel_params(8) + (
     # --- failsafes (commander) ---
     ParamDef("COM_RC_LOSS_T", _F, 0.5, 0.0, 35.0, "s", "Manual control loss timeout"),
+    ParamDef("COM_RCL_EXCEPT", _I, 0, 0, 31, "", "Modes where manual control loss is "
+             "ignored (bitmask): 1 Mission, 2 auto modes (Hold, Takeoff, Land, Return, Follow "
+             "target, Orbit), 4 Offboard"),
     ParamDef("COM_DL_LOSS_T", _F, 10.0, 5.0, 300.0, "s", "GCS data link loss timeout"),
     ParamDef("NAV_DLL_ACT", _I, 0, 0, 6, "", "Data link loss failsafe: 0 disabled, 1 Hold, "
              "2 Return, 3 Land, 5 Terminate, 6 Lockdown"),
