@@ -123,13 +123,28 @@ def _set_mode(vehicle: Vehicle, mode: Mode) -> None:
         mode.sub))
 
 
-def _stop(vehicle: Vehicle, land: bool) -> str:
-    """The clean stop: Hold (Land with --land). Returns what was done."""
+RCL_EXCEPT_AUTO = 2   # COM_RCL_EXCEPT bit 1: no manual control loss failsafe in auto modes
+
+
+def _stop(vehicle: Vehicle, land: bool, manual: bool = False) -> str:
+    """The clean stop: Hold (Land with --land). Returns what was done. manual: the manual
+    input stops here too, which PX4 takes as manual control loss in Hold unless COM_RCL_EXCEPT
+    excepts the auto modes (failsafe.cpp): then it says so."""
     if land:
         vehicle.command(mavlink.MAV_CMD_NAV_LAND)
         return "landing"
     vehicle.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                     Mode.AUTO_LOITER.main, Mode.AUTO_LOITER.sub)
+    if manual:
+        from gcs_cli import param
+        try:
+            excepted = int(param.get(vehicle, "COM_RCL_EXCEPT")) & RCL_EXCEPT_AUTO
+        except GcsError:
+            excepted = 0
+        if not excepted:
+            return ("holding; the manual input ends, so after COM_RC_LOSS_T the vehicle takes "
+                    "NAV_RCL_ACT (PX4's manual control loss; `gcs param set COM_RCL_EXCEPT 2` "
+                    "keeps Hold)")
     return "holding"
 
 
@@ -270,7 +285,7 @@ def fly(vehicle: Vehicle, mode_name: str, land: bool, duration_s: float | None,
         if pad is not None:
             os.close(pad)
         line.done()
-        how = _stop(vehicle, land)
+        how = _stop(vehicle, land, manual=True)
     print(f"fly: stopped, {how}", flush=True)
     return code
 
