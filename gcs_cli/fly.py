@@ -149,9 +149,14 @@ def _stop(vehicle: Vehicle, land: bool, manual: bool = False) -> str:
 
 
 def _home(vehicle: Vehicle):
+    """The vehicle's HOME_POSITION: streamed (0.5 Hz) or asked for, without waiting for the
+    ack (the answer may come before it)."""
     home = vehicle.recv("HOME_POSITION", 1.0)
-    if home is None:
-        vehicle.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+    for confirmation in range(3):
+        if home is not None:
+            break
+        vehicle.send_command(mavlink.MAV_CMD_REQUEST_MESSAGE,
+                             mavlink.MAVLINK_MSG_ID_HOME_POSITION, confirmation=confirmation)
         home = vehicle.recv("HOME_POSITION", 2.0)
     if home is None:
         raise GcsError("the vehicle sent no HOME_POSITION; fix: wait for its position and "
