@@ -46,6 +46,17 @@ MSG_ID_COMPONENT_METADATA = 397
 COMPONENT_METADATA_CRC_EXTRA = 182
 COMP_METADATA_TYPE_GENERAL, COMP_METADATA_TYPE_PARAMETER = 0, 1
 
+# MAVLink common.xml's standard-modes messages (mavlink.io "Standard Modes Protocol"), also
+# absent from pymavlink 2.4.50: ids, CRC extras (of their fields, as mavparse computes them) and
+# the MAV_STANDARD_MODE and MAV_MODE_PROPERTY values the plant sends (mavcore/standard_modes.py).
+MSG_ID_AVAILABLE_MODES, AVAILABLE_MODES_CRC_EXTRA = 435, 134
+MSG_ID_CURRENT_MODE, CURRENT_MODE_CRC_EXTRA = 436, 193
+MSG_ID_AVAILABLE_MODES_MONITOR, AVAILABLE_MODES_MONITOR_CRC_EXTRA = 437, 30
+(MAV_STANDARD_MODE_NON_STANDARD, MAV_STANDARD_MODE_POSITION_HOLD, MAV_STANDARD_MODE_ORBIT,
+ MAV_STANDARD_MODE_ALTITUDE_HOLD, MAV_STANDARD_MODE_SAFE_RECOVERY, MAV_STANDARD_MODE_MISSION,
+ MAV_STANDARD_MODE_LAND, MAV_STANDARD_MODE_TAKEOFF) = (0, 1, 2, 4, 5, 6, 7, 8)
+MAV_MODE_PROPERTY_ADVANCED, MAV_MODE_PROPERTY_NOT_USER_SELECTABLE = 1, 2
+
 
 # ---- the answer to CMD_SIM_INFO --------------------------------------------------------------
 # Why a STATUSTEXT: the answer is strings of any length (an airframe or scenario may be a file

@@ -1,5 +1,6 @@
 """What the vehicle does for orbit and follow-me when asked over MAVLink
-(sitl_plant/firmware/flight_modes_rx.py), and ORBIT_EXECUTION_STATUS while it orbits.
+(sitl_plant/firmware/flight_modes_rx.py), ORBIT_EXECUTION_STATUS while it orbits, and the
+standard modes protocol's AVAILABLE_MODES and CURRENT_MODE (mavcore/standard_modes.py).
 
 A mixin of sitl_plant.simulator.Plant, as sitl_plant/vehicle_actions.py; the flight tasks
 themselves are pure (sitl_plant/firmware/flight_tasks/). docs/flight-modes.md.
@@ -10,6 +11,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from mavcore import standard_modes
 from mavcore.px4_mode import Mode
 from sitl_plant.firmware import commander as C
 
@@ -18,6 +20,7 @@ ORBIT_STATUS_INTERVAL_US = 500_000   # ORBIT_EXECUTION_STATUS at 2 Hz while orbi
 
 class FlightModeActions:
     _next_orbit_status_us = 0
+    _current_mode_sent: tuple = ()
 
     def do_orbit(self, radius: float, speed: float, yaw_behaviour: float, lat: float,
                  lon: float, alt: float) -> int:
@@ -61,9 +64,23 @@ class FlightModeActions:
         follow_target topic; flown in AUTO.FOLLOW_TARGET)."""
         self.follow.report(self.geo.to_local(lat, lon, alt), vel, self.sim_us)
 
+    def send_available_modes(self, index: float, link) -> int:
+        """MAV_CMD_REQUEST_MESSAGE of AVAILABLE_MODES: every mode (param2 0) or the Nth
+        (PX4 streams/AVAILABLE_MODES.hpp request_message); FAILED past the list."""
+        msgs = standard_modes.available_modes(int(round(index)) if math.isfinite(index) else 0)
+        for m in msgs:
+            link.send(m)
+        return mavlink.MAV_RESULT_ACCEPTED if msgs else mavlink.MAV_RESULT_FAILED
+
     def send_flight_mode_telemetry(self) -> None:
-        """ORBIT_EXECUTION_STATUS on every link while orbiting (PX4 sends it from the orbit
+        """CURRENT_MODE on every link at each mode change (besides its 0.5 Hz stream), and
+        ORBIT_EXECUTION_STATUS on every link while orbiting (PX4 sends it from the orbit
         task's orbit_status topic): the signed radius, the centre and altitude (AMSL)."""
+        c = self.commander
+        if (c.mode, c.intended_mode) != self._current_mode_sent:
+            self._current_mode_sent = (c.mode, c.intended_mode)
+            for link in self.links:
+                link.send(standard_modes.current_mode(c.mode, c.intended_mode))
         if self.commander.mode is not Mode.ORBIT or not self.orbit.active or \
                 self.sim_us < self._next_orbit_status_us:
             return

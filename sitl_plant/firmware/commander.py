@@ -82,6 +82,11 @@ class Commander:
             return mavlink.MAV_STATE_UNINIT
         return mavlink.MAV_STATE_STANDBY
 
+    @property
+    def intended_mode(self) -> Mode:
+        """The mode a person picked: the mode itself unless a failsafe took the vehicle out."""
+        return self.failsafes.intended or self.mode
+
     def _set_mode(self, mode: Mode) -> None:
         if mode is not self.mode:
             self.mode = mode
@@ -237,6 +242,7 @@ class Commander:
 
     def _offboard_failsafe(self, now_us: int, view: VehicleView) -> None:
         if self.mode is Mode.OFFBOARD and not view.offboard_fresh:
+            self.failsafes.leaving(self.mode)
             self.failsafe = True
             self._set_mode(Mode.AUTO_LOITER)
             delay = self.params["COM_FAIL_ACT_T"]

@@ -91,12 +91,13 @@ class Failsafes:
         #                                  _manual_control_lost_at_arming)
         self.pending: Mode | None = None  # the action after the COM_FAIL_ACT_T Hold
         self.pending_at_us = 0
+        self.intended: Mode | None = None  # the mode a person picked, while a failsafe flies
 
     def reset(self) -> None:
         """On disarm: every condition re-armed (announced again on the next flight)."""
         self.rc_lost = self.dl_lost = False
         self.battery = BATTERY_OK
-        self.pending = None
+        self.pending = self.intended = None
 
     def armed(self, view: "VehicleView") -> None:
         """On arming: manual control loss counts only if the input was there at arming or
@@ -106,7 +107,13 @@ class Failsafes:
     def user_mode_change(self) -> None:
         """A mode a person picked: the failsafe (and its delayed action) is taken over
         (framework.cpp: user takeover by a mode switch; ClearCondition OnModeChangeOrDisarm)."""
-        self.pending = None
+        self.pending = self.intended = None
+
+    def leaving(self, mode: Mode) -> None:
+        """A failsafe takes the vehicle out of mode: the one a person picked, if it is the
+        first (CURRENT_MODE intended_custom_mode)."""
+        if self.intended is None:
+            self.intended = mode
 
     def act(self, action: int, now_us: int = 0) -> None:
         """The failsafe action of a NAV_*_ACT value: Hold, Return (without home: Land), Land
@@ -118,6 +125,8 @@ class Failsafes:
             return
         if target is Mode.AUTO_RTL and c.mode in (Mode.AUTO_LAND, Mode.AUTO_RTL):
             return          # already landing or returning: no Return (and no Hold) on top
+        if target is c.mode and target is Mode.AUTO_LAND:
+            return          # already landing: no Hold first (the plant's simplification)
         if self.pending is not None:     # a worse action replaces the delayed one
             if SEVERITY[target] > SEVERITY[self.pending] and target is not Mode.TERMINATION:
                 self.pending = target
@@ -129,6 +138,7 @@ class Failsafes:
         if target in DELAYED and delay_s > 0.1 and not in_failsafe_action \
                 and c.last_view_global_ok:
             self.pending, self.pending_at_us = target, now_us + int(delay_s * 1e6)
+            self.leaving(c.mode)
             c.failsafe = True
             c._set_mode(Mode.AUTO_LOITER)
             c.notify(SEVERITY_CRITICAL, "Failsafe activated: entering Hold for "
@@ -139,6 +149,7 @@ class Failsafes:
     def _now(self, target: Mode) -> None:
         c = self.c
         self.pending = None
+        self.leaving(c.mode)
         c.failsafe = True
         if target is Mode.TERMINATION:
             c.terminate()

@@ -25,7 +25,7 @@ from pymavlink.dialects.v20.common import (
     POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE, POSITION_TARGET_TYPEMASK_Z_IGNORE)
 
 from mavcore.wire import (CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC, CMD_SIM_INFO, FORCE_MAGIC,
-                          PAYLOAD_COMPID, PLANT_COMPID, sim_info_text)
+                          MSG_ID_AVAILABLE_MODES, PAYLOAD_COMPID, PLANT_COMPID, sim_info_text)
 from sitl_plant.firmware import commander as C
 from mavcore.px4_mode import Mode
 from mavcore.params.protocol import ParamRejected
@@ -211,7 +211,10 @@ class MavlinkReceiver:
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_FAILED
 
     def cmd_request_message(self, prm, msg, link):
-        return self._request(int(self._need(prm[0], "param1 (message id)")), link)
+        msg_id = int(self._need(prm[0], "param1 (message id)"))
+        if msg_id == MSG_ID_AVAILABLE_MODES:   # param2: the mode index, 0 all (PX4's stream)
+            return self.p.send_available_modes(prm[1], link)
+        return self._request(msg_id, link)
 
     def cmd_request_autopilot_capabilities(self, prm, msg, link):
         return self._request(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, link)

@@ -23,7 +23,8 @@ from mavcore import fastcodec as mavfast
 from sitl_plant.firmware.setpoints import AttitudeSetpoint, TrajectorySetpoint
 from mavcore.model.rotation import rotate_ned_to_frd
 from mavcore.px4_mode import Mode
-from mavcore.wire import MSG_ID_COMPONENT_METADATA
+from mavcore import standard_modes
+from mavcore.wire import MSG_ID_COMPONENT_METADATA, MSG_ID_CURRENT_MODE
 
 if TYPE_CHECKING:
     from sitl_plant.simulator import Plant
@@ -51,6 +52,7 @@ DEFAULT_RATES_HZ: dict[int, tuple[float, float]] = {
     mavlink.MAVLINK_MSG_ID_TIMESYNC: (10, 0),
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: (1, 1),  # the RX_REJECT counter
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: (1, 1),  # PX4's mission manager, 1 Hz per link
+    MSG_ID_CURRENT_MODE: (0.5, 0.5),                 # PX4 mavlink_main.cpp, every link
 }
 
 # AUTOPILOT_VERSION: only what is implemented.
@@ -357,4 +359,6 @@ BUILDERS: dict[int, Callable] = {
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_INT: _named_value_int,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: _autopilot_version,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: lambda p, mav: p.missions.current_message(mav),
+    MSG_ID_CURRENT_MODE: lambda p, mav: standard_modes.current_mode(
+        p.commander.mode, p.commander.intended_mode),
 }
