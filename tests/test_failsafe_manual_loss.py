@@ -117,3 +117,23 @@ def test_terminate_and_hold_are_not_delayed():
         run(c, STICKS, 0.0, 1.0)
         run(c, FLYING, 1.02, 1.6)
         assert c.mode is mode and c.failsafe and HOLD_TEXT not in r.texts
+
+
+def test_while_landing_no_hold_before_land_and_no_data_link_action():
+    r = Rig(NAV_RCL_ACT=3, NAV_DLL_ACT=2)
+    c = r.flying(Mode.AUTO_LAND, STICKS)
+    run(c, STICKS, 0.0, 1.0)
+    run(c, FLYING._replace(gcs_link_lost=True), 1.02, 8.0)
+    assert c.mode is Mode.AUTO_LAND and HOLD_TEXT not in r.texts
+    assert "Manual control lost" in r.texts and "Connection to ground station lost" in r.texts
+
+
+def test_current_mode_says_what_a_person_picked_while_a_failsafe_flies():
+    r = Rig()
+    c = r.flying(Mode.POSCTL, STICKS)
+    run(c, STICKS, 0.0, 1.0)
+    assert c.intended_mode is Mode.POSCTL
+    run(c, FLYING, 1.02, 7.0)                   # Hold, then Return
+    assert (c.mode, c.intended_mode) == (Mode.AUTO_RTL, Mode.POSCTL)
+    assert c.request_mode(Mode.AUTO_LOITER, FLYING) == MAV_RESULT_ACCEPTED
+    assert c.intended_mode is Mode.AUTO_LOITER
