@@ -68,6 +68,7 @@ class Commander:
         # manual control loss, data link loss, battery (sitl_plant/firmware/failsafes.py)
         self.failsafes = Failsafes(self)
         self.last_view_home_ok = True
+        self.last_view_global_ok = True
 
     # --- what the heartbeat shows -------------------------------------------------------
     def system_status(self, view: VehicleView) -> int:
@@ -80,6 +81,11 @@ class Commander:
         if self.arming_problem(view):
             return mavlink.MAV_STATE_UNINIT
         return mavlink.MAV_STATE_STANDBY
+
+    @property
+    def intended_mode(self) -> Mode:
+        """The mode a person picked: the mode itself unless a failsafe took the vehicle out."""
+        return self.failsafes.intended or self.mode
 
     def _set_mode(self, mode: Mode) -> None:
         if mode is not self.mode:
@@ -148,6 +154,7 @@ class Commander:
             self.armed, self.armed_at_us, self.has_flown = True, now_us, not view.landed
             self.killed = False
             self.landed_since_us = now_us if view.landed else None
+            self.failsafes.armed(view)
             self.notify(SEVERITY_INFO, "Armed by external command")
             return mavlink.MAV_RESULT_ACCEPTED
         if not self.armed:
@@ -185,6 +192,7 @@ class Commander:
             return self.terminate()
         self.failsafe = False
         self._failsafe_hold_until_us = None
+        self.failsafes.user_mode_change()
         self._set_mode(mode)
         return mavlink.MAV_RESULT_ACCEPTED
 
@@ -234,6 +242,7 @@ class Commander:
 
     def _offboard_failsafe(self, now_us: int, view: VehicleView) -> None:
         if self.mode is Mode.OFFBOARD and not view.offboard_fresh:
+            self.failsafes.leaving(self.mode)
             self.failsafe = True
             self._set_mode(Mode.AUTO_LOITER)
             delay = self.params["COM_FAIL_ACT_T"]
