@@ -27,6 +27,7 @@ from pathlib import Path
 
 from gcs_cli import action, param
 from gcs_cli.args import UsageError
+from gcs_cli.crash import LinkWatch, ProcessDied, SpawnWatch
 from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, connect,
                                 mavlink)
 from offboard import params as P
@@ -230,8 +231,10 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
                        f"{vehicle.last_statustext or result}")
 
 
-def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False) -> None:
-    """Arm and take off to altitude_m above home, then wait for Hold.
+def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False,
+             watch=None) -> None:
+    """Arm and take off to altitude_m above home, then wait for Hold. watch(): raises
+    ProcessDied when a spawned process has died (gcs_cli.crash.SpawnWatch).
 
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
     disarms when no takeoff follows arming within COM_DISARM_PRFLT (sim seconds)."""
@@ -254,7 +257,9 @@ def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False
     while time.monotonic() < deadline:
         if stop is not None and stop():
             raise KeyboardInterrupt
-        hb = vehicle.recv("HEARTBEAT", 1.0, plant_hb)
+        if watch is not None:
+            watch()
+        hb = vehicle.recv("HEARTBEAT", 0.5 if watch is not None else 1.0, plant_hb)
         if hb is None:
             continue
         armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
@@ -297,15 +302,20 @@ def flight_log(vehicle: Vehicle, root: Path | None) -> Path | str | None:
 
 
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
-                  timeout_s: float, stop=None) -> tuple[int, dict[str, float], str]:
+                  timeout_s: float, stop=None, watch=None) -> tuple[int, dict[str, float], str]:
     """START iteration k and follow it to its final ack; every message goes to tlog.
     stop() true (another thread's Ctrl-C): KeyboardInterrupt here, as a Ctrl-C would.
+    watch(message or None), every 0.2 s at most: raises gcs_cli.crash.ProcessDied when the
+    plant or the offboard has died (gcs_cli/crash.py).
 
     Over a lossy link (docs/reliability.md) START is sent again, with MAVLink's confirmation
     count, when the offboard has said nothing for RESTART_S, and when its final ack counts more
     results (result_param2) than arrived: the offboard answers a retransmission of the START it
     is flying with IN_PROGRESS and one of the START it has flown with its result again, so an
     iteration is flown once whatever was lost."""
+    if watch is not None:
+        getattr(watch, "restart", lambda: None)()   # silence counts from this START
+        watch()
     vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
     metrics: dict[str, float] = {}
     reason = ""
@@ -324,11 +334,13 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
         if stop is not None and stop():
             raise KeyboardInterrupt
         m = vehicle.conn.recv_match(blocking=True, timeout=0.2)
+        if m is not None and m.get_type() == "BAD_DATA":
+            m = None
+        if watch is not None:
+            watch(m)
         if time.monotonic() - heard > RESTART_S and confirmation < MAX_RESTARTS:
             again()
         if m is None:
-            continue
-        if m.get_type() == "BAD_DATA":
             continue
         tlog.write(m)
         mtype, comp = m.get_type(), m.get_srcComponent()
@@ -355,7 +367,8 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
 
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
-        out=sys.stdout, check=None, vehicle: Vehicle | None = None, stop=None) -> int:
+        out=sys.stdout, check=None, vehicle: Vehicle | None = None, stop=None,
+        resume=None) -> int:
     """Fly the campaign; returns the campaign id. Raises GcsError on failure to start.
 
     vehicle: an open connection to fly on instead of connecting to connect_url (left open: a
@@ -365,7 +378,13 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
 
     check(spec) -> note, if given, runs once the airframe is known and before anything moves
     (before spawning; with --connect once the vehicle has said what it flies): the planner's
-    feasibility check of `gcs trial run`; what it returns is kept as the campaign's note."""
+    feasibility check of `gcs trial run`; what it returns is kept as the campaign's note.
+
+    resume (gcs_cli.resume.ResumePoint): continue that stored campaign from its iteration
+    resume.k, the spawned offboard given resume.memory (the learner memory after k - 1).
+
+    A plant or offboard that dies meanwhile (gcs_cli/crash.py) is reported at once on stderr
+    (which, how, its last lines), its iteration stored as aborted, and GcsError raised."""
     spec.validate()
     stack = contextlib.ExitStack()
     with stack:
@@ -375,15 +394,24 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             log_dir = Path(store.root) / "logs" / time.strftime("%Y%m%d-%H%M%S")
             memory = log_dir / "learner.json"
             log_dir.mkdir(parents=True, exist_ok=True)
+            offboard_args = ["--memory", str(memory)]
+            if resume is not None:   # the campaign's law from the start, so the memory loads
+                offboard_args += ["--controller", spec.controller, "--rate-hz",
+                                  repr(spec.rate_hz)]
+                if resume.memory is not None:
+                    shutil.copyfile(resume.memory, memory)   # the offboard's own copy
             spec = dataclasses.replace(spec, airframe=spec.airframe or DEFAULT_AIRFRAME,
                                        scenario=spec.scenario or DEFAULT_SCENARIO)
             if check is not None:
                 spec = dataclasses.replace(spec, note=check(spec))
             sp = stack.enter_context(spawned(spec.airframe, spec.scenario, spec.seed,
-                                             ["--memory", str(memory)], log_dir=log_dir))
+                                             offboard_args, log_dir=log_dir))
+            watch = SpawnWatch(sp)
             connect_url = sp.gcs_url
             root = sp.plant.root
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
+        else:
+            watch = LinkWatch()
         if vehicle is None or spawn:
             vehicle = connect(connect_url, timeout_s=5.0)
             stack.callback(vehicle.close)
@@ -408,15 +436,21 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         if not spawn:   # configured at the plant's own pace (little telemetry to wade through)
             full_speed(vehicle, info, stack, out)
         start = spec.trajectory().start_sample()
-        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop)
+        spawn_watch = watch if spawn else None
+        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, watch=spawn_watch)
         ulog = flight_log(vehicle, root)      # armed: the flight's log is open now
-        cid = store.create_campaign(_campaign_config(spec, spawn))
+        if resume is None:
+            cid, first, wall_before, sim_total_s = \
+                store.create_campaign(_campaign_config(spec, spawn)), 0, 0.0, 0.0
+        else:
+            cid, first = resume.campaign_id, resume.k
+            wall_before, sim_total_s = store.reopen_campaign(cid)
         progress = Progress(spec.iterations)
         wall0 = time.monotonic()
-        sim_total_s = 0.0
         status = "done"
+        died = None
         try:
-            for k in range(spec.iterations):
+            for k in range(first, spec.iterations):
                 iid = store.begin_iteration(cid, k, math.nan)
                 tlog_path = store.tlog_path(cid, k)
                 from gcs_cli.tlog import TlogWriter
@@ -424,7 +458,8 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                     with TlogWriter(tlog_path) as tlog:
                         result, metrics, reason = fly_iteration(
                             vehicle, k, RESET_MODES[spec.reset], tlog, progress,
-                            timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop)
+                            timeout_s=max(30.0, 3 * spec.trajectory().duration_s), stop=stop,
+                            watch=watch)
                     if not (k > 0 and spec.reset == "sim" and attempt < 2 and
                             result != mavlink.MAV_RESULT_ACCEPTED and NOT_ARMED in reason):
                         break
@@ -435,7 +470,8 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                     print(f"  k = {k}: the vehicle disarmed after k = {k - 1}; taking off "
                           "again", file=out)
                     vehicle.last_heartbeat = None
-                    _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, fresh=True)
+                    _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, fresh=True,
+                             watch=spawn_watch)
                 if result != mavlink.MAV_RESULT_ACCEPTED:
                     store.fail_iteration(iid, reason or f"offboard result {result}")
                     progress.done(k, f"FAILED: {reason or result}")
@@ -454,15 +490,26 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 sim_total_s += metrics.get("DUR", 0.0)
                 progress.done(k, f"RMSE {metrics.get('RMSE_POS', math.nan):.3f} m, max "
                               f"{metrics.get('EMAX_POS', math.nan):.3f} m")
+        except ProcessDied as exc:    # said at once; then the store, then the survivor stops
+            died, status = exc, "aborted"
+            exc.tell()
+            store.fail_iteration(iid, str(exc), status="aborted")
         except KeyboardInterrupt:
             status = "interrupted"
             vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
             raise
         finally:
             # sim time flown in the iterations' runs (fly-back and resets not counted)
-            store.finish_campaign(cid, status, time.monotonic() - wall0, sim_total_s)
-            with contextlib.suppress(GcsError):
-                action.hold(vehicle)
+            store.finish_campaign(cid, status, wall_before + time.monotonic() - wall0,
+                                  sim_total_s)
+            if died is None:
+                with contextlib.suppress(GcsError):
+                    action.hold(vehicle)
+        if died is not None:
+            how = "--spawn" if spawn else f"--connect {connect_url}` (once the dead " \
+                "process runs again)"
+            raise GcsError(f"campaign {cid} aborted at k = {k}: {died}; `gcs trial resume "
+                           f"{cid} {how}{'`' if spawn else ''} continues it from k = {k}")
         if status != "done":
             raise GcsError(f"campaign {cid} stopped: an iteration failed ({reason or result}); "
                            f"`gcs trial show {cid}` has the details")

@@ -96,7 +96,6 @@ def check_feasible(spec, fly_anyway: bool = False) -> str:
 
 def run_and_report(spec, args, paper=None, check=None) -> int:
     from gcs_cli import campaign
-    from gcs_cli.plots import plot_campaign
     from gcs_cli.store import Store
     store = Store.open(args.store)
     spawn = args.spawn or (args.connect is None and _nothing_answers(DEFAULT_URL))
@@ -110,6 +109,13 @@ def run_and_report(spec, args, paper=None, check=None) -> int:
           f"reset {spec.reset}")
     cid = campaign.run(spec, store, None if spawn else (args.connect or DEFAULT_URL), spawn,
                        check=check)
+    return report(store, cid, args, t0, paper)
+
+
+def report(store, cid: int, args, t0: float, paper=None) -> int:
+    """The finished campaign's table and plots (`gcs trial run`, `gcs demo`, `gcs trial
+    resume`)."""
+    from gcs_cli.plots import plot_campaign
     print(f"\ncampaign {cid} done in {time.monotonic() - t0:.1f} s wall "
           f"(store {store.root})\n")
     print(result_table(store, cid, paper))
@@ -159,15 +165,18 @@ def cmd_demo(args) -> int:
     return code
 
 
-def add_campaign_commands(sub, trial_sub, common) -> None:
+def output_options(p) -> None:
+    """--store, --plots, --no-plots: where a campaign command writes."""
     from gcs_cli.store import add_store_argument
-    from offboard.params import KIND_NAMES, LAW_NAMES
+    add_store_argument(p)
+    p.add_argument("--plots", metavar="DIR", help="write the PNG plots here (default: the "
+                   "store's plots/<campaign>/)")
+    p.add_argument("--no-plots", action="store_true", help="skip the plots")
 
-    def output_options(p):
-        add_store_argument(p)
-        p.add_argument("--plots", metavar="DIR", help="write the PNG plots here (default: the "
-                       "store's plots/<campaign>/)")
-        p.add_argument("--no-plots", action="store_true", help="skip the plots")
+
+def add_campaign_commands(sub, trial_sub, common) -> None:
+    from gcs_cli.resume import add_resume_command
+    from offboard.params import KIND_NAMES, LAW_NAMES
 
     p = trial_sub.add_parser("run", help="fly an ILC campaign over the link",
                              description="Fly N iterations of a trajectory with a controller, "
@@ -203,6 +212,7 @@ def add_campaign_commands(sub, trial_sub, common) -> None:
                    help="use processes already running, e.g. udpin:0.0.0.0:14550")
     output_options(p)
     p.set_defaults(fn=cmd_trial_run, command="trial run")
+    add_resume_command(trial_sub, output_options)
 
     p = sub.add_parser("demo", help="the main job: seed 000 SM-AILC campaign, 8 iterations, "
                        "spawned in lockstep, table beside the paper, plots",

@@ -8,13 +8,14 @@ Layout of a store directory (default ``./gcs-trials/``; ``--store DIR`` or env `
     logs/<time>/plant*.root/log/.../*.ulg      a spawned vehicle's flight logs (ULog, docs/logs.md)
     plots/<campaign_id>/*.png                  gcs_cli/plots.py
 
-Schema (version 3, created on open; table ``schema_version`` holds the version)::
+Schema (version 4, created on open; table ``schema_version`` holds the version; the tables and
+their migrations are in gcs_cli/store_schema.py)::
 
     campaigns(id INTEGER PK, created_utc TEXT ISO 8601 'Z', name, status running|done|failed|
-              interrupted, pid, host, trajectory_json, controller, gains_json, scenario, seed,
+              interrupted|aborted, pid, host, trajectory_json, controller, gains_json, scenario, seed,
               airframe, reset_mode, iterations_planned, config_json, wall_s, sim_s, note)
     iterations(id INTEGER PK, campaign_id -> campaigns, k, status running|done|failed|
-               interrupted, started_utc, finished_utc, sim_start_s, sim_end_s, tlog_path,
+               interrupted|aborted, started_utc, finished_utc, sim_start_s, sim_end_s, tlog_path,
                learner_path, reason, ulog_path, UNIQUE(campaign_id, k))
     metrics(iteration_id -> iterations, name, value REAL, PRIMARY KEY(iteration_id, name))
     sweeps(id TEXT PK, created_utc, description, status running|done|failed|interrupted, pid,
@@ -32,9 +33,15 @@ MAVLink component-metadata notation of a file served over MAVLink FTP): it is st
 written while the vehicle stays armed, so it is not copied; ``gcs log download`` fetches it
 after landing. NULL: not known (a vehicle without FTP, a store written before version 3).
 
-Older stores are migrated in place on open: version 1 (before studies, `gcs sweep`) gets the
-two sweep tables, versions 1 and 2 the column ``iterations.ulog_path`` (NULL in the rows they
-hold), and the version is set to 3; nothing else changes. A newer version is refused.
+``aborted`` (version 4): a process the campaign flew with (the spawned or connected plant or
+offboard computer) died during the iteration; its reason says which, with its exit status.
+An interrupted, failed or aborted campaign continues with `gcs trial resume ID`
+(gcs_cli/resume.py) from its last finished iteration.
+
+Older stores are migrated in place on open (gcs_cli/store_schema.py): version 1 (before
+studies, `gcs sweep`) gets the two sweep tables, versions 1 and 2 the column
+``iterations.ulog_path`` (NULL in the rows they hold), versions 1 to 3 the status ``aborted``,
+and the version is set to 4; nothing else changes. A newer version is refused.
 
 Metric names are those of docs/protocol.md ("Results of an iteration": RMSE_POS, RMSE_ATT,
 EMAX_POS, ...). SQLite stores NaN as NULL; NULL reads back as NaN. Trajectory parameters (the
@@ -64,60 +71,15 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping, NamedTuple
 
 from gcs_cli.args import EXIT_USAGE, FilesError
+from gcs_cli.store_schema import SCHEMA_VERSION, STATUSES, StoreError, migrate
 
-SCHEMA_VERSION = 3
+__all__ = ["SCHEMA_VERSION", "STATUSES", "Store", "StoreError", "UnknownCampaignError"]
+
 DEFAULT_STORE_DIR = "gcs-trials"
 STORE_ENV = "GCS_STORE"
 DB_NAME = "trials.db"
-STATUSES = ("running", "done", "failed", "interrupted")
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL);
-CREATE TABLE IF NOT EXISTS campaigns (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    created_utc TEXT NOT NULL,
-    name TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
-    pid INTEGER, host TEXT,
-    trajectory_json TEXT NOT NULL, controller TEXT NOT NULL, gains_json TEXT NOT NULL,
-    scenario TEXT NOT NULL, seed INTEGER, airframe TEXT NOT NULL, reset_mode TEXT NOT NULL,
-    iterations_planned INTEGER NOT NULL, config_json TEXT NOT NULL,
-    wall_s REAL, sim_s REAL, note TEXT NOT NULL DEFAULT '');
-CREATE TABLE IF NOT EXISTS iterations (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    campaign_id INTEGER NOT NULL REFERENCES campaigns(id) ON DELETE CASCADE,
-    k INTEGER NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
-    started_utc TEXT NOT NULL, finished_utc TEXT,
-    sim_start_s REAL, sim_end_s REAL, tlog_path TEXT, learner_path TEXT, reason TEXT,
-    ulog_path TEXT,
-    UNIQUE (campaign_id, k));
-CREATE TABLE IF NOT EXISTS metrics (
-    iteration_id INTEGER NOT NULL REFERENCES iterations(id) ON DELETE CASCADE,
-    name TEXT NOT NULL, value REAL,
-    PRIMARY KEY (iteration_id, name));
-CREATE TABLE IF NOT EXISTS sweeps (
-    id TEXT PRIMARY KEY, created_utc TEXT NOT NULL, description TEXT NOT NULL DEFAULT '',
-    status TEXT NOT NULL CHECK (status IN ('running', 'done', 'failed', 'interrupted')),
-    pid INTEGER, host TEXT, study_json TEXT NOT NULL, digest TEXT NOT NULL,
-    points_planned INTEGER NOT NULL, wall_s REAL);
-CREATE TABLE IF NOT EXISTS sweep_points (
-    sweep_id TEXT NOT NULL REFERENCES sweeps(id) ON DELETE CASCADE,
-    idx INTEGER NOT NULL, params_json TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('pending', 'done', 'failed', 'interrupted')),
-    reason TEXT, campaign_id INTEGER REFERENCES campaigns(id), worker TEXT, wall_s REAL,
-    finished_utc TEXT,
-    PRIMARY KEY (sweep_id, idx));
-"""
-# version -> what moving on from it did (tables: CREATE IF NOT EXISTS; columns: _COLUMNS)
-MIGRATIONS = {1: "the sweep tables (gcs sweep) added",
-              2: "iterations.ulog_path (the vehicle's flight log) added"}
-_COLUMNS = (("iterations", "ulog_path", "TEXT"),)   # added after version 1: ALTER TABLE if absent
 MFTP = "mftp://"
-
-
-class StoreError(FilesError):
-    """A trial-store failure, with the fix (exit 3: the store cannot be read or written)."""
 
 
 class UnknownCampaignError(StoreError):
@@ -273,23 +235,7 @@ class Store:
         return store
 
     def _migrate(self) -> None:
-        with self._write() as db:
-            for stmt in _SCHEMA.split(";"):
-                if stmt.strip():
-                    db.execute(stmt)
-            for table, column, ctype in _COLUMNS:   # a table of an older version lacks it
-                have = {r[1] for r in db.execute(f"PRAGMA table_info({table})")}
-                if column not in have:
-                    db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {ctype}")
-            row = db.execute("SELECT version FROM schema_version").fetchone()
-            if row is None:
-                db.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
-            elif row[0] in MIGRATIONS:   # older: the tables above were just added
-                db.execute("UPDATE schema_version SET version = ?", (SCHEMA_VERSION,))
-            elif row[0] != SCHEMA_VERSION:
-                raise StoreError(f"{self.root / DB_NAME} has schema version {row[0]}, this gcs "
-                                 f"reads version {SCHEMA_VERSION}: use a matching gcs version or "
-                                 "a new --store DIR")
+        migrate(self._db, self.root / DB_NAME)
 
     def close(self) -> None:
         self._db.close()
@@ -368,6 +314,24 @@ class Store:
             "(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", row)
         return int(cur.lastrowid)
 
+    def reopen_campaign(self, campaign_id: int) -> tuple[float, float]:
+        """Mark a stored campaign running again, in this process (`gcs trial resume`); returns
+        its wall and simulated seconds so far, which finish_campaign's should add to. StoreError
+        when a live process on this host runs it."""
+        with self._write() as db:
+            row = db.execute("SELECT status, pid, host, wall_s, sim_s FROM campaigns WHERE "
+                             "id = ?", (int(campaign_id),)).fetchone()
+            if row is None:
+                self.campaign(campaign_id)   # UnknownCampaignError, with the fix
+            status, pid, host, wall_s, sim_s = row
+            if status == "running" and host == socket.gethostname() and pid is not None and \
+                    pid != os.getpid() and pid_alive(pid):
+                raise StoreError(f"campaign {campaign_id} is being flown by process {pid}: "
+                                 "wait for it, or stop it (Ctrl-C) first")
+            db.execute("UPDATE campaigns SET status = 'running', pid = ?, host = ? WHERE id = ?",
+                       (os.getpid(), socket.gethostname(), int(campaign_id)))
+        return wall_s or 0.0, sim_s or 0.0
+
     def begin_iteration(self, campaign_id: int, k: int, sim_start_s: float) -> int:
         """Record iteration k of the campaign as running (committed at once); returns its id.
         sim_start_s: simulated time (s since the plant's boot) at which the reference's t = 0
@@ -409,9 +373,11 @@ class Store:
 
     def fail_iteration(self, iteration_id: int, reason: str,
                        status: str = "failed") -> None:
-        """Mark the iteration failed (or interrupted) with a reason for a person."""
-        if status not in ("failed", "interrupted"):
-            raise StoreError(f"fail_iteration status {status!r}: use failed or interrupted")
+        """Mark the iteration failed (or interrupted, or aborted: a process died) with a reason
+        for a person."""
+        if status not in ("failed", "interrupted", "aborted"):
+            raise StoreError(f"fail_iteration status {status!r}: use failed, interrupted or "
+                             "aborted")
         with self._write() as db:
             self._require_running(db, iteration_id)
             db.execute("UPDATE iterations SET status = ?, finished_utc = ?, reason = ? "
@@ -419,7 +385,7 @@ class Store:
 
     def finish_campaign(self, campaign_id: int, status: str, wall_s: float,
                         sim_s: float) -> None:
-        """Close the campaign (done, failed or interrupted) with its wall and simulated
+        """Close the campaign (done, failed, interrupted or aborted) with its wall and simulated
         durations (s); iterations still running are marked interrupted."""
         if status not in STATUSES[1:]:
             raise StoreError(f"campaign status {status!r}: use one of {', '.join(STATUSES[1:])}")

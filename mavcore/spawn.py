@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -46,8 +47,57 @@ _READY_RE = re.compile(r"sitl-plant ready instance=(\d+) gcs_bind=(\d+) gcs_remo
                        r"api_bind=(\d+) api_remote=\S+:(\d+)")
 
 
+LAST_LINES = 10    # the lines of a dead process's output a report shows (exit_report)
+
+
+def last_lines(path: Path, n: int = LAST_LINES) -> list[str]:
+    """The last n non-blank lines of a text file, read through a bounded ring (a deque of n
+    lines: a long log is streamed, never held whole); [] if it does not exist."""
+    ring: deque[str] = deque(maxlen=n)
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            ring.extend(ln.rstrip() for ln in fh if ln.strip())
+    except FileNotFoundError:
+        pass
+    return list(ring)
+
+
+def exit_status(returncode: int) -> str:
+    """A Popen returncode for a person: "exit code 3", or "killed by SIGKILL" (negative: the
+    signal's number, as subprocess reports a process ended by a signal)."""
+    if returncode < 0:
+        try:
+            return f"killed by {signal.Signals(-returncode).name}"
+        except ValueError:
+            return f"killed by signal {-returncode}"
+    return f"exit code {returncode}"
+
+
+class _Output:
+    """The files a spawned process writes (its --log-file, stdout, stderr) and what they say
+    when it has died: exit_report()."""
+
+    process: subprocess.Popen
+    log_file: Path
+    stdout_file: Path
+    stderr_file: Path
+
+    def last_lines(self, n: int = LAST_LINES) -> list[str]:
+        """Its last n lines: the log file's, then stdout's and stderr's (a traceback, an
+        argparse error), each through last_lines' bounded ring."""
+        out: list[str] = []
+        for path in (self.log_file, self.stdout_file, self.stderr_file):
+            out += last_lines(path, n)
+        return out[-n:] if len(out) > n else out
+
+    def exit_report(self) -> str | None:
+        """None while it runs; else its exit status (exit_status)."""
+        code = self.process.poll()
+        return None if code is None else exit_status(code)
+
+
 @dataclass(frozen=True)
-class SitlPlant:
+class SitlPlant(_Output):
     """One running plant process and how to reach it. All ports are UDP on 127.0.0.1."""
 
     instance: int
@@ -254,7 +304,7 @@ def stop_plant(plant: SitlPlant) -> str | None:
 
 
 @dataclass(frozen=True)
-class OffboardProcess:
+class OffboardProcess(_Output):
     """A running `offboard` process attached to a plant's API link."""
 
     process: subprocess.Popen

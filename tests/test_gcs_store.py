@@ -10,6 +10,7 @@ import math
 import os
 import shutil
 import signal
+import re
 import sqlite3
 import subprocess
 import sys
@@ -20,7 +21,7 @@ from pathlib import Path
 import pytest
 
 from gcs_cli.connection import GcsError, mavutil
-from gcs_cli.store import Store, StoreError
+from gcs_cli.store import SCHEMA_VERSION, Store, StoreError
 from gcs_cli.tlog import TlogWriter, read_tlog
 from helpers.store import REPO, RATE_HZ, T0_UNIX_S, build_campaign, config, write_iteration_tlog
 from mavcore.model.trajectories import make_trajectory
@@ -45,7 +46,7 @@ def test_round_trip(tmp_path):
         assert db.execute("SELECT tlog_path FROM iterations WHERE k = 0").fetchone()[0] == \
             f"tlogs/{cid}/iter_0.tlog"   # relative: the store can be moved
         assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
-        assert db.execute("SELECT version FROM schema_version").fetchall() == [(3,)]
+        assert db.execute("SELECT version FROM schema_version").fetchall() == [(SCHEMA_VERSION,)]
 
 
 def test_state_errors(tmp_path):
@@ -96,7 +97,7 @@ def test_iterations_reference_the_vehicles_flight_log(tmp_path):
 
 def test_a_version_2_store_is_migrated_in_place(tmp_path):
     """Before the flight-log column: the column is added (NULL in the rows already there), the
-    rows and their files stay, the version becomes 3."""
+    rows and their files stay, the version becomes the current one."""
     with Store.open(tmp_path) as store:
         cid = build_campaign(store, iterations=1)
     db = sqlite3.connect(tmp_path / "trials.db")
@@ -105,12 +106,57 @@ def test_a_version_2_store_is_migrated_in_place(tmp_path):
     db.commit()
     db.close()
     with Store.open(tmp_path) as store:
-        assert store._db.execute("SELECT version FROM schema_version").fetchall() == [(3,)]
+        assert store._db.execute("SELECT version FROM schema_version").fetchall() == \
+            [(SCHEMA_VERSION,)]
         (it,) = store.iterations(cid)
         assert it.ulog_path is None and it.tlog_path.is_file() and it.metrics["RMSE_POS"] > 0
         iid = store.begin_iteration(cid, 1, 30.0)
         store.finish_iteration(iid, {}, None, None, 34.0, ulog_path="mftp://[;comp=1]/log/a.ulg")
         assert store.iterations(cid)[1].ulog_path == "mftp://[;comp=1]/log/a.ulg"
+
+
+def _as_version_3(db_path) -> None:
+    """Make the store's tables those of version 3: no status 'aborted' in their CHECKs (as
+    SQLite would have stored the old statements)."""
+    db = sqlite3.connect(db_path)
+    rows = db.execute("SELECT name, sql FROM sqlite_master WHERE name IN "
+                      "('campaigns', 'iterations')").fetchall()
+    db.execute("PRAGMA writable_schema=ON")
+    for name, sql in rows:
+        old = re.sub(r",\s*'aborted'\)", ")", sql)
+        assert old != sql and "'aborted'" not in old
+        db.execute("UPDATE sqlite_master SET sql = ? WHERE name = ?", (old, name))
+    db.execute("PRAGMA writable_schema=OFF")
+    db.execute("UPDATE schema_version SET version = 3")
+    db.commit()
+    db.close()
+
+
+def test_a_version_3_store_is_migrated_in_place(tmp_path):
+    """Before the status 'aborted': campaigns and iterations are rebuilt with it allowed, every
+    row, metric and file kept (no metric cascades away with the old table), the version
+    becomes the current one, and an aborted iteration can then be written."""
+    with Store.open(tmp_path) as store:
+        cid = build_campaign(store, iterations=2)
+        before = store.iterations(cid)
+    _as_version_3(tmp_path / "trials.db")
+    with sqlite3.connect(tmp_path / "trials.db") as db:   # the old CHECK holds
+        with pytest.raises(sqlite3.IntegrityError):
+            db.execute("UPDATE iterations SET status = 'aborted'")
+    with Store.open(tmp_path) as store:
+        assert store._db.execute("SELECT version FROM schema_version").fetchall() == \
+            [(SCHEMA_VERSION,)]
+        assert store._db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        assert store._db.execute("PRAGMA foreign_key_check").fetchall() == []
+        assert store._db.execute("PRAGMA foreign_keys").fetchone()[0] == 1
+        assert store.iterations(cid) == before and before[1].metrics["RMSE_POS"] > 0
+        iid = store.begin_iteration(cid, 2, 50.0)
+        store.fail_iteration(iid, "offboard (pid 1) died: killed by SIGKILL", status="aborted")
+        store.finish_campaign(cid, "aborted", 1.0, 8.0)
+        assert store.campaign(cid).status == "aborted"
+        assert store.iterations(cid)[2].status == "aborted"
+    with Store.open(tmp_path) as store:   # opened again: nothing to migrate, nothing lost
+        assert [it.status for it in store.iterations(cid)] == ["done", "done", "aborted"]
 
 
 def test_other_schema_version_is_refused(tmp_path):
