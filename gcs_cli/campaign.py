@@ -394,18 +394,14 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             log_dir = Path(store.root) / "logs" / time.strftime("%Y%m%d-%H%M%S")
             memory = log_dir / "learner.json"
             log_dir.mkdir(parents=True, exist_ok=True)
-            offboard_args = ["--memory", str(memory)]
-            if resume is not None:   # the campaign's law from the start, so the memory loads
-                offboard_args += ["--controller", spec.controller, "--rate-hz",
-                                  repr(spec.rate_hz)]
-                if resume.memory is not None:
-                    shutil.copyfile(resume.memory, memory)   # the offboard's own copy
+            if resume is not None and resume.memory is not None:
+                shutil.copyfile(resume.memory, memory)   # the offboard's own copy to load
             spec = dataclasses.replace(spec, airframe=spec.airframe or DEFAULT_AIRFRAME,
                                        scenario=spec.scenario or DEFAULT_SCENARIO)
             if check is not None:
                 spec = dataclasses.replace(spec, note=check(spec))
             sp = stack.enter_context(spawned(spec.airframe, spec.scenario, spec.seed,
-                                             offboard_args, log_dir=log_dir))
+                                             ["--memory", str(memory)], log_dir=log_dir))
             watch = SpawnWatch(sp)
             connect_url = sp.gcs_url
             root = sp.plant.root

@@ -111,9 +111,10 @@ class OffboardNode(TrialProtocol):
         self.controller = self.trajectory = self.runner = None
         self.finished = None   # (k, values, text, ms) of the last finished iteration
         self.law: Law | None = None        # the registry's record of self.controller
+        # the --memory file goes into the first learner built that it fits (the law a GCS
+        # chooses after start-up, not only the default one; docs/reliability.md)
+        self._memory_pending = bool(cfg.memory)
         self.build()
-        if cfg.memory:
-            self._load_memory()
 
     # ---- law, trajectory, learner ------------------------------------------------------------
     @property
@@ -140,9 +141,12 @@ class OffboardNode(TrialProtocol):
         if hasattr(trajectory, "attitude") and not law.attitude:
             raise ValueError(f"{kind} needs a law with update_attitude: "
                              + ", ".join(attitude_laws()))
-        if old is not None and old_law is law and law.learning:   # same law: keep its memory
+        kept = old is not None and old_law is law and law.learning
+        if kept:   # same law: keep its memory
             controller.learner.set_state(old.learner.state())
         self.controller, self.law, self.trajectory = controller, law, trajectory
+        if self._memory_pending and law.learning and not kept:
+            self._load_memory()
         self.finished = None   # a result to send again belongs to what was built before
         self.hold_law = make_controller(HOLD_LAW, self.model)
         self.runner = TrialRunner(trajectory, v["OFB_SETTLE_TOL"], v["OFB_APPR_SPD"],
@@ -158,20 +162,25 @@ class OffboardNode(TrialProtocol):
             else None
 
     def _load_memory(self) -> None:
+        """The --memory file into the new learner: once (none yet counts as loaded); a file
+        that does not fit this learner (another law's channels, another rate) waits for the
+        next law built."""
         learner = self._learner()
         try:
             if learner is not None:
                 learner.load(self.cfg.memory)
-                log.info("learner memory loaded from %s", self.cfg.memory)
+                log.info("learner memory loaded from %s (after %d iterations)",
+                         self.cfg.memory, learner.iteration)
+            self._memory_pending = False
         except FileNotFoundError:
-            pass
+            self._memory_pending = False
         except (ValueError, KeyError) as exc:
             log.warning("learner memory %s not loaded: %s", self.cfg.memory, exc)
 
     def _save_memory(self) -> None:
         learner = self._learner()
-        if learner is not None and self.cfg.memory:
-            learner.save(self.cfg.memory)
+        if learner is not None and self.cfg.memory and not self._memory_pending:
+            learner.save(self.cfg.memory)   # (a file not read yet is never overwritten)
 
     # ---- messages out -------------------------------------------------------------------------
     def notify(self, text: str, severity: int = mavlink2.MAV_SEVERITY_INFO) -> None:

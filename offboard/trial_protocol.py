@@ -54,6 +54,7 @@ class TrialProtocol:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
         elif action == ACT_RESET_LEARNER:
             self.controller = None
+            self._memory_pending = False   # a reset learner starts empty, not from the file
             self.build()
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
             self.notify("learner reset")

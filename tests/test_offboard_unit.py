@@ -329,3 +329,43 @@ def test_attitude_error_of_a_tilt():
     acc = MetricsAccumulator(0)
     acc.add(0.0, 0.0, ZERO3, hold_sample(ZERO3, 0.0), q, False)
     assert acc.result().rmse_att_rad == pytest.approx(a, rel=1e-6)
+
+
+# ---- the learner memory file (--memory) ---------------------------------------------------
+def _node(tmp_path, memory=None, **overrides):
+    from mavcore.link import Endpoint
+    from mavcore.spawn import free_udp_ports
+    from offboard.node import NodeConfig, OffboardNode
+    bind, plant = free_udp_ports(2)
+    return OffboardNode(NodeConfig(bind=Endpoint("127.0.0.1", bind),
+                                   plant=Endpoint("127.0.0.1", plant), airframe="seed000",
+                                   memory=None if memory is None else str(memory),
+                                   overrides=overrides))
+
+
+def test_a_memory_file_goes_into_the_law_chosen_after_start_up(tmp_path):
+    """`offboard --memory FILE` starts with its default law (not a learning one); a GCS then
+    chooses sm_ailc (OFB_CTRL, then LOAD): the file's memory goes into that learner
+    (`gcs trial resume` and a user's restarted offboard rely on it), and it is not overwritten
+    before it was read."""
+    memory = tmp_path / "learner.json"
+    first = _node(tmp_path, memory, OFB_CTRL=P.LAW_VALUES["sm_ailc"])
+    learner = first.controller.learner
+    learner.iteration = 3
+    learner.u = [[0.25 * (c + 1) + 1e-3 * i for i in range(50)] for c in range(len(learner.u))]
+    first.close()                      # saves it
+    saved = memory.read_bytes()
+    second = _node(tmp_path, memory)
+    try:
+        assert not second.law.learning and memory.read_bytes() == saved
+        second.params.set("OFB_CTRL", P.LAW_VALUES["sm_ailc"])
+        second.build()                 # what the trial protocol's LOAD does
+        assert second.controller.learner.state() == learner.state()
+        from mavcore.wire import ACT_RESET_LEARNER, CMD_TRIAL
+        reset = second.link.mav.command_long_encode(1, 191, CMD_TRIAL, 0, ACT_RESET_LEARNER,
+                                                    0, 0, 0, 0, 0, 0)
+        reset.pack(second.link.mav)    # (a received message knows its sender)
+        second.on_command(reset)       # a learner reset: empty, not the file again
+        assert second.controller.learner.state()["u"] != learner.state()["u"]
+    finally:
+        second.link.close()
