@@ -39,14 +39,17 @@ class ResumePoint:
 
 
 def spec_of(record):
-    """The CampaignSpec a stored campaign was run from (its configuration; the airframe,
-    scenario and seed it flew; a field a store of an older version lacks: its default)."""
+    """The CampaignSpec a stored campaign was run from (its configuration; the controller,
+    length, airframe, scenario and seed of its row; a field the configuration of an older
+    store lacks: its default)."""
     from gcs_cli.campaign import UNKNOWN, CampaignSpec
     cfg = record.config
     known = {f.name for f in dataclasses.fields(CampaignSpec)}
     spec = CampaignSpec(**{k: v for k, v in cfg.items() if k in known})
     flew = {"airframe": record.airframe, "scenario": record.scenario, "seed": record.seed}
-    return dataclasses.replace(spec, **{k: (None if v == UNKNOWN else v) for k, v in flew.items()})
+    return dataclasses.replace(spec, controller=record.controller,
+                               iterations=record.iterations_planned,
+                               **{k: (None if v == UNKNOWN else v) for k, v in flew.items()})
 
 
 def plan(store, campaign_id: int, spawn: bool):

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from helpers.campaign import count_iterations, spawned_pids
 from helpers.process import GCS, gcs, run_client
 from gcs_cli.store import pid_alive
 from offboard import params as P
@@ -63,21 +64,6 @@ def campaign_id(stdout: str) -> int:
     m = re.search(r"campaign (\d+) done", stdout)
     assert m, stdout
     return int(m.group(1))
-
-
-def spawned_pids(store: Path) -> list[int]:
-    """Processes whose command line names the store (the spawned plant and offboard log there)."""
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit() and int(d.name) != os.getpid():
-            try:
-                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-                state = (d / "stat").read_text().rsplit(")", 1)[1].split()[0]
-            except OSError:
-                continue
-            if str(store) in cmd and "gcs_cli.cli" not in cmd and state != "Z":
-                out.append(int(d.name))
-    return out
 
 
 # ---- a campaign end to end -----------------------------------------------------------------
@@ -180,17 +166,6 @@ def test_trial_run_default_gains_learn(tmp_path):
 
 
 # ---- a campaign killed mid-iteration -------------------------------------------------------
-def _count(db: Path, status: str) -> int:
-    if not db.exists():
-        return 0
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0) as conn:
-            return conn.execute("SELECT count(*) FROM iterations WHERE status = ?",
-                                (status,)).fetchone()[0]
-    except sqlite3.OperationalError:   # schema not created yet
-        return 0
-
-
 @pytest.fixture(scope="module")
 def killed(tmp_path_factory):
     """A `gcs trial run` SIGKILLed while iteration >= 1 runs: (store, children alive after the
@@ -201,7 +176,7 @@ def killed(tmp_path_factory):
                              str(store)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 60.0
     while time.monotonic() < deadline and proc.poll() is None and not (
-            _count(db, "done") >= 1 and _count(db, "running") == 1):
+            count_iterations(db, "done") >= 1 and count_iterations(db, "running") == 1):
         time.sleep(0.02)
     children = spawned_pids(store)
     proc.send_signal(signal.SIGKILL)
