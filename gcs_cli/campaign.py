@@ -488,6 +488,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                               f"{metrics.get('EMAX_POS', math.nan):.3f} m")
         except ProcessDied as exc:    # said at once; then the store, then the survivor stops
             died, status = exc, "aborted"
+            progress.done(k, f"ABORTED: {exc.who} died")
             exc.tell()
             store.fail_iteration(iid, str(exc), status="aborted")
         except KeyboardInterrupt:

@@ -3,7 +3,7 @@
 
 A campaign watches the processes it flies with while an iteration runs (and while it takes
 off): ``SpawnWatch`` polls the pair it spawned (a dead process is seen at the next poll, every
-0.2 s at most, with its returncode or signal and the last lines of its log and output:
+0.1 to 0.2 s, with its returncode or signal and the last lines of its log and output:
 mavcore.spawn), ``LinkWatch`` the messages of a pair it connected to, which it did not start and
 cannot poll: a component that has sent nothing for HEARTBEAT_LOST_S is taken for dead (MAVSDK
 disconnects after 3 s without a heartbeat, `core/mavsdk_impl.hpp`; the offboard sends one every
@@ -44,10 +44,17 @@ class ProcessDied(GcsError):
 class SpawnWatch:
     """The pair of gcs_cli.spawn.spawned: ProcessDied when one of them has exited."""
 
+    POLL_S = 0.1    # at most this often (it is called for every message a campaign reads)
+
     def __init__(self, spawned):
         self.procs = (("sitl-plant", spawned.plant), ("offboard", spawned.offboard))
+        self._next = 0.0
 
     def __call__(self, msg=None) -> None:
+        now = time.monotonic()
+        if now < self._next:
+            return
+        self._next = now + self.POLL_S
         for name, proc in self.procs:
             status = proc.exit_report()
             if status is not None:

@@ -11,8 +11,8 @@ its memory as it was after k = j-1:
 - ``--spawn`` (the default for a campaign that was spawned): the GCS stored the memory after
   every finished iteration (``learners/<id>/iter_<k>.json``, the offboard's own file copied by
   the GCS, the one writer of the store), and starts the new offboard with a copy of the one of
-  k = j-1 as its ``--memory`` file, its law and rate given at start so that the file loads into
-  the learner it was saved from. Lockstep being deterministic, the resumed campaign's metrics
+  k = j-1 as its ``--memory`` file, which the offboard loads into the learner of the law the
+  GCS then chooses (offboard/node.py). Lockstep being deterministic, the resumed campaign's metrics
   equal an uninterrupted one's (tests/test_gcs_resume.py).
 - ``--connect URL`` (a user's own pair): the GCS holds no memory of an offboard it did not
   start (it cannot read one over MAVLink); the offboard keeps its own in its ``--memory``
