@@ -503,10 +503,10 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 with contextlib.suppress(GcsError):
                     action.hold(vehicle)
         if died is not None:
-            how = "--spawn" if spawn else f"--connect {connect_url}` (once the dead " \
-                "process runs again)"
-            raise GcsError(f"campaign {cid} aborted at k = {k}: {died}; `gcs trial resume "
-                           f"{cid} {how}{'`' if spawn else ''} continues it from k = {k}")
+            again = f"gcs trial resume {cid} " + ("--spawn" if spawn else
+                                                  f"--connect {connect_url}")
+            raise GcsError(f"campaign {cid} aborted at k = {k}: {died}; `{again}` continues it "
+                           f"from k = {k}" + ("" if spawn else " once that process runs again"))
         if status != "done":
             raise GcsError(f"campaign {cid} stopped: an iteration failed ({reason or result}); "
                            f"`gcs trial show {cid}` has the details")

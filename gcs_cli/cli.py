@@ -173,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_log_commands(sub, common)
     from gcs_cli.fly import add_flight_mode_commands   # fly, orbit, follow
     add_flight_mode_commands(sub, common)
-    p = sub.add_parser("trial", help="ILC campaigns: run, list, show, compare, export")
+    p = sub.add_parser("trial", help="ILC campaigns: run, resume, list, show, compare, export")
     tsub = p.add_subparsers(dest="trial_command", required=True, metavar="ACTION")
     from gcs_cli.campaign_cli import add_campaign_commands
     from gcs_cli.compare import add_compare_command

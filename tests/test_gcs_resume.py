@@ -164,7 +164,7 @@ def test_a_killed_process_is_reported_and_the_campaign_resumes(victim, uninterru
     assert said, run.text()
     assert said[0][0] - killed < REPORT_BOUND_S, run.text()
     assert "its last lines:" in said[0][1] and "    | " in run.text()   # its log's tail
-    assert code == 1 and f"`gcs trial resume 1 --spawn`" in run.lines[-1][1], run.text()
+    assert code == 1 and "`gcs trial resume 1 --spawn`" in run.lines[-1][1], run.text()
     doc = export(store)
     aborted = [it for it in doc["iterations"] if it["status"] == "aborted"]
     assert len(aborted) == 1 and victim in aborted[0]["reason"], doc["iterations"]
@@ -238,3 +238,16 @@ def test_with_connect_a_dead_offboard_is_reported_and_a_restarted_one_resumes(
                            "--connect", plant.gcs_url)
     finally:
         stop_process(off.process)
+
+
+def test_a_dead_processs_status_and_last_lines(tmp_path):
+    """mavcore.spawn's report of a dead process: its returncode or signal for a person, and the
+    last lines of a long log through the bounded ring (blank lines skipped)."""
+    from mavcore.spawn import LAST_LINES, exit_status, last_lines
+    assert exit_status(-signal.SIGKILL) == "killed by SIGKILL"
+    assert exit_status(-signal.SIGSEGV) == "killed by SIGSEGV"
+    assert exit_status(3) == "exit code 3" and exit_status(0) == "exit code 0"
+    log = tmp_path / "x.log"
+    log.write_text("".join(f"line {i}\n\n" for i in range(5000)))
+    assert last_lines(log) == [f"line {i}" for i in range(5000 - LAST_LINES, 5000)]
+    assert last_lines(tmp_path / "missing.log") == []
