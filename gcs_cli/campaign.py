@@ -425,6 +425,9 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             raise GcsError("no offboard computer (compid 191) answers through the vehicle: "
                            "start `offboard` on its API link, or use --spawn") from None
         _configure_offboard(vehicle, spec)
+        if resume is not None:   # the memory it continues from, before anything moves
+            from gcs_cli.resume import check_memory
+            check_memory(vehicle, resume, spawn)
         for msg_id in (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED,   # for the tlogs and plots
                        mavlink.MAVLINK_MSG_ID_ATTITUDE):
             vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)

@@ -23,6 +23,7 @@ its memory as it was after k = j-1:
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,6 +90,41 @@ def plan(store, campaign_id: int, spawn: bool):
         raise UsageError(f"campaign {campaign_id} flew a vehicle that does not say what it "
                          "simulates, so it cannot be spawned again; resume it with --connect")
     return spec, ResumePoint(campaign_id, k, memory)
+
+
+def learned(vehicle) -> int | None:
+    """How many iterations the offboard's learner memory holds (its STATUS text's
+    ``learned=N``, docs/protocol.md); None when it does not say (a law without a learner, or an
+    offboard of another build)."""
+    from gcs_cli.connection import OFFBOARD_COMPID, mavlink
+    from mavcore.wire import ACT_STATUS, CMD_TRIAL
+    if vehicle.command(CMD_TRIAL, ACT_STATUS, compid=OFFBOARD_COMPID) != \
+            mavlink.MAV_RESULT_ACCEPTED:
+        return None
+    texts = [t for c, t in vehicle.command_texts if c == OFFBOARD_COMPID]
+    text = texts[-1] if texts else ""   # (it comes after the ack:)
+    if "learned=" not in text:
+        text = vehicle.recv_text(1.0, lambda m: m.get_srcComponent() == OFFBOARD_COMPID)
+    match = re.search(r"\blearned=(\d+)", text)
+    return int(match.group(1)) if match else None
+
+
+def check_memory(vehicle, point: ResumePoint, spawn: bool) -> None:
+    """Before anything moves: the offboard's learner must hold the memory after k - 1 (k
+    iterations), the one the uninterrupted campaign would fly k with. UsageError (exit 2) with
+    the fix otherwise: a user's offboard restarted without its --memory file (0), or one that
+    went on to finish an iteration the store did not record (a GCS killed mid-iteration)."""
+    n = learned(vehicle)
+    if n is None or n == point.k:
+        return
+    if spawn:   # the store's own snapshot did not load: a bug or a damaged file
+        raise GcsError(f"the spawned offboard's learner holds {n} iterations, not the "
+                       f"{point.k} of the memory handed to it ({point.memory}); see its log")
+    raise UsageError(f"the offboard's learner memory holds {n} iterations; campaign "
+                     f"{point.campaign_id} continues at k = {point.k} and needs the memory "
+                     f"after k = {point.k - 1} ({point.k} iterations): restart `offboard` with "
+                     "the --memory file it had then (it saves the memory there after every "
+                     "iteration it finishes), or fly the campaign again")
 
 
 def cmd_trial_resume(args) -> int:

@@ -60,7 +60,9 @@ class TrialProtocol:
             self.notify("learner reset")
         elif action == ACT_STATUS:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
-            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}")
+            learner = self._learner()   # learned=N: its memory holds iterations 0 .. N-1
+            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}"
+                        + (f" learned={learner.iteration}" if learner is not None else ""))
         else:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
 

@@ -232,6 +232,17 @@ def test_with_connect_a_dead_offboard_is_reported_and_a_restarted_one_resumes(
     assert code == 1 and "`gcs trial resume 1 --connect" in run.lines[-1][1], run.text()
     doc = export(run.store)
     assert doc["campaign"]["status"] == "aborted"
+    # restarted without its memory file: refused before anything moves, with the fix
+    off = start_offboard(tmp_path / "amnesic", plant, offboard_args[:-2])
+    try:
+        out = gcs("trial", "resume", 1, "--connect", plant.gcs_url, "--store", run.store,
+                  "--no-plots", timeout_s=RUN_TIMEOUT_S)
+    finally:
+        stop_process(off.process)
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
+    assert "learner memory holds 0 iterations" in lines[0] and "--memory" in lines[0], lines
+    assert export(run.store) == doc
     off = start_offboard(tmp_path / "again", plant, offboard_args)
     try:
         resume_and_compare(run.store, uninterrupted, finished_part(doc, run.after),
