@@ -54,12 +54,15 @@ class TrialProtocol:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
         elif action == ACT_RESET_LEARNER:
             self.controller = None
+            self._memory_pending = False   # a reset learner starts empty, not from the file
             self.build()
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
             self.notify("learner reset")
         elif action == ACT_STATUS:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_ACCEPTED)
-            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}")
+            learner = self._learner()   # learned=N: its memory holds iterations 0 .. N-1
+            self.notify(f"{self.runner.phase.value} k={self.runner.iteration} clamp={self.clamped}"
+                        + (f" learned={learner.iteration}" if learner is not None else ""))
         else:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
 
