@@ -1,7 +1,7 @@
 """`gcs reproduce` (gcs_cli/reproduce/): the papers' tables flown over the link.
 
 The link-level test flies a reduced subset of `gcs reproduce all --quick` (one row of each of
-000 Table 4, 001 Table 3, 002's gust table (the particle filter's streamed estimate against the
+000 Table 4, 001 Table 3 (the LQR at 001's largest Q, calm), 002's gust table (the particle filter's streamed estimate against the
 true torque), 003 Case 1 and 004's table, spawned plant + offboard in lockstep; the whole
 --quick run is one to two and a half minutes here depending on the load, too long for the
 suite): the report folder has every paper's page, the CSV and the PNGs, the flown rows have
@@ -23,7 +23,7 @@ from gcs_cli.reproduce import PAPERS, tables_of
 from gcs_cli.reproduce.report import structure
 
 ROOT = Path(__file__).resolve().parent.parent
-ONLY = ("000-feasible-pid", "001-t3-q6", "002-gust-smbpf-roll", "003-case1-ababftsmc",
+ONLY = ("000-feasible-pid", "001-t3-q8-calm", "002-gust-smbpf-roll", "003-case1-ababftsmc",
         "004-bsmcatt")
 
 
@@ -63,8 +63,12 @@ def test_quick_subset_flies_and_writes_the_report(quick_run):
     pid = [c for c in cells if c["row"] == "000-feasible-pid" and c["column"] == "pos k=0"][0]
     assert float(pid["ours"]) < 0.35, pid
     # the printed table: ours [the paper's]
-    assert "[0.0802]" in run.stdout and "[tracks in finite time]" in run.stdout, \
+    assert "[0.0105]" in run.stdout and "[tracks in finite time]" in run.stdout, \
         run.stdout[-2000:]
+    # 001 Table 3's LQR (Q = 1e8 I, Bryson's R) lifts off and tracks the 10 m take-off: max
+    # |e_z| 0.014 m measured (001: 0.0105); one left on the ground has 10 m
+    ez = [c for c in cells if c["row"] == "001-t3-q8-calm" and c["measure"] == "EZ"]
+    assert ez and float(ez[0]["ours"]) < 0.05, ez
     # 002's particle filter: its streamed d_hat against the scenario's 0.5 N m step, a number
     # and a PNG (0.014 N m measured: the lag of the step; 0.5 would be no estimate at all)
     dest = [c for c in cells if c["row"] == "002-gust-smbpf-roll" and c["measure"] == "DEST_RMS"]
@@ -82,7 +86,7 @@ def test_quick_subset_flies_and_writes_the_report(quick_run):
     for png in ("000-table4", "001-table3", "002-gust", "003-case1", "004-table"):
         assert (rep / "png" / f"{png}.png").stat().st_size > 1000, png
     # each row's own store holds its campaign
-    assert (out / "store" / "001-t3-q6" / "trials.db").is_file()
+    assert (out / "store" / "001-t3-q8-calm" / "trials.db").is_file()
 
 
 @pytest.mark.parametrize("paper", PAPERS)
@@ -154,12 +158,26 @@ def test_lqr_gain_on_the_linearised_model_grows_with_q():
     model = ModelParams.of(load_airframe("seed001"))
     kz = []
     for q in (1e6, 1e7, 1e8):
-        K = lqr_gain(model, q, 5e5)
+        K = lqr_gain(model, q, 1e8)
         assert K.shape == (4, 12)
         kz.append(-K[0, 2])   # thrust per metre of altitude error (NED: down)
     assert kz[0] > 0 and kz[0] < kz[1] < kz[2], kz
     ctrl = make_controller("lqr", load_airframe("seed001"), q_exp=6.0)
     assert np.isfinite(np.array(ctrl.K)).all()
+
+
+def test_lqr_is_stable_once_sampled_at_100_hz_for_001s_three_q():
+    """Bryson's R (the default): the zero-order-hold loop at the 100 Hz control period has a
+    spectral radius below 1 for Q = 1e6, 1e7, 1e8 I; R = 5e5 I in SI (the first choice, with
+    which Table 3's rows never lifted off) is unstable once sampled for all three."""
+    from mavcore.model.airframe import load_airframe
+    from offboard.controllers.base import ModelParams
+    from offboard.controllers.lqr import LqrGains, lqr_gain, sampled_radius
+    model = ModelParams.of(load_airframe("seed001"))
+    g = LqrGains()
+    for q in (1e6, 1e7, 1e8):
+        assert sampled_radius(model, lqr_gain(model, q, 10.0 ** g.r_exp, g.bryson), 0.01) < 1.0
+        assert sampled_radius(model, lqr_gain(model, q, 5e5, bryson=False), 0.01) > 1.0
 
 
 def test_ctrl_c_with_jobs_stops_promptly_and_leaves_the_stores_sound(tmp_path):

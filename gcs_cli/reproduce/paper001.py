@@ -21,6 +21,7 @@ x10 down on x-y, on the angles, on yaw, kept as changes)."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from gcs_cli.reproduce.baselines import baselines
 from gcs_cli.reproduce.core import Column, Row, Table
@@ -146,18 +147,37 @@ def _missions() -> tuple[Row, ...]:
 T3 = {6: 0.0802, 7: 0.0327, 8: 0.0105}
 
 
+def _lqr_row(q: int, scenario: str, r_exp: float = 8.0, bryson: bool = True) -> Row:
+    calm = scenario == "calm"
+    r_text = "1e8 Bryson" if bryson else f"{10 ** r_exp:.0e} I SI".replace("e+0", "e")
+    suffix = ("-calm" if calm else "") + ("" if bryson else "-si")
+    return Row(id=f"001-t3-q{q}{suffix}", label=f"lqr, Q = 1e{q} I, R = {r_text}"
+               + (", calm" if calm else ""), controller="lqr",
+               gains={"q_exp": float(q), "r_exp": r_exp, "bryson": bryson},
+               paper={"max e_z": T3[q]},
+               setting=(SETTING_T.replace("seed001_wind_feasible (eq. 28 wind, eq. 29 D with roll "
+                                          "/ pitch scaled into the actuators)", "calm (no "
+                                          "disturbance, as [4]'s LQR)") if calm else SETTING_T)
+               .replace("torque mode 100 Hz", "torque mode 100 Hz, one trial (LQR does not "
+                        "learn)"),
+               deviation=("R not given in 001: Bryson's rule, 1e8 diag(1 / limit^2) of thrust "
+                          "and torques, stable at 100 Hz for all three Q" if bryson else
+                          "R = 5e5 I in SI (N, N m), the first choice: the continuous design "
+                          "is unstable once sampled at 100 Hz (zero-order-hold spectral radius "
+                          "22), the torques chatter at their limits and the vehicle never "
+                          "lifts off") + "; linearised hover model of offboard/controllers/"
+               "lqr.py" + ("; 001 does not say whether Table 3 flew its disturbances: shown "
+                           "in both" if bryson else ""),
+               **{**_TAKEOFF, "scenario": scenario, "iterations": 1, "quick_iterations": 1})
+
+
 def _table3() -> tuple[Row, ...]:
-    rows = tuple(Row(id=f"001-t3-q{q}", label=f"lqr, Q = 1e{q} I, R = 5e5 I", controller="lqr",
-                     gains={"q_exp": float(q)}, paper={"max e_z": T3[q]},
-                     setting=SETTING_T.replace("torque mode 100 Hz", "torque mode 100 Hz, "
-                                               "one trial (LQR does not learn)"),
-                     deviation="R not given in 001: 5e5 I (SI) chosen so that Q = 1e6 I "
-                     "flies the sampled loop; linearised hover model of offboard/controllers/"
-                     "lqr.py", **{**_TAKEOFF, "iterations": 1, "quick_iterations": 1})
-                 for q in (6, 7, 8))
+    rows = tuple(_lqr_row(q, FEASIBLE) for q in (6, 7, 8))
+    calm = tuple(_lqr_row(q, "calm") for q in (6, 7, 8))
+    unstable = (_lqr_row(8, "calm", r_exp=round(math.log10(5e5), 5), bryson=False),)
     ilc = dataclasses.replace(_table2()[1], paper={"max e_z": "1.14e-5 "
                               "(Table 2, k = 9)"}, label="pd_ilc, set 1 converted (k = 9)")
-    return rows + (ilc,) + baselines("001-t3", rows[0])
+    return rows + calm + unstable + (ilc,) + baselines("001-t3", rows[0])
 
 
 TABLES = (

@@ -14,8 +14,24 @@ u = (dT, tau_x, tau_y, tau_z) in N and N m about hover (T = m g):
     (phi, theta, psi)_dot = (p, q, r),   (p, q, r)_dot = tau / J
 
 (small angles about level: body z in NED = (theta, -phi, 1)). K = R^-1 B^T P with P from
-``scipy.linalg.solve_continuous_are(A, B, Q, R)``, Q = 10^q_exp I (12 x 12, ``q_exp``), R = r I (4 x 4,
-``r``, 1 by default: 001's is not given). Applied as
+``scipy.linalg.solve_continuous_are(A, B, Q, R)``, Q = 10^q_exp I (12 x 12, ``q_exp``: 001's
+6, 7, 8) and R (4 x 4, not given in 001) by Bryson's rule: R = 10^r_exp diag(1 / T_max^2,
+1 / tau_x,max^2, 1 / tau_y,max^2, 1 / tau_z,max^2), each input weighed by the inverse square of
+its actuator limit (``bryson`` 1, ``r_exp`` 8 by default), so that one number weighs the four
+inputs at the same share of their authority; ``bryson`` 0 gives R = 10^r_exp I in SI (N, N m).
+
+Why not R = r I in SI: with Q = q I the gains grow as (q / r)^(1/2) and faster on the inner
+states, and the rate gain K_p J^-1 T of the torque channels (J ~ 6e-3 kg m^2 on seed001) passes
+2 at the 100 Hz control period T long before the thrust gain is useful: the continuous design is
+then unstable once sampled. With R = 5e5 I (SI, the first choice here) the zero-order-hold
+loop's spectral radius (``sampled_radius``) is 1.34, 6.4 and 22 for Q = 1e6, 1e7, 1e8 I: the
+roll and pitch torques chatter between their limits, the mixer (roll and pitch first, as PX4's)
+takes the collective below the weight, and the vehicle never leaves the ground. No single R in
+SI makes all three of 001's Q both stable at 100 Hz and useful (R = 1e8 I: stable, but
+0.1 N per metre of altitude error at Q = 1e6 I). Bryson's R with r_exp = 8 gives radii of
+0.991, 0.990 and 0.990, and thrust gains of 1.0, 3.1 and 9.7 N/m on seed001.
+
+Applied as
 
     T = m (g - a_ref_d) + dT,    tau = J (...) from u = -K (x - x_ref),
 
@@ -40,13 +56,13 @@ from mavcore.model.rotation import q_to_euler
 class LqrGains(Gains):
     q_exp: float = 6.0            # Q = 10^q_exp I (001 Table 3: 6, 7, 8); an exponent, as a
     #                               MAVLink REAL32 parameter's range stops at 1e6
-    r: float = 5e5                # R = r I (not given in 001; chosen, see the docstring)
+    r_exp: float = 8.0            # R = 10^r_exp x (Bryson's weights, or I): not given in 001
+    bryson: bool = True           # R weighs each input by 1 / its limit^2 (else R = 10^r_exp I)
 
 
-def lqr_gain(model: ModelParams, q: float, r: float):
-    """The 4 x 12 LQR gain of the linearised hover model (numpy array)."""
+def _model(model: ModelParams):
+    """A, B of the linearised hover model (numpy arrays, 12 x 12 and 12 x 4)."""
     import numpy as np
-    from scipy.linalg import solve_continuous_are
     m, J = model.mass_kg, model.inertia_kg_m2
     A = np.zeros((12, 12))
     A[0:3, 3:6] = np.eye(3)
@@ -57,8 +73,39 @@ def lqr_gain(model: ModelParams, q: float, r: float):
     B[5, 0] = -1.0 / m
     for i in range(3):
         B[9 + i, 1 + i] = 1.0 / J[i]
-    P = solve_continuous_are(A, B, q * np.eye(12), r * np.eye(4))
-    return (B.T @ P) / r
+    return A, B
+
+
+def input_weight(model: ModelParams, r: float, bryson: bool = True):
+    """R (4 x 4): r diag(1 / limit^2) of (T, tau_x, tau_y, tau_z) by Bryson's rule, or r I."""
+    import numpy as np
+    if not bryson:
+        return r * np.eye(4)
+    limits = np.array([model.max_total_thrust_n, *model.max_torque_frd_nm])
+    return r * np.diag(1.0 / limits ** 2)
+
+
+def lqr_gain(model: ModelParams, q: float, r: float, bryson: bool = True):
+    """The 4 x 12 LQR gain of the linearised hover model (numpy array), Q = q I."""
+    import numpy as np
+    from scipy.linalg import solve_continuous_are
+    A, B = _model(model)
+    R = input_weight(model, r, bryson)
+    P = solve_continuous_are(A, B, q * np.eye(12), R)
+    return np.linalg.solve(R, B.T @ P)
+
+
+def sampled_radius(model: ModelParams, K, period_s: float) -> float:
+    """The spectral radius of the linearised loop with u = -K x held over each control period
+    (zero-order hold, as the offboard's setpoint is between two of its ticks): below 1 the
+    sampled loop is stable, above 1 the continuous design diverges once flown at that rate."""
+    import numpy as np
+    from scipy.linalg import expm
+    A, B = _model(model)
+    n, m = B.shape
+    M = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * period_s)
+    Ad, Bd = M[:n, :n], M[:n, n:]
+    return float(max(abs(np.linalg.eigvals(Ad - Bd @ np.asarray(K)))))
 
 
 def _wrap(a: float) -> float:
@@ -71,7 +118,8 @@ class Lqr:
 
     def __init__(self, model: ModelParams, gains: LqrGains) -> None:
         self.model, self.gains = model, gains
-        self.K = [list(map(float, row)) for row in lqr_gain(model, 10.0 ** gains.q_exp, gains.r)]
+        self.K = [list(map(float, row)) for row in
+                  lqr_gain(model, 10.0 ** gains.q_exp, 10.0 ** gains.r_exp, gains.bryson)]
 
     def reset(self) -> None:
         pass
