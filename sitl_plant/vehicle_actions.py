@@ -91,6 +91,8 @@ class VehicleActions:
             return mavlink.MAV_RESULT_ACCEPTED
         self._last_reset = key
         self.restart(start_state(self.model, pos_ned_m, yaw_rad, vel_ned_m_s))
+        for streams in self.streams.values():   # recorded samples at fixed times of the trial
+            streams.restart_requested(self.sim_us)
         self.navigator.hold_at(self.state.pos_ned_m, yaw_rad)   # the payload's: the vehicle's
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
                     f" D{pos_ned_m[2]:.2f}")

@@ -59,3 +59,22 @@ def test_interval_change_takes_effect_at_once():
     assert ATT in s.due(1_010_000, 0.03, True)
     assert s.set_interval(ATT, -1)
     assert ATT not in _run(s, 1.0, 1.0, cap=False)
+
+
+def test_a_trial_reset_restarts_requested_streams_on_its_own_grid():
+    """After the plant's reset (31010) a requested stream samples at reset + n interval,
+    whatever its phase before (two histories, the same samples after the reset)."""
+    times = []
+    for asked_at_us, reset_us in ((30_000, 1_230_000), (10_000, 2_580_000)):
+        s = StreamSet(api_link=False)
+        after = []
+        for k in range(int(reset_us + 1_000_000) // 10_000 + 1):
+            sim_us = k * 10_000
+            if sim_us == asked_at_us:
+                assert s.set_interval(LPOS, 20_000)
+            if sim_us == reset_us:
+                s.restart_requested(sim_us)
+            if LPOS in s.due(sim_us, 0.0, cap_wall=False) and sim_us > reset_us:
+                after.append(sim_us - reset_us)
+        times.append(after)
+    assert times[0] == times[1] == list(range(20_000, 1_000_001, 20_000))

@@ -121,6 +121,18 @@ class StreamSet:
         self._next_min_us, self._next_wall_gate_s = 0, 0.0
         return True
 
+    def restart_requested(self, sim_us: int) -> None:
+        """The rates a client asked for (SET_MESSAGE_INTERVAL; HEARTBEAT aside) start again
+        from sim_us, the plant's trial reset, their first sample one interval later: a
+        recorder's samples then fall at the same times after every reset, whatever happened
+        before it (a take-off at a wall-timed pace, other trials), so what it computes from
+        them is repeatable. (Not at sim_us itself: whether the streams are looked at again
+        before the next period depends on when the reset's command arrived.)"""
+        for mid in self.requested:
+            if mid != mavlink.MAVLINK_MSG_ID_HEARTBEAT and mid in self.interval_us:
+                self.next_sim_us[mid] = sim_us + self.interval_us[mid]
+        self._next_min_us, self._next_wall_gate_s = 0, 0.0
+
     def due(self, sim_us: int, wall_s: float, cap_wall: bool) -> list[int]:
         """Message ids to send now. A default stream is due once sim time reaches its next
         slot and, when cap_wall, also wall time (nominal rate in wall time); requested streams
