@@ -66,8 +66,10 @@ def _reference(campaign: CampaignRecord):
                        "the store was written by another version of the trajectory library")
 
 
-def iteration_track(campaign: CampaignRecord, it: IterationRecord, traj=None) -> IterationTrack:
-    """Read the iteration's tlog and pair each LOCAL_POSITION_NED with the reference."""
+def iteration_track(campaign: CampaignRecord, it: IterationRecord, traj=None,
+                    messages=None) -> IterationTrack:
+    """Read the iteration's tlog and pair each LOCAL_POSITION_NED with the reference
+    (messages: the tlog's messages already read, for a caller that reads it once)."""
     if it.tlog_path is None:
         raise GcsError(f"campaign {campaign.id} iteration k={it.k} has no tlog recorded "
                        f"(status {it.status}); only done iterations can be plotted")
@@ -79,8 +81,12 @@ def iteration_track(campaign: CampaignRecord, it: IterationRecord, traj=None) ->
     traj = traj if traj is not None else _reference(campaign)
     start = it.sim_start_s
     rows = []
-    for rec in read_tlog(it.tlog_path, "LOCAL_POSITION_NED"):
+    if messages is None:
+        messages = read_tlog(it.tlog_path, "LOCAL_POSITION_NED")
+    for rec in messages:
         m = rec.msg
+        if m.get_type() != "LOCAL_POSITION_NED":
+            continue
         t = m.time_boot_ms / 1000.0 - start
         if -1e-9 <= t <= traj.duration_s + 1e-9:
             rows.append((t, m.x, m.y, m.z, *traj.sample(t).pos_ned_m))

@@ -26,6 +26,16 @@ def doc_of(paper: str) -> str:
     return importlib.import_module(f"gcs_cli.reproduce.paper{paper}").__doc__ or ""
 
 
+def default_jobs() -> int:
+    """Rows flown at a time by default: one per CPU this process may run on. A row's pair
+    waits on each other every lockstep period (one process runs while the other waits), so
+    one pair keeps about half a core busy and two pairs on two cores finish the rows in
+    about half the time of one."""
+    import os
+    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    return max(1, len(cpus) if cpus else (os.cpu_count() or 1))
+
+
 def cmd_reproduce(args) -> int:
     import dataclasses
     from gcs_cli.reproduce import report
@@ -33,6 +43,8 @@ def cmd_reproduce(args) -> int:
     papers = PAPERS if args.paper == "all" else (args.paper,)
     if args.paper not in PAPERS + ("all",):
         raise UsageError(f"unknown paper {args.paper!r}; one of {', '.join(PAPERS)} or all")
+    if args.jobs is None:
+        args.jobs = default_jobs()
     if args.jobs < 1:
         raise UsageError("--jobs must be at least 1, e.g. --jobs 2")
     only = {s.strip() for s in (args.only or "").split(",") if s.strip()}
@@ -121,8 +133,8 @@ def add_reproduce_command(sub) -> None:
                    help="report folder (default ./reproduction)")
     p.add_argument("--store", metavar="DIR", help="the rows' trial stores (default "
                    "<out>/store; one per row)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="rows flown at a time "
-                   "(default 1; each row is two processes in lockstep)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N", help="rows flown at a "
+                   "time (default: one per CPU; each row is two processes in lockstep)")
     p.add_argument("--only", metavar="ID,ID", help="fly only these rows (ids: --list); the "
                    "others are shown as not flown")
     p.add_argument("--list", action="store_true", help="list the tables and rows, fly nothing")

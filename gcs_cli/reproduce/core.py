@@ -163,14 +163,21 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
     from gcs_cli.tlog import read_tlog
     out: dict[str, float] = {}
     trace: dict = {}
+    if it.sim_start_s is not None and math.isfinite(it.sim_start_s):
+        # T_RUN0 comes as a float32 of seconds (a few µs off at tens of seconds of sim time,
+        # which moves the reference under each sample); in lockstep it is a whole number of
+        # milliseconds, as the samples' time_boot_ms: rounded so, the measures do not depend
+        # on how long the pair had flown before the row
+        it = it._replace(sim_start_s=round(it.sim_start_s * 1000.0) / 1000.0)
     attitude = row.traj.startswith("att_")
     axis = ("roll", "pitch", "yaw").index(row.traj_set.get("axis", "roll")) if attitude else 0
     if attitude:
         letter = "RPY"[axis]
         for name, key in (("SET", "SET_"), ("OVS", "OVS_"), ("IAE_AX", "IAE_")):
             out[name] = float(it.metrics.get(key + letter, math.nan))
-    try:
-        tr = iteration_track(campaign, it, traj)
+    try:   # the tlog is read once for every measure (it is most of a row's own CPU)
+        msgs = read_tlog(it.tlog_path, ("LOCAL_POSITION_NED", "ATTITUDE", "NAMED_VALUE_FLOAT"))
+        tr = iteration_track(campaign, it, traj, msgs)
     except GcsError:   # a failed iteration has no track: its cells are '-'
         return out, trace
     err = tr.pos_ned_m - tr.ref_ned_m
@@ -180,8 +187,8 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
     trace["t_s"], trace["err_m"] = tr.t_s.tolist(), tr.err_m.tolist()
     start = it.sim_start_s
     rows = [(m.time_boot_ms / 1000.0 - start, m.roll, m.pitch, m.yaw)
-            for m in (r.msg for r in read_tlog(it.tlog_path, "ATTITUDE"))
-            if m.get_srcComponent() == PLANT_COMPID]
+            for m in (r.msg for r in msgs)
+            if m.get_type() == "ATTITUDE" and m.get_srcComponent() == PLANT_COMPID]
     rows = [r for r in rows if 0.0 <= r[0] <= traj.duration_s]
     if rows:
         def wrap(a):
@@ -201,20 +208,21 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
             out["EATT_MAX"] = max(after) if after else math.nan
             out["EATT_END"] = sum(last) / len(last) if last else math.nan
             trace["att_ref"] = ref
-    out.update(_estimate(it, traj, row, trace))
+    out.update(_estimate(msgs, it, traj, row, trace))
     return out, trace
 
 
-def _estimate(it, traj, row: Row, trace: dict) -> dict[str, float]:
+def _estimate(msgs, it, traj, row: Row, trace: dict) -> dict[str, float]:
     """A law's own disturbance estimate, as the offboard streamed it during RUN
     (NAMED_VALUE_FLOAT DHAT_X/Y/Z, N m FRD, docs/protocol.md), against the scenario's true
     torque (truth.py): DEST_RMS, the RMS over the run of |d_hat - d| (N m), and the traces."""
     from gcs_cli.connection import OFFBOARD_COMPID
     from gcs_cli.reproduce.truth import true_torque
-    from gcs_cli.tlog import read_tlog
     samples: dict[float, list] = {}
-    for r in read_tlog(it.tlog_path, "NAMED_VALUE_FLOAT"):
+    for r in msgs:
         m = r.msg
+        if m.get_type() != "NAMED_VALUE_FLOAT":
+            continue
         name = m.name.decode() if isinstance(m.name, bytes) else m.name
         if m.get_srcComponent() != OFFBOARD_COMPID or not name.startswith("DHAT_"):
             continue
@@ -246,6 +254,23 @@ SHARED_BATTERY_MAH = 100000.0
 # full speed while it flies): the pair idles cheaply, its telemetry stays light, and a fresh
 # HEARTBEAT comes every quarter second.
 IDLE_SPEED = 4.0
+# What a row reads on the GCS link: HEARTBEAT (take-off, Hold, arming), the acks, PARAM_VALUEs,
+# STATUSTEXT, the offboard's NAMED_VALUE_FLOAT results, and LOCAL_POSITION_NED and ATTITUDE at
+# 50 Hz of sim time (each campaign asks for them: the tlog measures and the plots). The plant's
+# other default GCS streams (PX4's "normal" set, docs/architecture.md) are read by nothing
+# here, so a shared pair is asked not to send them (SET_MESSAGE_INTERVAL, interval -1: off).
+UNREAD_STREAMS = ("SYS_STATUS", "SYSTEM_TIME", "GPS_RAW_INT", "ATTITUDE_QUATERNION",
+                  "GLOBAL_POSITION_INT", "HOME_POSITION", "EXTENDED_SYS_STATE",
+                  "BATTERY_STATUS", "ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED",
+                  "SERVO_OUTPUT_RAW", "VFR_HUD", "NAMED_VALUE_INT", "MISSION_CURRENT")
+
+
+def _quiet(vehicle) -> None:
+    """Stop the GCS link's streams no row reads (UNREAD_STREAMS), on the shared pair."""
+    from gcs_cli.connection import mavlink
+    for name in UNREAD_STREAMS:
+        vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                        getattr(mavlink, f"MAVLINK_MSG_ID_{name}"), -1)
 
 
 def _reset_learner(vehicle) -> None:
@@ -384,6 +409,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
                 vehicle = connect(sp.gcs_url, timeout_s=10.0)
                 try:
                     param.set_(vehicle, "BAT1_CAPACITY", SHARED_BATTERY_MAH)
+                    _quiet(vehicle)
                     while todo and not stop():
                         row = todo.pop(0)
                         if row.id in retried:
