@@ -273,6 +273,18 @@ def _quiet(vehicle) -> None:
                         getattr(mavlink, f"MAVLINK_MSG_ID_{name}"), -1)
 
 
+def _only_from(vehicle, plant_port: int) -> None:
+    """The shared pair's GCS socket takes datagrams from its own plant only (a connected UDP
+    socket): a free port can be between owners for a moment while pairs start and stop (ours
+    and other programs'), and a plant still sending to it otherwise mixed its messages into a
+    row's tlog, and heard our commands back (the connection answers every sender it heard)."""
+    peer = ("127.0.0.1", plant_port)
+    conn = vehicle.conn
+    conn.port.connect(peer)
+    conn.clients = {peer}
+    conn.clients_last_alive = {peer: conn.clients_last_alive.get(peer, 0.0)}
+
+
 def _reset_learner(vehicle) -> None:
     """A fresh learner in the shared offboard (the same law keeps its memory across LOADs)."""
     from gcs_cli.connection import OFFBOARD_COMPID
@@ -408,6 +420,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
                          log_dir=store_root / "logs" / first.id) as sp:
                 vehicle = connect(sp.gcs_url, timeout_s=10.0)
                 try:
+                    _only_from(vehicle, sp.plant.gcs_bind_port)
                     param.set_(vehicle, "BAT1_CAPACITY", SHARED_BATTERY_MAH)
                     _quiet(vehicle)
                     while todo and not stop():
