@@ -175,7 +175,7 @@ def _tlog_measures(store, campaign, it, traj, row: Row) -> tuple[dict, dict]:
         letter = "RPY"[axis]
         for name, key in (("SET", "SET_"), ("OVS", "OVS_"), ("IAE_AX", "IAE_")):
             out[name] = float(it.metrics.get(key + letter, math.nan))
-    try:   # the tlog is read once for every measure (it is most of a row's own CPU)
+    try:   # the tlog is read once for every measure (it was parsed three times)
         msgs = read_tlog(it.tlog_path, ("LOCAL_POSITION_NED", "ATTITUDE", "NAMED_VALUE_FLOAT"))
         tr = iteration_track(campaign, it, traj, msgs)
     except GcsError:   # a failed iteration has no track: its cells are '-'
