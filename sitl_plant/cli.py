@@ -81,6 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
                          " one per armed flight) and the files MAVLink FTP serves (default "
                          "~/.local/state/sitl-plant/rootfs/N, $XDG_STATE_HOME if set; "
                          "docs/logs.md)")
+    ap.add_argument("--param-pck", action="store_true",
+                    help="serve @PARAM/param.pck over MAVLink FTP (the packed parameter table "
+                         "MAVProxy and QGroundControl ask for at connect, with its start, count "
+                         "and withdefaults options) as PX4 main (PX4-Autopilot#28435) serves "
+                         "it; off by default: the plant is v1.16, whose FTP has no such file "
+                         "(docs/logs.md)")
     ap.add_argument("--dataman", metavar="FILE",
                     help="keep missions, fences and rally points in FILE across restarts (PX4 "
                          "SITL's dataman file; default: in memory, lost on restart)")
@@ -119,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
                       api_remote=args.api_remote, home=args.home, state_log=args.state_log,
                       duration_s=args.duration, root=args.root,
                       lockstep_wait_s=args.lockstep_wait if args.lockstep else 0.0,
-                      dataman=args.dataman, signing_key=args.signing_key)
+                      dataman=args.dataman, signing_key=args.signing_key,
+                      param_pck=args.param_pck)
     if not pin_to_cpu("sitl-plant", args.cpu):
         return 2
     try:

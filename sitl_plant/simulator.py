@@ -72,6 +72,7 @@ class PlantConfig:
     root: str | None = None        # the vehicle's root directory (logs, FTP); None: default_root
     dataman: str | None = None     # keep missions, fences and rally points in this file
     signing_key: str | None = None  # MAVLink 2 signing key file (firmware/sign_control.py)
+    param_pck: bool = False        # serve @PARAM/param.pck over FTP, as PX4 main (docs/logs.md)
 
     def endpoints(self) -> dict[str, tuple[Endpoint, Endpoint]]:
         """PX4 SITL's ports (px4-rc.mavlink) unless overridden."""
@@ -103,7 +104,8 @@ class Plant(VehicleActions, FlightModeActions, ClosedLoop):
                             control_rate_hz=cfg.control_rate_hz)
         self.geo = Geo(*cfg.home)
         # flight logs, log download, MAVLink FTP (docs/logs.md)
-        self.files = VehicleFiles(self, cfg.root or default_root(cfg.instance))
+        self.files = VehicleFiles(self, cfg.root or default_root(cfg.instance),
+                                  param_pck=cfg.param_pck)
         self.links: list[Link] = []
         self.streams: dict[str, StreamSet] = {}
         for name, (bind, remote) in cfg.endpoints().items():

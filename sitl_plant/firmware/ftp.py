@@ -11,13 +11,16 @@ NoSessionsAvailable).
 Paths are those of the vehicle's root directory (``/`` = root; PX4's NuttX prefix
 ``/fs/microsd`` is accepted too): a path that leaves the root (``..``, or a symlink that points
 out) is refused (FileProtected) before anything is opened, so no request reads or writes outside
-it. There is no ``@PARAM/param.pck`` (ArduPilot's packed parameter table,
-``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``): its open is answered NAK FileNotFound, so
-MAVProxy, which asks for it at connect, falls back to PARAM_REQUEST_LIST and learns each
-parameter's type from PARAM_VALUE. Serving it would not help: after an FTP download MAVProxy
-records every parameter as REAL32 whatever the file's type codes say, and sends every later
-PARAM_SET as REAL32, which PX4's ``mavlink_parameters.cpp`` refuses for an INT32 parameter
-(docs/logs.md, "MAVProxy and @PARAM/param.pck", has the lines).
+it. By default there is no ``@PARAM/param.pck`` (ArduPilot's packed parameter table,
+``libraries/AP_Filesystem/AP_Filesystem_Param.cpp``), as in PX4 v1.16's ``mavlink_ftp.cpp``:
+its open is answered NAK FileNotFound, so MAVProxy, which asks for it at connect, falls back to
+PARAM_REQUEST_LIST and learns each parameter's type from PARAM_VALUE. With ``param_pck`` (the
+plant's ``--param-pck``) the open of that path, with its query, is served as PX4 main serves it
+(``param_pck.py``; an invalid query: NAK FailErrno EINVAL, as PX4's ``_workOpen``). It is off by
+default: after an FTP download MAVProxy records every parameter as REAL32 whatever the file's
+type codes say, and sends every later PARAM_SET as REAL32, which PX4's
+``mavlink_parameters.cpp`` refuses for an INT32 parameter (docs/logs.md, "MAVProxy and
+@PARAM/param.pck", has the lines).
 ``/etc/extras/parameters.json.xz`` is PX4's parameter metadata and
 ``/etc/extras/component_general.json.xz`` the general metadata file that points to it (what
 COMPONENT_METADATA names: mavcore/component_metadata.py), which QGroundControl reads at connect.
@@ -33,6 +36,8 @@ import struct
 import zlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Callable
+
+from sitl_plant.firmware.param_pck import ParamPckFile, is_param_path
 
 if TYPE_CHECKING:
     from mavcore.link import Link
@@ -100,7 +105,7 @@ class Session:
 
 class FtpServer:
     def __init__(self, root: Path, sysid: int, params=None,
-                 on_request: Callable[[], None] | None = None):
+                 on_request: Callable[[], None] | None = None, param_pck: bool = False):
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
         self.real_root = os.path.realpath(self.root)
@@ -108,6 +113,7 @@ class FtpServer:
         self.params = params
         self.session: Session | None = None
         self.on_request = on_request
+        self.param_pck = param_pck and params is not None   # serve @PARAM/param.pck (PX4 main)
         self._metadata: dict[str, bytes] = {}     # the metadata files (the definitions are fixed)
 
     def metadata_file(self, path: str) -> bytes:
@@ -240,11 +246,27 @@ class FtpServer:
             return self.metadata_file(path)
         return None
 
+    def _param_pck(self, data: bytes) -> ParamPckFile | None:
+        """The opened @PARAM/param.pck (with ``param_pck`` on and the path PX4 main's, query
+        and all: the path as sent, no leading ``/``); None for any other path."""
+        if not self.param_pck:
+            return None
+        path = data.split(b"\0", 1)[0].decode("latin-1")
+        if not is_param_path(path):
+            return None
+        try:
+            return ParamPckFile(self.params, path, MAX_DATA)
+        except ValueError:
+            raise FtpError(ERR_FAIL_ERRNO, errno.EINVAL) from None
+
     def op_open_ro(self, session, offset, size, data, link, seq, msg):
         if self.session is not None:
             raise FtpError(ERR_NO_SESSIONS, 0)
-        blob = self._virtual(data)
-        if blob is not None:
+        pck = self._param_pck(data)
+        blob = self._virtual(data) if pck is None else None
+        if pck is not None:
+            self.session = Session(pck, pck.size, False)
+        elif blob is not None:
             self.session = Session(io.BytesIO(blob), len(blob), False)
         else:
             path = self.resolve(data)

@@ -25,7 +25,7 @@ MESSAGES = ("LOG_REQUEST_LIST", "LOG_REQUEST_DATA", "LOG_ERASE", "LOG_REQUEST_EN
 
 
 class VehicleFiles:
-    def __init__(self, plant: "Plant", root: Path):
+    def __init__(self, plant: "Plant", root: Path, param_pck: bool = False):
         self.root = Path(root)
         (self.root / "log").mkdir(parents=True, exist_ok=True)
         plant.last_external = NO_EXTERNAL
@@ -33,7 +33,7 @@ class VehicleFiles:
             plant.scenario = ScenarioTap(plant.scenario, plant)
         self.flight_log = FlightLogger(plant, self.root)
         self.logs = LogHandler(self.root, plant.sysid, self._is_open)
-        self.ftp = FtpServer(self.root, plant.sysid, plant.params)
+        self.ftp = FtpServer(self.root, plant.sysid, plant.params, param_pck=param_pck)
 
     def _is_open(self, path: Path) -> bool:
         cur = self.flight_log.current
