@@ -151,7 +151,8 @@ def test_symlinks_out_of_the_root_are_refused_and_not_listed(server):
 def test_no_ardupilot_param_pck_as_px4(server):
     # PX4 v1.16's mavlink_ftp.cpp has no @PARAM/param.pck (ArduPilot's AP_Filesystem_Param.cpp):
     # the open finds no file, and MAVProxy falls back to PARAM_REQUEST_LIST (docs/logs.md says
-    # why serving one would break MAVProxy's `param set` of INT32 parameters).
+    # why serving one would break MAVProxy's `param set` of INT32 parameters). The plant's
+    # --param-pck serves it as PX4 main does (tests/test_param_pck.py).
     srv, link, _ = server
     for path in (b"@PARAM/param.pck", b"@PARAM/param.pck?withdefaults=1"):
         [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, path)

@@ -3,7 +3,9 @@
 pyulog's command-line tools read the .ulg the plant writes and agree with the tlog of the same
 flight; MAVSDK's LogFiles and Ftp plugins (native 4.x) and MAVProxy (`log list`, `log download`,
 its FTP parameter download at connect) get the logs byte for byte, as from PX4
-(src/modules/mavlink/mavlink_log_handler.cpp, mavlink_ftp.cpp). Every client is its own process.
+(src/modules/mavlink/mavlink_log_handler.cpp, mavlink_ftp.cpp); with the plant's --param-pck,
+MAVProxy's FTP parameter download succeeds (mavlink_ftp_param.cpp, PX4 main). Every client is its
+own process.
 """
 from __future__ import annotations
 
@@ -23,7 +25,9 @@ from pymavlink import mavutil
 
 from helpers.flight_log import armed_flight
 from helpers.link import MAV, command, result, set_param, take_off
+from mavcore.model.airframe import load_airframe
 from mavcore.model.rotation import q_to_euler
+from sitl_plant.closed_loop import plant_params
 from test_link_mavproxy import MavProxySession
 
 BIN = Path(sys.executable).parent
@@ -183,4 +187,18 @@ def test_mavproxy_params_at_connect_log_list_and_download(sitl_plant, mavproxy_o
     mavproxy.send(f"log download 0 {target}")
     mavproxy.expect(r"Finished downloading", 30.0)
     assert target.read_bytes() == ulg.read_bytes()
+    assert not [line for line in mavproxy.seen if "FTP: request timed out" in line]
+
+
+def test_mavproxy_ftp_param_download_with_param_pck(sitl_plant_factory, mavlink_peer,
+                                                    mavproxy_on):
+    # --param-pck: @PARAM/param.pck as PX4 main serves it (mavlink_ftp_param.cpp); MAVProxy's
+    # FTP download at connect succeeds and gives the plant's values (docs/logs.md)
+    plant = sitl_plant_factory(extra_args=("--param-pck",))
+    set_param(mavlink_peer(plant.api_url), "COM_RC_LOSS_T", 3.25)    # not its default (0.5)
+    mavproxy = mavproxy_on(plant)
+    count = int(mavproxy.expect(r"Received (\d+) parameters \(ftp\)", 30.0).group(1))
+    assert count == len(plant_params(load_airframe("x500")))
+    mavproxy.send("param show COM_RC_LOSS_T")
+    assert float(mavproxy.expect(r"(?:^|> )COM_RC_LOSS_T\s+(\S+)$", 10.0).group(1)) == 3.25
     assert not [line for line in mavproxy.seen if "FTP: request timed out" in line]
