@@ -4,6 +4,7 @@ and without the plant's --param-pck (unit)."""
 from __future__ import annotations
 
 import errno
+import random
 import struct
 
 import pytest
@@ -167,3 +168,20 @@ def test_ftp_refuses_invalid_queries_as_px4(server, params):
     for path in (b"/@PARAM/param.pck", b"@PARAM/param.pckx"):
         [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, path)
         assert (op, data) == (F.NAK, bytes([F.ERR_FILE_NOT_FOUND])), path
+
+
+def test_random_queries_are_answered_ack_or_einval(server):
+    # the query is the client's: any bytes after the path open the file or are refused
+    srv, link = server
+    rng = random.Random(28435)
+    words = [b"start=", b"count=", b"withdefaults=", b"&", b"?", b"-", b"1", b"0", b"99999999999",
+             b" ", b"\xff", b"=", b"x"]
+    for _ in range(300):
+        query = b"".join(rng.choice(words) for _ in range(rng.randrange(8)))
+        [(op, _r, data, *_)] = _req(srv, link, F.OPEN_RO, b"@PARAM/param.pck?" + query)
+        assert op == F.ACK or data == bytes([F.ERR_FAIL_ERRNO, errno.EINVAL]), query
+        if op == F.ACK:
+            size = struct.unpack("<I", data[:4])[0]
+            [(op, _r, chunk, *_)] = _req(srv, link, F.READ, offset=0, size=239)
+            assert op == F.ACK and len(chunk) == min(size, 239)
+            assert _req(srv, link, F.TERMINATE)[0][0] == F.ACK
