@@ -368,7 +368,7 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
 
 def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         out=sys.stdout, check=None, vehicle: Vehicle | None = None, stop=None,
-        resume=None) -> int:
+        resume=None, watch=None) -> int:
     """Fly the campaign; returns the campaign id. Raises GcsError on failure to start.
 
     vehicle: an open connection to fly on instead of connecting to connect_url (left open: a
@@ -382,6 +382,10 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
 
     resume (gcs_cli.resume.ResumePoint): continue that stored campaign from its iteration
     resume.k, the spawned offboard given resume.memory (the learner memory after k - 1).
+
+    watch: how the pair's death is seen, for a caller that spawned the pair of ``vehicle``
+    itself (`gcs reproduce`: gcs_cli.crash.SpawnWatch of it); by default SpawnWatch of the pair
+    spawned here, or LinkWatch (silence) of a connected one.
 
     A plant or offboard that dies meanwhile (gcs_cli/crash.py) is reported at once on stderr
     (which, how, its last lines), its iteration stored as aborted, and GcsError raised."""
@@ -406,7 +410,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
             connect_url = sp.gcs_url
             root = sp.plant.root
             print(f"spawned sitl-plant + offboard in lockstep (logs in {log_dir})", file=out)
-        else:
+        elif watch is None:
             watch = LinkWatch()
         if vehicle is None or spawn:
             vehicle = connect(connect_url, timeout_s=5.0)
@@ -435,7 +439,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
         if not spawn:   # configured at the plant's own pace (little telemetry to wade through)
             full_speed(vehicle, info, stack, out)
         start = spec.trajectory().start_sample()
-        spawn_watch = watch if spawn else None
+        spawn_watch = watch if isinstance(watch, SpawnWatch) else None
         _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, watch=spawn_watch)
         ulog = flight_log(vehicle, root)      # armed: the flight's log is open now
         if resume is None:
@@ -507,7 +511,7 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                     action.hold(vehicle)
         if died is not None:
             again = f"gcs trial resume {cid} " + ("--spawn" if spawn else
-                                                  f"--connect {connect_url}")
+                                                  f"--connect {connect_url or 'URL'}")
             raise GcsError(f"campaign {cid} aborted at k = {k}: {died}; `{again}` continues it "
                            f"from k = {k}" + ("" if spawn else " once that process runs again"))
         if status != "done":

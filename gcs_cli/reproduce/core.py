@@ -337,9 +337,10 @@ def _ready_for_next(vehicle) -> bool:
     return True
 
 
-def fly_row(row: Row, store_dir: Path, vehicle=None, stop=None) -> RowResult:
+def fly_row(row: Row, store_dir: Path, vehicle=None, stop=None, watch=None) -> RowResult:
     """Fly one row in lockstep into its own store (on a pair spawned for it, or on the shared
-    pair's open connection ``vehicle``); the measures of every iteration."""
+    pair's open connection ``vehicle``, whose processes ``watch`` polls); the measures of every
+    iteration."""
     import time
     from gcs_cli import campaign as C
     from gcs_cli.connection import GcsError
@@ -355,7 +356,7 @@ def fly_row(row: Row, store_dir: Path, vehicle=None, stop=None) -> RowResult:
             if vehicle is not None:
                 _reset_learner(vehicle)
             res.campaign = C.run(row.spec(), store, None, vehicle is None, out=io.StringIO(),
-                                 vehicle=vehicle, stop=stop)
+                                 vehicle=vehicle, stop=stop, watch=watch)
         except GcsError as exc:
             res.failed = str(exc).splitlines()[0]
             cids = [c.id for c in store.campaigns()]
@@ -392,6 +393,7 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
     for the next row. A row that failed for the machine (TRANSIENT) is flown once more."""
     from gcs_cli import param
     from gcs_cli.connection import GcsError, connect
+    from gcs_cli.crash import SpawnWatch
     from gcs_cli.spawn import spawned
     out: list[RowResult] = []
     todo = [r for r in rows if not r.pending]
@@ -427,7 +429,9 @@ def fly_group(rows: list[Row], store_root: Path, on_done, stop, cpu: int | None 
                         row = todo.pop(0)
                         if row.id in retried:
                             _fresh_store(store_root / row.id)
-                        res = fly_row(row, store_root / row.id, vehicle, stop)
+                        # the pair is ours: its death is seen by polling the processes,
+                        # not by a silence that a loaded machine can fake
+                        res = fly_row(row, store_root / row.id, vehicle, stop, SpawnWatch(sp))
                         if not finish(row, res) or not _ready_for_next(vehicle):
                             break   # a fresh pair for the next row
                 finally:
