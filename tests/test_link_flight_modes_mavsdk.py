@@ -4,7 +4,8 @@ position control, orbit and follow-me against the plant as against PX4 SITL, eac
 process on the API link. The clients record the flight from their telemetry; the tests judge it:
 the vehicle moves in the stick's direction and stops when the stick is centred; the orbit keeps
 its radius within 0.5 m over a full lap at the commanded speed; follow-me keeps the distance
-and height behind a moving target (docs/flight-modes.md)."""
+and height behind a moving target (docs/flight-modes.md). The plant runs at speed factor 3 and
+the clients time the flights in sim time, so each takes a third of its wall time."""
 from __future__ import annotations
 
 import json
@@ -49,15 +50,20 @@ def _check_follow(got: dict) -> None:
 
 
 CHECKS = {"manual": _check_manual, "orbit": _check_orbit, "follow": _check_follow}
+# The plant's speed factor: the clients time their flights in sim time (wall time times this),
+# so the same flights and checks take a third of the wall time; MAVSDK's own timeouts hold.
+SPEED = 3.0
 
 
 @pytest.mark.parametrize("what", ["manual", "orbit", "follow"])
-def test_mavsdk_flight_modes(sitl_plant, python_client, what):
-    CHECKS[what](_result(python_client("mavsdk_flight_modes.py", sitl_plant.mavsdk_url, what,
-                                       timeout_s=120.0)))
+def test_mavsdk_flight_modes(sitl_plant_factory, python_client, what):
+    plant = sitl_plant_factory(speed_factor=SPEED)
+    CHECKS[what](_result(python_client("mavsdk_flight_modes.py", plant.mavsdk_url, what,
+                                       str(SPEED), timeout_s=120.0)))
 
 
 @pytest.mark.parametrize("what", ["manual", "orbit", "follow"])
-def test_grpc_mavsdk_flight_modes(sitl_plant, grpc_client, what):
-    CHECKS[what](_result(grpc_client("flight_modes.py", sitl_plant.mavsdk_url, what,
+def test_grpc_mavsdk_flight_modes(sitl_plant_factory, grpc_client, what):
+    plant = sitl_plant_factory(speed_factor=SPEED)
+    CHECKS[what](_result(grpc_client("flight_modes.py", plant.mavsdk_url, what, str(SPEED),
                                      timeout_s=150.0)))

@@ -3,13 +3,17 @@ flight modes, written as PX4 users write it, in the style of MAVSDK-Python's exa
 (manual_control.py, orbit.py, follow_me_example.py); the same flights as
 tests/clients/mavsdk_flight_modes.py (the native binding):
 
-    python flight_modes.py URL manual|orbit|follow GRPC_PORT
+    python flight_modes.py URL manual|orbit|follow SPEED GRPC_PORT
 
 manual: take off, start position control with centred sticks, push the pitch stick forward,
 centre it, push the roll stick right, centre it. orbit: take off, orbit a point 6 m north at
 radius 5 m and 2.5 m/s. follow: take off, start follow-me (5 m behind, 8 m up) and move the
 target north at 1.5 m/s. Each records the flight from MAVSDK's telemetry and prints it as one
 JSON line before "PASS"; the test judges the numbers. Exits non-zero on a failed step.
+
+SPEED is the plant's speed factor (its SIM_SPEED_FAC, sim seconds per wall second): the flights'
+durations, the sticks' and the target's timing are in sim time, so a faster plant flies the same
+flight in less wall time; MAVSDK's own timeouts (and the waits for its events) stay wall time.
 """
 from __future__ import annotations
 
@@ -26,6 +30,16 @@ from mavsdk.follow_me import Config, TargetLocation
 from mavsdk.telemetry import FlightMode
 
 EARTH_R = 6371000.0
+SPEED = 1.0   # the plant's speed factor (argv): sim seconds per wall second
+
+
+def now() -> float:
+    """Sim time (s) on the wall clock: wall time times the plant's speed factor."""
+    return time.monotonic() * SPEED
+
+
+async def sleep(sim_s: float) -> None:
+    await asyncio.sleep(sim_s / SPEED)
 
 
 class StepFailed(Exception):
@@ -49,7 +63,7 @@ async def first(subscription, predicate, timeout_s: float, what: str):
 
 
 class Recorder:
-    """Position and velocity NED samples from the telemetry, with wall time."""
+    """Position and velocity NED samples from the telemetry, with sim time (now())."""
 
     def __init__(self, telemetry):
         self.samples: list[tuple[float, float, float, float, float, float]] = []
@@ -59,7 +73,7 @@ class Recorder:
         async with contextlib.aclosing(telemetry.position_velocity_ned()) as updates:
             async for pv in updates:
                 p, v = pv.position, pv.velocity
-                self.samples.append((time.monotonic(), p.north_m, p.east_m, p.down_m,
+                self.samples.append((now(), p.north_m, p.east_m, p.down_m,
                                      v.north_m_s, v.east_m_s))
 
     def last(self):
@@ -87,13 +101,16 @@ async def manual(drone, telemetry, action, rec: Recorder) -> dict:
     mc = drone.manual_control
     stick = [0.0, 0.0, 0.5, 0.0]          # x pitch, y roll, z throttle 0..1, r yaw
 
-    async def stream():                   # MANUAL_CONTROL at 20 Hz, as the example does
+    async def stream():                   # MANUAL_CONTROL at 20 Hz (sim), as the example does
         while True:
             await mc.set_manual_control_input(*stick)
-            await asyncio.sleep(0.05)
+            await sleep(0.05)
+    # PX4's stick-loss timeout (0.5 s) in sim time; the stream is paced by this process's
+    # wall clock, so it gets the same wall-time allowance at the plant's speed factor
+    await drone.param.set_param_float("COM_RC_LOSS_T", 0.5 * SPEED)
     sender = asyncio.ensure_future(stream())
     await take_off(telemetry, action)
-    await asyncio.sleep(0.5)
+    await sleep(0.5)
     await mc.start_position_control()
     await first(telemetry.flight_mode(), lambda m: m == FlightMode.POSCTL, 5.0,
                 "Position mode")
@@ -101,15 +118,15 @@ async def manual(drone, telemetry, action, rec: Recorder) -> dict:
     euler = await first(telemetry.attitude_euler(), lambda e: True, 2.0, "attitude")
     out = {"yaw_deg": euler.yaw_deg}
     for name, index, value in (("forward", 0, 0.6), ("right", 1, 0.6)):
-        await asyncio.sleep(1.0)
+        await sleep(1.0)
         start = rec.last()
         stick[index] = value
-        await asyncio.sleep(3.0)
+        await sleep(3.0)
         moved = rec.last()
         stick[index] = 0.0
-        await asyncio.sleep(3.0)
-        t_settled = time.monotonic()
-        await asyncio.sleep(1.5)
+        await sleep(3.0)
+        t_settled = now()
+        await sleep(1.5)
         still = rec.since(t_settled)
         out[name] = {"start": start[1:4], "moved": moved[1:4], "stopped": still[-1][1:4],
                      "drift_m": math.hypot(still[-1][1] - still[0][1],
@@ -137,18 +154,18 @@ async def orbit(drone, telemetry, action, rec: Recorder) -> dict:
     def on_circle(s):
         return abs(math.hypot(s[1] - cn, s[2] - ce) - radius) < 0.5 and \
             abs(math.hypot(s[4], s[5]) - speed) < 0.2
-    deadline = time.monotonic() + 40.0
+    deadline = now() + 40.0
     while not (rec.samples and on_circle(rec.last())):
-        if time.monotonic() > deadline:
+        if now() > deadline:
             raise StepFailed("not on the circle at the speed within 40 s")
-        await asyncio.sleep(0.1)
-    await asyncio.sleep(2.0)
-    t0 = time.monotonic()
+        await sleep(0.1)
+    await sleep(2.0)
+    t0 = now()
     a0 = None
     swept = 0.0
     while swept < 2 * math.pi:
-        await asyncio.sleep(0.1)
-        if time.monotonic() - t0 > 40:
+        await sleep(0.1)
+        if now() - t0 > 40:
             raise StepFailed(f"no full lap within 40 s (swept {swept:.2f} rad)")
         lap = rec.since(t0)
         angles = [math.atan2(s[2] - ce, s[1] - cn) for s in lap]
@@ -191,15 +208,15 @@ async def follow(drone, telemetry, action, rec: Recorder) -> dict:
                 "Follow-me mode")
     await fm.set_target_location(target(tn0, te0, 0.0))
     log("follow-me started")
-    t0 = time.monotonic()
+    t0 = now()
     track = []
-    while time.monotonic() - t0 < 22.0:
-        t = time.monotonic() - t0
+    while now() - t0 < 22.0:
+        t = now() - t0
         tn = tn0 + speed * t
         await fm.set_target_location(target(tn, te0, speed))
         s = rec.last()
         track.append((t, tn, te0, s[1], s[2], s[3]))
-        await asyncio.sleep(0.1)
+        await sleep(0.1)
     await fm.stop()
     await first(telemetry.flight_mode(), lambda m: m == FlightMode.HOLD, 5.0,
                 "Hold after follow-me")
@@ -225,7 +242,9 @@ async def run(url: str, what: str, grpc_port: int) -> dict:
 
 
 def main() -> int:
-    url, what, grpc_port = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    global SPEED
+    url, what, SPEED, grpc_port = sys.argv[1], sys.argv[2], float(sys.argv[3]), \
+        int(sys.argv[4])
     try:
         result = asyncio.run(run(url, what, grpc_port))
     except StepFailed as exc:
