@@ -107,6 +107,13 @@ class OffboardNode(TrialProtocol):
         self.repeats = 0                                # setpoints sent again (lockstep)
         self._reset_sent = 0.0                          # wall time of the newest reset request
         self._reset_acks: set[int] = set()              # its parts (31010, 31013) not yet acked
+        # Lockstep: the reset counts only when the plant did every part in the period whose
+        # state it was asked in (that period flies the reset's own setpoint) and its acks came
+        # before the next state; otherwise it is asked again (docs/reliability.md).
+        self._reset_tick_ms = 0                # sim time (ms) of the state it was asked in
+        self._reset_ms: set[int] = set()       # sim times (ms) the plant says it did the parts
+        self._reset_done_ms: int | None = None   # valid: RUN from the first state after this
+        self._reset_again = False              # not valid: ask again at the next state
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
         self.finished = None   # (k, values, text, ms) of the last finished iteration
@@ -252,6 +259,11 @@ class OffboardNode(TrialProtocol):
         runner, ctrl = self.runner, self.controller
         # a payload law's trial tracks the payload (offboard/payload_link.py)
         carry = self.law.payload and est.payload is not None
+        if runner.phase is Phase.RESET and self._reset_done_ms is not None and \
+                stamp_us // 1000 > self._reset_done_ms:
+            # the first state after the period the plant reset in: the reference's t = 0
+            self._reset_done_ms = None
+            runner.reset_done(est.t_s)
         step = runner.step(tracked(est) if carry else est, est.t_s, offboard, saturated=False)
         if step.finished is not None:
             report = ctrl.end_iteration() if self.law.learning else None
@@ -269,9 +281,11 @@ class OffboardNode(TrialProtocol):
             cmd = self._run_command(ctrl, est._replace(t_s=elapsed_s(est.t_s, self._run_started)),
                                     step.ref, dt_s)
             self._publish_estimate(ctrl, stamp_us)
-        elif step.want_reset or (step.phase is Phase.RESET and
-                                 time.monotonic() - self._reset_sent > RESET_RETRY_S):
-            step = step._replace(want_reset=True)   # (again: the request or its ack was lost)
+        elif step.want_reset or (step.phase is Phase.RESET and (
+                self._reset_again or time.monotonic() - self._reset_sent > RESET_RETRY_S)):
+            # (again: the request or its ack was lost, or the ack came too late to tell which
+            # state follows the reset)
+            step = step._replace(want_reset=True)
             # This setpoint is flown for the first period after the plant's reset: compute it
             # for the reset state itself, from a fresh hold law, so every trial starts alike.
             s = self.trajectory.sample(0.0)
@@ -293,6 +307,8 @@ class OffboardNode(TrialProtocol):
             s = self._reset_to    # on the reference: its position, heading, velocity at t = 0
             self.plant_command(CMD_RESET, *s.pos_ned_m, s.yaw_rad, *s.vel_ned_m_s)
             self._reset_acks = {CMD_RESET}   # RUN begins once every part is acked
+            self._reset_tick_ms, self._reset_ms = stamp_us // 1000, set()
+            self._reset_done_ms, self._reset_again = None, False
             if any(s.acc_ned_m_s2):   # and already tilted into its acceleration
                 self.plant_command(CMD_RESET_ACC, *s.acc_ned_m_s2)
                 self._reset_acks.add(CMD_RESET_ACC)

@@ -119,17 +119,33 @@ class TrialProtocol:
         self.ack(sender, CMD_TRIAL, MAV_RESULT_IN_PROGRESS, 0)
         self._next_progress = time.monotonic() + 0.5
 
+    def _reset_acked(self) -> None:
+        """Every part of the reset is acked. In lockstep the trial starts at the first state
+        after the reset's period if the plant did every part in the period of the state the
+        reset was asked in (that period flew the reset's own setpoint) and no later state has
+        been flown yet (the acks were not late); otherwise a lost, reordered or late datagram
+        moved it, and it is asked again at the next state, so every trial starts alike."""
+        if not self.lockstep_on:
+            self.runner.reset_done(self.est.t_s if self.est else 0.0)
+        elif self._reset_ms == {self._reset_tick_ms} and \
+                self.last_stamp_us // 1000 == self._reset_tick_ms:
+            self._reset_done_ms = self._reset_tick_ms   # tick(): RUN from the next state
+        else:
+            self._reset_again = True
+
     def on_plant_ack(self, msg) -> None:
         if msg.command in (CMD_RESET, CMD_RESET_ACC) and self.runner.phase is Phase.RESET:
             if msg.result == MAV_RESULT_ACCEPTED:
                 self._reset_acks.discard(msg.command)
+                self._reset_ms.add(msg.result_param2)   # the sim time (ms) it was done at
                 if not self._reset_acks:   # every part of this reset is done
-                    self.runner.reset_done(self.est.t_s if self.est else 0.0)
+                    self._reset_acked()
             elif msg.command == CMD_RESET or msg.result != MAV_RESULT_TEMPORARILY_REJECTED:
                 self.runner.abort()
                 self._fail(f"the plant refused the reset (command {msg.command}, result "
                            f"{msg.result})")
-            # 31013 TEMPORARILY_REJECTED: it came before its 31010 (reordered): asked again
+            else:   # 31013 TEMPORARILY_REJECTED: not in its 31010's period: asked again
+                self._reset_again = True
         elif msg.command == CMD_LOCKSTEP:
             self.lockstep_on = msg.result == MAV_RESULT_ACCEPTED
             if self.lockstep_on:

@@ -24,6 +24,7 @@ log = logging.getLogger("sitl_plant")
 
 class VehicleActions:
     _last_reset = None   # (position, yaw, velocity) of the newest trial reset (31010)
+    _last_reset_acc = None   # the acceleration (31013) done after it, in its period
 
     def request_mode(self, mode: Mode | None, takeoff_down_m: float | None = None) -> int:
         before = self.commander.mode
@@ -89,7 +90,7 @@ class VehicleActions:
             # the same reset again within its period (a duplicated or retried datagram): it is
             # done already, and doing it again would undo a 31013 that came in between
             return mavlink.MAV_RESULT_ACCEPTED
-        self._last_reset = key
+        self._last_reset, self._last_reset_acc = key, None
         self.restart(start_state(self.model, pos_ned_m, yaw_rad, vel_ned_m_s))
         self.navigator.hold_at(self.state.pos_ned_m, yaw_rad)   # the payload's: the vehicle's
         self.notify(C.SEVERITY_INFO, f"Vehicle reset to N{pos_ned_m[0]:.2f} E{pos_ned_m[1]:.2f}"
@@ -106,6 +107,11 @@ class VehicleActions:
             self.notify(C.SEVERITY_WARNING, "Reset acceleration refused: no reset in this "
                         "lockstep period (send 31013 right after its 31010)")
             return mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        acc = tuple(acc_ned_m_s2)
+        if self.sim_us == self.reset_us and acc == self._last_reset_acc:
+            # the same one again in its period (a duplicated or retried datagram): done already,
+            # and tilting the tilted state again is not bit for bit the same state
+            return mavlink.MAV_RESULT_ACCEPTED
         state = accelerating(self.model, self.state, acc_ned_m_s2)
         if state is None:   # on the ground, upside down or beyond the motors' thrust
             return mavlink.MAV_RESULT_DENIED
@@ -114,4 +120,5 @@ class VehicleActions:
         self.state = state
         self.est = self.faults.measure(self.state, self.sim_us * 1e-6)
         self.onboard.reset()
+        self._last_reset_acc = acc
         return mavlink.MAV_RESULT_ACCEPTED

@@ -126,9 +126,18 @@ class MavlinkReceiver:
         elif mtype == "BAD_DATA" or mtype.startswith("UNKNOWN"):
             self.p.reject(f"{link.name}: {mtype}")
 
-    def ack(self, link: "Link", msg, command: int, result: int, progress: int = 0) -> None:
-        link.send(link.mav.command_ack_encode(command, result, progress, 0,
+    def ack(self, link: "Link", msg, command: int, result: int, progress: int = 0,
+            result_param2: int = 0) -> None:
+        link.send(link.mav.command_ack_encode(command, result, progress, result_param2,
                                               msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _reset_ack(self, link, msg, command: int, result: int) -> None:
+        """A trial reset's ack (31010, 31013): ACCEPTED carries in result_param2 the sim time
+        (ms) it was done at (in lockstep: the period it was done in), so a peer knows which
+        state is the first after it, whatever order its datagrams came in
+        (docs/reliability.md)."""
+        done_ms = self.p.sim_us // 1000 if result == mavlink.MAV_RESULT_ACCEPTED else 0
+        self.ack(link, msg, command, result, result_param2=done_ms)
 
     # ---- commands ---------------------------------------------------------------------------
     def command_long(self, msg, link) -> None:
@@ -240,11 +249,12 @@ class MavlinkReceiver:
         vals = [v if math.isfinite(v) else 0.0 for v in prm]
         if any(abs(v) > 50.0 for v in vals[4:]):
             raise Rejected("reset velocity above 50 m/s", mavlink.MAV_RESULT_DENIED)
-        return self.p.reset(tuple(vals[:3]), vals[3], tuple(vals[4:7]))
+        self._reset_ack(link, msg, CMD_RESET, self.p.reset(tuple(vals[:3]), vals[3],
+                                                           tuple(vals[4:7])))
 
     def cmd_reset_acceleration(self, prm, msg, link):  # N, E, D (m/s^2)
         acc = tuple(self._need(v, f"param{i + 1} (acceleration)") for i, v in enumerate(prm[:3]))
-        return self.p.reset_acceleration(acc)
+        self._reset_ack(link, msg, CMD_RESET_ACC, self.p.reset_acceleration(acc))
 
     def cmd_lockstep(self, prm, msg, link):  # on/off, period (µs)
         enable = self._need(prm[0], "param1 (enable)")
