@@ -12,7 +12,7 @@ import time
 import pytest
 
 from helpers.link import MAV
-from helpers.process import GCS, gcs
+from helpers.process import GCS, gcs, sigint_restored
 from gcs_cli.store import Store
 from mavcore.spawn import start_offboard, stop_process, tail
 from mavcore.statustext import Joiner
@@ -100,7 +100,8 @@ def test_connect_records_the_plants_own_and_restores_its_speed(hand_started, tmp
                              "sm_ailc", "--iterations", "50", "--connect", url, "--store",
                              str(store), "--no-plots"], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True,
-                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"),
+                            preexec_fn=sigint_restored)
     try:
         seen, deadline = [], time.monotonic() + 60.0
         while time.monotonic() < deadline and not any("full speed" in s for s in seen):

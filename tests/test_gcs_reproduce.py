@@ -172,11 +172,14 @@ def test_ctrl_c_with_jobs_stops_promptly_and_leaves_the_stores_sound(tmp_path):
     import sqlite3
     import threading
     import time
+
+    from helpers.process import sigint_restored
     proc = subprocess.Popen([sys.executable, "-m", "gcs_cli.cli", "reproduce", "001", "--jobs",
                              "2", "--only", "001-circle-pd,001-circle-spd", "--out",
                              str(tmp_path / "rep")],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                            preexec_fn=sigint_restored)
     lines: list[str] = []
     first_row = threading.Event()
 

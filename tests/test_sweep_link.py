@@ -26,7 +26,7 @@ import pytest
 
 from gcs_cli import sweep_store
 from gcs_cli.store import Store
-from helpers.process import GCS, gcs
+from helpers.process import GCS, gcs, sigint_restored
 from mavcore.spawn import free_udp_ports
 
 STUDY = """
@@ -139,7 +139,7 @@ def test_ctrl_c_leaves_the_store_sound_and_the_rerun_flies_the_rest(tmp_path):
     f = _study(tmp_path, "cc", "[10, 20, 30]", iterations=2)
     proc = subprocess.Popen([*GCS, "sweep", str(f), "--workers", "1", "--store", str(store),
                              "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, preexec_fn=sigint_restored)
     db = store / "trials.db"
     deadline = time.monotonic() + 60
     try:

@@ -1,6 +1,7 @@
 """Client processes run to completion with a bound, so that a hung client cannot hang CI."""
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,14 @@ from pathlib import Path
 import pytest
 
 GCS = [sys.executable, "-m", "gcs_cli.cli"]   # the `gcs` command, as its entry point runs it
+
+
+def sigint_restored() -> None:
+    """preexec_fn of a child a test stops with SIGINT (a Ctrl-C): SIGINT back to its default
+    before exec. A job that a non-interactive shell starts in the background (`make test &`)
+    inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler, so the
+    child would never see the Ctrl-C; with this it does, however the suite was launched."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def run_client(args: list[str], timeout_s: float, cwd: Path | None = None,
