@@ -1,12 +1,17 @@
 """offboard.trial_protocol.TrialProtocol on its own (a stub node): the plant's lockstep
-refusal is final and said once; a lockstep accept turns lockstep on."""
+refusal is final and said once; a lockstep accept turns lockstep on; in lockstep a trial reset
+counts only when the plant did every part in the period it was asked in and its acks came before
+the next state (otherwise it is asked again), in real time at its acks."""
 from __future__ import annotations
 
 from types import SimpleNamespace
 
-from pymavlink.dialects.v20.common import MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED
+import pytest
+from pymavlink.dialects.v20.common import (MAV_RESULT_ACCEPTED, MAV_RESULT_DENIED,
+                                           MAV_RESULT_TEMPORARILY_REJECTED)
 
-from mavcore.wire import CMD_LOCKSTEP
+from mavcore.wire import CMD_LOCKSTEP, CMD_RESET, CMD_RESET_ACC
+from offboard.trial import Phase
 from offboard.trial_protocol import TrialProtocol
 
 
@@ -36,3 +41,61 @@ def test_lockstep_accept_turns_it_on():
     node.on_plant_ack(_ack(MAV_RESULT_ACCEPTED))
     assert node.lockstep_on and not node.lockstep_refused and not node.said
     assert node.lockstep_period_us == 4000   # the period asked for is now the plant's
+
+
+class _Runner:
+    def __init__(self):
+        self.phase, self.done = Phase.RESET, 0
+
+    def reset_done(self, t_s):
+        self.done += 1
+
+
+def _resetting(lockstep: bool, asked_ms: int = 5000, last_ms: int = 5000) -> _Node:
+    """A node in RESET that asked for 31010 + 31013 in the state of asked_ms, its newest state
+    last_ms."""
+    node = _Node()
+    node.lockstep_on, node.runner, node.est = lockstep, _Runner(), None
+    node._reset_acks, node._reset_ms = {CMD_RESET, CMD_RESET_ACC}, set()
+    node._reset_tick_ms, node.last_stamp_us = asked_ms, last_ms * 1000
+    node._reset_done_ms, node._reset_again = None, False
+    return node
+
+
+def _reset_ack(command, done_ms, result=MAV_RESULT_ACCEPTED):
+    return SimpleNamespace(command=command, result=result, result_param2=done_ms)
+
+
+def test_a_lockstep_reset_done_in_its_period_and_acked_in_time_starts_the_trial_next():
+    node = _resetting(lockstep=True)
+    node.on_plant_ack(_reset_ack(CMD_RESET_ACC, 5000))   # in either order
+    assert node._reset_done_ms is None
+    node.on_plant_ack(_reset_ack(CMD_RESET, 5000))
+    assert node._reset_done_ms == 5000 and not node._reset_again
+    assert node.runner.done == 0   # RUN from the next state (node.tick), not at the ack
+
+
+@pytest.mark.parametrize("why, done_ms, last_ms", [
+    ("an ack came after the next state", (5000, 5000), 5010),
+    ("the plant did it a period late (its request came after the setpoint)", (5010, 5010), 5010),
+    ("the two parts in different periods", (5000, 5010), 5010),
+])
+def test_a_lockstep_reset_moved_by_the_link_is_asked_again(why, done_ms, last_ms):
+    node = _resetting(lockstep=True, last_ms=last_ms)
+    node.on_plant_ack(_reset_ack(CMD_RESET, done_ms[0]))
+    node.on_plant_ack(_reset_ack(CMD_RESET_ACC, done_ms[1]))
+    assert node._reset_again and node._reset_done_ms is None, why
+    assert node.runner.done == 0
+
+
+def test_a_31013_refused_as_out_of_its_period_is_asked_again_at_once():
+    node = _resetting(lockstep=True)
+    node.on_plant_ack(_reset_ack(CMD_RESET_ACC, 0, MAV_RESULT_TEMPORARILY_REJECTED))
+    assert node._reset_again and node.runner.phase is Phase.RESET
+
+
+def test_in_real_time_the_reset_is_done_at_its_acks():
+    node = _resetting(lockstep=False, last_ms=5010)
+    node.on_plant_ack(_reset_ack(CMD_RESET, 5003))
+    node.on_plant_ack(_reset_ack(CMD_RESET_ACC, 5004))
+    assert node.runner.done == 1
