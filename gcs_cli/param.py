@@ -41,6 +41,13 @@ def _pid(msg) -> str:
     return (pid.decode(errors="replace") if isinstance(pid, bytes) else pid).rstrip("\x00")
 
 
+def _frame(msg) -> tuple[int, int, int]:
+    """(system, component, MAVLink sequence number): the same for every copy of one frame (a
+    datagram duplicated or delayed on the way), different for the next frame of its sender
+    (but for a wrap of the 8-bit sequence, which costs a retry where it matters)."""
+    return msg.get_srcSystem(), msg.get_srcComponent(), msg.get_seq()
+
+
 def _wait_value_or_error(vehicle: Vehicle, name: str, compid: int, timeout_s: float):
     def mine(m):
         return m.get_srcComponent() == compid and _pid(m) == name
@@ -129,6 +136,12 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
                             f"got {value!r}") from None
     wire = struct.unpack("<f", struct.pack("<i", number))[0] if ptype == INT32 else number
     last = None
+    # A copy of the read's answer (a duplicated or late datagram) is not the set's: when the
+    # value was already there to float32 precision it would confirm a set that was lost, and the
+    # component would keep its own value (a double default such as 2 pi / 10, not the float32 a
+    # set stores), so a lossy run would fly other numbers than a lossless one
+    # (docs/reliability.md).
+    read = _frame(current)
     for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)
         deadline = time.monotonic() + 1.0
@@ -136,6 +149,8 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
             m = _wait_value_or_error(vehicle, name, compid, deadline - time.monotonic())
             if m is None:
                 break
+            if _frame(m) == read:
+                continue
             last = _value(m)
             if (last == number if ptype == INT32 else
                     abs(last - number) <= 1e-6 * max(1.0, abs(number))):

@@ -1,15 +1,16 @@
 """A lockstep campaign through lossy links completes and gives the lossless run's numbers
 (docs/reliability.md): the plant <-> offboard link and the plant <-> GCS link each pass through
 the project's impairment relay (mavcore/impair.py: seeded loss, duplication, reordering); no
-iteration fails, every result arrives, and every metric is the lossless run's within 5 %.
-(Most runs agree exactly; one run in several differs by about 1 % in RMSE: exact equality under
-loss is not reached yet, docs/reliability.md.)"""
+iteration fails, every result arrives, and every metric of every iteration is the lossless
+run's, bit for bit. The metrics are the offboard's own (NAMED_VALUE_FLOAT, asked for again until
+all have come), computed from the lockstep exchange, not from the telemetry the GCS records."""
 from __future__ import annotations
 
 import threading
 
 import pytest
 
+from gcs_cli.store import Store
 from helpers.process import gcs
 from mavcore.impair import Impairment, ImpairProxy
 from mavcore.spawn import free_udp_ports, start_offboard, stop_process
@@ -41,10 +42,9 @@ def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impa
         out = gcs(*TRIAL, "--connect", f"udpin:127.0.0.1:{gcs_port}", "--store", store,
                   timeout_s=150.0)
         assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
-        doc = gcs("trial", "export", 1, "--format", "json", "--store", store)
-        assert doc.returncode == 0, doc.stderr
-        import json
-        runs = [(it["k"], it["metrics"]) for it in json.loads(doc.stdout)["iterations"]]
+        with Store.open(store, create=False) as st:   # what `gcs trial export` reads
+            (campaign,) = st.campaigns()
+            runs = [(it.k, it.metrics) for it in st.iterations(campaign.id)]
     finally:
         stop_process(off.process)
         for r in relays:
@@ -63,9 +63,11 @@ def test_a_lossy_lockstep_campaign_equals_the_lossless_one(sitl_plant_factory, t
     # the relay did lose, duplicate and reorder datagrams of the lockstep exchange ...
     assert stats["a_to_b"].dropped > 20 and stats["b_to_a"].dropped > 20
     assert stats["a_to_b"].duplicated > 5 and stats["b_to_a"].reordered > 5
-    # ... and every number of every iteration is the lossless run's (within 5 %: see the module)
-    assert [k for k, _ in lossy] == [k for k, _ in clean]
-    for (_, a), (_, b) in zip(clean, lossy):
-        assert set(a) == set(b), (a, b)
-        for name in ("RMSE_POS", "ISE", "IAE", "EMAX_POS"):
-            assert abs(a[name] - b[name]) <= 0.05 * abs(a[name]), (name, a, b)
+    # ... and every number of every iteration is the lossless run's, exactly (NaN where the
+    # lossless run's is NaN: T_SETTLE of a run that never settles)
+    assert [(k, _exact(m)) for k, m in lossy] == [(k, _exact(m)) for k, m in clean]
+
+
+def _exact(metrics: dict) -> dict:
+    """The metrics with each value as its exact bits (repr), so NaN equals NaN."""
+    return {name: repr(value) for name, value in metrics.items()}
