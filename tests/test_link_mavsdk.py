@@ -17,8 +17,11 @@ EXPECTED_STEPS = ("health ok", "armed", "takeoff done", "offboard started", "rol
                   "back in Hold")
 
 
-def test_mavsdk_flight_takeoff_offboard_land(sitl_plant, python_client):
-    result = python_client("mavsdk_flight.py", sitl_plant.mavsdk_url, timeout_s=100.0)
+def test_mavsdk_flight_takeoff_offboard_land(sitl_plant_factory, python_client):
+    # at speed factor 2, the client's pauses in sim time (tests/clients/mavsdk_flight.py)
+    plant = sitl_plant_factory(speed_factor=2.0)
+    result = python_client("mavsdk_flight.py", plant.mavsdk_url, "--speed", "2",
+                           timeout_s=100.0)
     progress = [line for line in result.stdout.splitlines() if line.startswith("-- ")]
     missing = [step for step in EXPECTED_STEPS if not any(step in line for line in progress)]
     assert result.returncode == 0 and not missing, (

@@ -1,11 +1,14 @@
 """MAVSDK (4.x native binding) flight against a PX4-like vehicle, written as for PX4 SITL.
 
-    python mavsdk_flight.py udpin://0.0.0.0:14540 [--takeoff-hold-land]
+    python mavsdk_flight.py udpin://0.0.0.0:14540 [--takeoff-hold-land] [--speed F]
 
 Arm, take off to MIS_TAKEOFF_ALT, fly offboard with attitude then position setpoints, land and
 wait for the auto-disarm. With --takeoff-hold-land: take off, hold HOLD_S seconds checking the
 altitude, land and wait for the auto-disarm (no offboard part; a vehicle carrying a payload). Prints "-- ..." progress lines and "PASS" at the end; exits 0 on
 success and non-zero (with the reason on stderr) on the first failed step or time-out.
+--speed F: the plant's speed factor (SIM_SPEED_FAC); the script's own pauses (the roll's 2 s,
+the hold) are then sim time, so the same flight takes 1/F of the wall time; MAVSDK's timeouts
+stay wall time.
 """
 from __future__ import annotations
 
@@ -25,6 +28,11 @@ ARRIVAL_RADIUS_M = 0.3
 ROLL_DEG = 5.0
 ROLL_TOLERANCE_DEG = 1.0
 HOLD_S = 6.0
+SPEED = 1.0   # --speed: sim seconds per wall second
+
+
+async def sleep(sim_s: float) -> None:
+    await asyncio.sleep(sim_s / SPEED)
 
 
 async def fly(url: str, offboard_part: bool = True) -> None:
@@ -57,7 +65,7 @@ async def fly(url: str, offboard_part: bool = True) -> None:
         await first(telemetry.subscribe_in_air(), bool, 10.0, "in-air state")
         await first(telemetry.subscribe_flight_mode(), lambda m: m == FlightMode.HOLD,
                     20.0, "Hold after takeoff")
-        await asyncio.sleep(1.0)
+        await sleep(1.0)
         position = await first(telemetry.subscribe_position(), lambda p: True, 2.0, "position")
         alt_m = position.relative_altitude_m
         log(f"takeoff done, relative altitude {alt_m:.2f} m")
@@ -67,7 +75,7 @@ async def fly(url: str, offboard_part: bool = True) -> None:
             raise StepFailed(f"altitude {alt_m:.2f} m not {takeoff_alt_m} +- {ALT_TOLERANCE_M}")
 
         if not offboard_part:
-            await asyncio.sleep(HOLD_S)
+            await sleep(HOLD_S)
             position = await first(telemetry.subscribe_position(), lambda p: True, 2.0,
                                    "position")
             alt_m = position.relative_altitude_m
@@ -89,7 +97,7 @@ async def fly(url: str, offboard_part: bool = True) -> None:
                     5.0, "Offboard mode")
         log("offboard started (attitude)")
         await offboard.set_attitude(Attitude(ROLL_DEG, 0.0, yaw_deg, hover_thrust))
-        await asyncio.sleep(2.0)
+        await sleep(2.0)
         euler = await first(telemetry.subscribe_attitude_euler(), lambda e: True, 2.0, "attitude")
         log(f"rolled to {euler.roll_deg:.1f} deg")
         if abs(euler.roll_deg - ROLL_DEG) > ROLL_TOLERANCE_DEG:
@@ -128,9 +136,15 @@ async def land_and_disarm(telemetry, action) -> None:
 
 
 def main() -> int:
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    global SPEED
+    argv = sys.argv[1:]
+    if "--speed" in argv:
+        i = argv.index("--speed")
+        SPEED = float(argv[i + 1])
+        del argv[i:i + 2]
+    args = [a for a in argv if not a.startswith("--")]
     url = args[0] if args else "udpin://0.0.0.0:14540"
-    offboard_part = "--takeoff-hold-land" not in sys.argv[1:]
+    offboard_part = "--takeoff-hold-land" not in argv
     try:
         asyncio.run(asyncio.wait_for(fly(url, offboard_part), 120.0))
     except (StepFailed, asyncio.TimeoutError) as exc:
