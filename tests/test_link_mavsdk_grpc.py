@@ -5,8 +5,10 @@ examples (tests/clients/grpc/)."""
 from __future__ import annotations
 
 
-def test_grpc_mavsdk_takes_off_flies_offboard_and_lands(sitl_plant, grpc_client):
-    result = grpc_client("takeoff_offboard_land.py", sitl_plant.mavsdk_url, timeout_s=120.0)
+def test_grpc_mavsdk_takes_off_flies_offboard_and_lands(sitl_plant_factory, grpc_client):
+    # every step waits for an event (no pause of its own), so the flight holds at a speed factor
+    plant = sitl_plant_factory(speed_factor=2.0)
+    result = grpc_client("takeoff_offboard_land.py", plant.mavsdk_url, timeout_s=120.0)
     assert result.returncode == 0, f"{result.stdout}\n{result.stderr}"
     lines = result.stdout.splitlines()
     assert lines[-1] == "PASS"
