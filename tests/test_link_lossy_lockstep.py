@@ -20,12 +20,17 @@ TRIAL = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
          "--iterations", 2, "--set", "duration_s=4", "--reset", "sim", "--no-plots"]
 LOSSY_API = Impairment(drop=0.1, duplicate=0.05, reorder=0.05)
 LOSSY_GCS = Impairment(drop=0.05, duplicate=0.02, reorder=0.02)
+STALL_S = 5.0
 
 
 def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impairment):
     """A plant and an offboard whose links run through two relays; a campaign over them.
     Returns ([(k, metrics)], the API relay's counters)."""
-    plant = sitl_plant_factory(airframe="seed000", scenario="seed000_lemniscate_feasible")
+    # Wall-time watchdogs well above a busy machine's stalls (the suite runs 4 workers on 2
+    # cores): a plant that left lockstep after its 1 s default would fly on in real time, and
+    # what this test is about is loss, not a starved CPU
+    plant = sitl_plant_factory(airframe="seed000", scenario="seed000_lemniscate_feasible",
+                               extra_args=["--lockstep-timeout", str(STALL_S)])
     offboard_port, gcs_port = free_udp_ports(2)
     relays = [ImpairProxy(("127.0.0.1", plant.api_remote_port), ("127.0.0.1", offboard_port),
                           api, api, seed=1),
@@ -35,7 +40,8 @@ def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impa
     for t in threads:
         t.start()
     relay_b = relays[0].sock_b.getsockname()[1]
-    off = start_offboard(tmp_path / name, plant, ["--lockstep", "--bind", str(offboard_port),
+    off = start_offboard(tmp_path / name, plant, ["--lockstep", "--telemetry-timeout",
+                                                 str(STALL_S), "--bind", str(offboard_port),
                                                  "--plant", f"127.0.0.1:{relay_b}"])
     try:
         store = tmp_path / name / "store"
