@@ -114,6 +114,8 @@ class OffboardNode(TrialProtocol):
         self._reset_ms: set[int] = set()       # sim times (ms) the plant says it did the parts
         self._reset_done_ms: int | None = None   # valid: RUN from the first state after this
         self._reset_again = False              # not valid: ask again at the next state
+        self._reset_tries = 0                  # attempts in a row of this trial's reset
+        self._last_dt_us = 0                   # stamp step of the newest state (lockstep: period)
         self._built_version = -1
         self.controller = self.trajectory = self.runner = None
         self.finished = None   # (k, values, text, ms) of the last finished iteration
@@ -242,6 +244,7 @@ class OffboardNode(TrialProtocol):
             est = self.payload_feed.join(est, msg.time_usec, 1e6 / self.rate_hz)
         prev, prev_us = self.est, self.last_stamp_us
         self.est, self.last_stamp_us = est, msg.time_usec
+        self._last_dt_us = msg.time_usec - prev_us if prev is not None else 0
         self.last_odom_wall = time.monotonic()
         if self.telemetry_lost:
             self.telemetry_lost = False
@@ -285,6 +288,7 @@ class OffboardNode(TrialProtocol):
                 self._reset_again or time.monotonic() - self._reset_sent > RESET_RETRY_S)):
             # (again: the request or its ack was lost, or the ack came too late to tell which
             # state follows the reset)
+            self._reset_tries = 0 if step.want_reset else self._reset_tries + 1
             step = step._replace(want_reset=True)
             # This setpoint is flown for the first period after the plant's reset: compute it
             # for the reset state itself, from a fresh hold law, so every trial starts alike.

@@ -25,6 +25,9 @@ from mavcore.wire import (ACT_ABORT, ACT_LOAD, ACT_RESET_LEARNER, ACT_START, ACT
                           MAV_RESULT_CANCELLED)
 
 log = logging.getLogger("offboard")
+# In lockstep a reset the link moved is asked again (_reset_acked); after this many attempts in
+# a row it is taken as it came, so a trial always starts.
+RESET_EXACT_TRIES = 20
 
 
 class TrialProtocol:
@@ -124,8 +127,12 @@ class TrialProtocol:
         after the reset's period if the plant did every part in the period of the state the
         reset was asked in (that period flew the reset's own setpoint) and no later state has
         been flown yet (the acks were not late); otherwise a lost, reordered or late datagram
-        moved it, and it is asked again at the next state, so every trial starts alike."""
-        if not self.lockstep_on:
+        moved it, and it is asked again at the next state, so every trial starts alike. A plant
+        that left lockstep (a stall beyond its timeout: states no longer a period apart) runs
+        in real time, where no reset lands in the period it was asked in: the reset is taken at
+        its acks then, as it is after RESET_EXACT_TRIES attempts in a row."""
+        in_lockstep = self.lockstep_on and self._last_dt_us == self.lockstep_period_us
+        if not in_lockstep or self._reset_tries >= RESET_EXACT_TRIES:
             self.runner.reset_done(self.est.t_s if self.est else 0.0)
         elif self._reset_ms == {self._reset_tick_ms} and \
                 self.last_stamp_us // 1000 == self._reset_tick_ms:

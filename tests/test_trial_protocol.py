@@ -1,7 +1,8 @@
 """offboard.trial_protocol.TrialProtocol on its own (a stub node): the plant's lockstep
 refusal is final and said once; a lockstep accept turns lockstep on; in lockstep a trial reset
 counts only when the plant did every part in the period it was asked in and its acks came before
-the next state (otherwise it is asked again), in real time at its acks."""
+the next state (otherwise it is asked again), in real time (or after a stall ended lockstep, or
+after many attempts) at its acks."""
 from __future__ import annotations
 
 from types import SimpleNamespace
@@ -59,6 +60,7 @@ def _resetting(lockstep: bool, asked_ms: int = 5000, last_ms: int = 5000) -> _No
     node._reset_acks, node._reset_ms = {CMD_RESET, CMD_RESET_ACC}, set()
     node._reset_tick_ms, node.last_stamp_us = asked_ms, last_ms * 1000
     node._reset_done_ms, node._reset_again = None, False
+    node.lockstep_period_us, node._last_dt_us, node._reset_tries = 10000, 10000, 0
     return node
 
 
@@ -99,3 +101,15 @@ def test_in_real_time_the_reset_is_done_at_its_acks():
     node.on_plant_ack(_reset_ack(CMD_RESET, 5003))
     node.on_plant_ack(_reset_ack(CMD_RESET_ACC, 5004))
     assert node.runner.done == 1
+
+
+@pytest.mark.parametrize("why, dt_us, tries", [
+    ("the plant left lockstep (a stall): states are no longer a period apart", 33000, 0),
+    ("the link moved it RESET_EXACT_TRIES times in a row", 10000, 20),
+])
+def test_a_reset_that_cannot_land_in_its_period_is_taken_at_its_acks(why, dt_us, tries):
+    node = _resetting(lockstep=True, last_ms=5010)   # the acks came late ...
+    node._last_dt_us, node._reset_tries = dt_us, tries
+    node.on_plant_ack(_reset_ack(CMD_RESET, 5003))
+    node.on_plant_ack(_reset_ack(CMD_RESET_ACC, 5003))
+    assert node.runner.done == 1 and not node._reset_again, why   # ... and a trial starts
