@@ -4,8 +4,9 @@ position control, orbit and follow-me against the plant as against PX4 SITL, eac
 process on the API link. The clients record the flight from their telemetry; the tests judge it:
 the vehicle moves in the stick's direction and stops when the stick is centred; the orbit keeps
 its radius within 0.5 m over a full lap at the commanded speed; follow-me keeps the distance
-and height behind a moving target (docs/flight-modes.md). The plant runs at speed factor 3 and
-the clients time the flights in sim time, so each takes a third of its wall time."""
+and height behind a moving target (docs/flight-modes.md). The plant runs at a speed factor
+(SPEED: 1 to 3) and the clients time the flights in sim time, so each takes 1/SPEED of its wall
+time."""
 from __future__ import annotations
 
 import json
@@ -50,20 +51,24 @@ def _check_follow(got: dict) -> None:
 
 
 CHECKS = {"manual": _check_manual, "orbit": _check_orbit, "follow": _check_follow}
-# The plant's speed factor: the clients time their flights in sim time (wall time times this),
-# so the same flights and checks take a third of the wall time; MAVSDK's own timeouts hold.
-SPEED = 3.0
+# The plant's speed factor per flight: the clients time their flights in sim time (wall time
+# times this), so the same flights and checks take 1/SPEED of the wall time. What a client paces
+# by its own wall clock while PX4 watches it in sim time limits it: the stick stream (its loss
+# timeout is scaled, tests/clients) and the stick's release fly at 2; follow-me's target, sent
+# every 0.1 s against PX4's 1.5 s target timeout (not a parameter), failed at 2 and 3 on a busy
+# machine and stays at 1; the orbit flies at 3.
+SPEED = {"manual": 2.0, "orbit": 3.0, "follow": 1.0}
 
 
 @pytest.mark.parametrize("what", ["manual", "orbit", "follow"])
 def test_mavsdk_flight_modes(sitl_plant_factory, python_client, what):
-    plant = sitl_plant_factory(speed_factor=SPEED)
+    plant = sitl_plant_factory(speed_factor=SPEED[what])
     CHECKS[what](_result(python_client("mavsdk_flight_modes.py", plant.mavsdk_url, what,
-                                       str(SPEED), timeout_s=120.0)))
+                                       str(SPEED[what]), timeout_s=120.0)))
 
 
 @pytest.mark.parametrize("what", ["manual", "orbit", "follow"])
 def test_grpc_mavsdk_flight_modes(sitl_plant_factory, grpc_client, what):
-    plant = sitl_plant_factory(speed_factor=SPEED)
-    CHECKS[what](_result(grpc_client("flight_modes.py", plant.mavsdk_url, what, str(SPEED),
-                                     timeout_s=150.0)))
+    plant = sitl_plant_factory(speed_factor=SPEED[what])
+    CHECKS[what](_result(grpc_client("flight_modes.py", plant.mavsdk_url, what,
+                                     str(SPEED[what]), timeout_s=150.0)))
