@@ -13,16 +13,18 @@ from mavcore import signing
 from mavcore.link import Endpoint, Link
 
 KEY = bytes(range(1, 33))
-STAMP = signing.now_timestamp()   # a fixed stamp, near the wall clock
 
 
 def _signing_pair(link_id: int = 3, key: bytes = KEY):
-    """Two encoders of one sender with identical signing states (pymavlink's plain one)."""
+    """Two encoders of one sender with identical signing states (pymavlink's plain one), their
+    timestamp the wall clock's now (taken per test: a receiver refuses a new stream more than a
+    minute behind its own clock, and a test may run minutes after its module was imported)."""
     out = []
+    stamp = signing.now_timestamp()
     for _ in range(2):
         mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=191)
         mav.signing.secret_key, mav.signing.sign_outgoing = key, True
-        mav.signing.link_id, mav.signing.timestamp = link_id, STAMP
+        mav.signing.link_id, mav.signing.timestamp = link_id, stamp
         out.append(mav)
     return out
 
@@ -35,6 +37,7 @@ def _receiver(key: bytes = KEY):
 
 def test_fast_set_attitude_target_signed_is_pymavlinks_frame():
     fast, ref = _signing_pair()
+    stamp = fast.signing.timestamp
     for i in range(5):
         fast.seq = ref.seq = i
         q = (0.9, 0.1, -0.2, 0.3)
@@ -42,7 +45,7 @@ def test_fast_set_attitude_target_signed_is_pymavlinks_frame():
         want = ref.set_attitude_target_encode(1234 + i, 1, 1, 7, q, 0.0, 0.0, 0.2, 0.6).pack(ref)
         assert frame == want
         assert frame[2] & signing.IFLAG_SIGNED and frame[-13] == 3   # flag 0x01, link id
-    assert fast.signing.timestamp == ref.signing.timestamp == STAMP + 5
+    assert fast.signing.timestamp == ref.signing.timestamp == stamp + 5
 
 
 def test_fast_odometry_signed_is_pymavlinks_frame_and_decodes_in_pymavlink():
