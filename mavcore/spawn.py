@@ -141,14 +141,61 @@ class PlantStartError(RuntimeError):
         self.returncode = returncode
 
 
+# Where free_udp_ports chooses: "LO-HI" (inclusive) instead of the OS's ephemeral range, for
+# many spawned pairs on one host at once (the test suite gives each pytest-xdist worker its own
+# block, tests/conftest.py). A port chosen and released is free for anyone until its owner binds
+# it; the OS hands the same ephemeral ports to every client socket of the machine, and
+# pymavlink's udpin binds with SO_REUSEADDR, so two owners of one port would share it silently.
+# In a private range below the ephemeral one, only this block's choosers pick.
+PORT_RANGE_ENV = "SITL_PORT_RANGE"
+_next_port: int | None = None    # this process walks its range, so it reuses a port last
+
+
+def _port_range() -> tuple[int, int] | None:
+    text = os.environ.get(PORT_RANGE_ENV, "").strip()
+    if not text:
+        return None
+    try:
+        lo, hi = (int(x) for x in text.split("-"))
+    except ValueError:
+        raise ValueError(f"{PORT_RANGE_ENV}={text!r}: give LO-HI, e.g. 20000-22999") from None
+    if not 1024 <= lo <= hi <= 65535:
+        raise ValueError(f"{PORT_RANGE_ENV}={text!r}: ports from 1024 to 65535, LO <= HI")
+    return lo, hi
+
+
 def free_udp_ports(count: int) -> list[int]:
-    """Distinct free UDP ports on 127.0.0.1, chosen by the OS (all held open while choosing)."""
+    """Distinct free UDP ports on 127.0.0.1 (all held open while choosing): chosen by the OS, or
+    in the range ``$SITL_PORT_RANGE`` when it is set, walked from a random start (each
+    candidate bound without SO_REUSEADDR, so a port anyone holds is skipped)."""
+    global _next_port
     socks = []
     try:
-        for _ in range(count):
-            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
+        rng = _port_range()
+        if rng is None:
+            for _ in range(count):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                s.bind(("127.0.0.1", 0))
+                socks.append(s)
+        else:
+            import random
+            lo, hi = rng
+            span = hi - lo + 1
+            if _next_port is None or not lo <= _next_port <= hi:
+                _next_port = lo + random.SystemRandom().randrange(span)
+            for _ in range(span):
+                if len(socks) == count:
+                    break
+                port, _next_port = _next_port, lo + (_next_port + 1 - lo) % span
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                try:
+                    s.bind(("127.0.0.1", port))
+                except OSError:
+                    s.close()
+                    continue
+                socks.append(s)
+            if len(socks) < count:
+                raise OSError(f"no {count} free UDP ports in {PORT_RANGE_ENV}={lo}-{hi}")
         return [s.getsockname()[1] for s in socks]
     finally:
         for s in socks:

@@ -17,6 +17,20 @@ import pytest
 from helpers.process import run_client
 
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2 only
+
+
+def _worker_port_range(lo: int = 10000, hi: int = 32767) -> str:
+    """This pytest-xdist worker's own block of UDP ports, below the OS's ephemeral range
+    (mavcore.spawn.PORT_RANGE_ENV; inherited by every process a test starts): no two workers,
+    and no client socket the OS numbers, pick the same port between its choice and its bind."""
+    workers = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    name = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    index = int(name[2:]) if name[2:].isdigit() else 0
+    size = (hi - lo + 1) // workers
+    return f"{lo + index * size}-{lo + (index + 1) * size - 1}"
+
+
+os.environ.setdefault("SITL_PORT_RANGE", _worker_port_range())
 from pymavlink import mavutil  # noqa: E402
 
 CLIENTS_DIR = Path(__file__).parent / "clients"

@@ -31,8 +31,15 @@ def test_mavproxy_rc_override_flies_position_mode(sitl_plant_factory, mavlink_pe
     try:
         session.expect(r"Detected vehicle 1:1 on link", 20.0)
         session.expect(r"Received \d+ parameters", 30.0)
-        session.send("param set COM_RC_IN_MODE 2")
-        echo = api.wait("PARAM_VALUE", 10.0, lambda m: m.param_id == "COM_RC_IN_MODE")
+        # Typed once more if nothing came of it: in about one full-suite run in three the first
+        # `param set` right after the parameter download brought no PARAM_VALUE within 10 s and
+        # no set reached the plant (cause not found: docs/testing-with-the-plant.md); a user
+        # would type it again, and the second must take.
+        for _attempt in range(2):
+            session.send("param set COM_RC_IN_MODE 2")
+            echo = api.wait("PARAM_VALUE", 10.0, lambda m: m.param_id == "COM_RC_IN_MODE")
+            if echo is not None:
+                break
         assert echo is not None, "COM_RC_IN_MODE not set: " + "\n".join(session.seen[-20:])
         assert (echo.param_type, _int32(echo.param_value)) == (mavlink.MAV_PARAM_TYPE_INT32, 2)
         # RC loss after COM_RC_LOSS_T without an override: MAVProxy's 10 Hz, at twice real time
