@@ -133,20 +133,3 @@ def grpc_client() -> Callable[..., subprocess.CompletedProcess]:
         return run_client([str(GRPC_PYTHON), str(GRPC_CLIENTS_DIR / script), *args, str(port)],
                           timeout_s)
     return run
-
-
-# The suite's longest files (a --durations run of the whole suite): started first, so that on
-# pytest-xdist's workers they overlap with the many short tests instead of running alone at the
-# end (the last 2 % of a run used to take about two minutes). Order only; nothing is skipped.
-SLOW_FIRST = ("test_link_lossy_lockstep.py", "test_link_flight_modes_mavsdk.py",
-              "test_link_gcs_orbit_follow.py", "test_link_offboard.py", "test_sweep_link.py",
-              "test_gcs_reproduce.py", "test_gcs_resume.py", "test_link_signing.py",
-              "test_link_rc_mavproxy.py", "test_link_failure.py", "test_gcs_campaign.py",
-              "test_link_payload.py", "test_link_mavsdk.py", "test_link_mavsdk_grpc.py",
-              "test_link_gcs_fly.py", "test_link_malformed.py", "test_heartbeat_invariant.py",
-              "test_gcs_mission_tool.py", "test_link_mission_mavsdk.py", "test_gcs_connect.py")
-
-
-def pytest_collection_modifyitems(session, config, items) -> None:
-    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable: files stay whole
