@@ -22,7 +22,7 @@ import math
 import sys
 import time
 
-from client_steps import StepFailed, first, log
+from client_steps import StepFailed, first, log, report
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.follow_me import FollowMeAsync
@@ -231,14 +231,7 @@ async def run(url: str, what: str) -> dict:
 def main() -> int:
     global SPEED
     url, what, SPEED = sys.argv[1], sys.argv[2], float(sys.argv[3])
-    try:
-        result = asyncio.run(run(url, what))
-    except StepFailed as exc:
-        print(f"FAIL: {exc}", file=sys.stderr, flush=True)
-        return 1
-    print(json.dumps(result), flush=True)
-    print("PASS", flush=True)
-    return 0
+    return report(run(url, what))
 
 
 if __name__ == "__main__":

@@ -23,11 +23,15 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 
 from mavsdk import System
 from mavsdk.action import OrbitYawBehavior
 from mavsdk.follow_me import Config, TargetLocation
 from mavsdk.telemetry import FlightMode
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # the native scripts' steps
+from client_steps import StepFailed, first, log, report  # noqa: E402
 
 EARTH_R = 6371000.0
 SPEED = 1.0   # the plant's speed factor (argv): sim seconds per wall second
@@ -40,26 +44,6 @@ def now() -> float:
 
 async def sleep(sim_s: float) -> None:
     await asyncio.sleep(sim_s / SPEED)
-
-
-class StepFailed(Exception):
-    pass
-
-
-def log(text: str) -> None:
-    print(f"-- {text}", flush=True)
-
-
-async def first(subscription, predicate, timeout_s: float, what: str):
-    async def scan():
-        async with contextlib.aclosing(subscription) as updates:
-            async for item in updates:
-                if predicate(item):
-                    return item
-    try:
-        return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
-        raise StepFailed(f"no {what} within {timeout_s} s") from None
 
 
 class Recorder:
@@ -245,14 +229,7 @@ def main() -> int:
     global SPEED
     url, what, SPEED, grpc_port = sys.argv[1], sys.argv[2], float(sys.argv[3]), \
         int(sys.argv[4])
-    try:
-        result = asyncio.run(run(url, what, grpc_port))
-    except StepFailed as exc:
-        print(f"FAIL: {exc}", file=sys.stderr, flush=True)
-        return 1
-    print(json.dumps(result), flush=True)
-    print("PASS", flush=True)
-    return 0
+    return report(run(url, what, grpc_port))
 
 
 if __name__ == "__main__":

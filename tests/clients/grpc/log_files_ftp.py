@@ -11,15 +11,13 @@ own). Prints "-- ..." progress lines, one JSON line (the entries, the downloaded
 listings) and "PASS"; exits non-zero with the reason on failure.
 """
 import asyncio
-import json
 import sys
 from pathlib import Path
 
 from mavsdk import System
 
-
-class StepFailed(Exception):
-    pass
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # the native scripts' steps
+from client_steps import StepFailed, report  # noqa: E402
 
 
 async def within(coro, timeout_s, what):
@@ -83,14 +81,7 @@ async def run(url: str, out: Path, grpc_port: int) -> dict:
 
 def main() -> int:
     url, out, grpc_port = sys.argv[1], Path(sys.argv[2]), int(sys.argv[3])
-    try:
-        result = asyncio.run(run(url, out, grpc_port))
-    except StepFailed as exc:
-        print(f"FAIL: {exc}", file=sys.stderr, flush=True)
-        return 1
-    print(json.dumps(result), flush=True)
-    print("PASS", flush=True)
-    return 0
+    return report(run(url, out, grpc_port))
 
 
 if __name__ == "__main__":
