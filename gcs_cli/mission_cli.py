@@ -91,10 +91,10 @@ def _count(n: int, what: str) -> str:
 
 def read_file(path: Path, vehicle: Vehicle | None = None) -> Lists:
     """A mission file's lists; a TOML needs the vehicle (its home, MIS_TAKEOFF_ALT)."""
-    from gcs_cli import mission_formats as fmt
+    from gcs_cli import mission_formats as fmt, mission_plan as plan
     kind = kind_of(path)
     if kind == ".plan":
-        return fmt.read_plan(path)
+        return plan.read_plan(path)
     if kind == ".waypoints":
         return Lists(mission=fmt.read_waypoints(path))
     return toml_lists(path, vehicle)
@@ -165,7 +165,7 @@ def download_lists(vehicle: Vehicle, types) -> Lists:
 
 
 def cmd_download(args) -> int:
-    from gcs_cli import mission_formats as fmt
+    from gcs_cli import mission_formats as fmt, mission_plan as plan
     path = Path(args.file)
     kind = kind_of(path, (".plan", ".waypoints"))
     types = _types(args.type, TYPES if kind == ".plan" else ("mission",))
@@ -174,7 +174,7 @@ def cmd_download(args) -> int:
     if kind == ".plan":
         h = _home(vehicle)
         lists.home = (h.latitude * 1e-7, h.longitude * 1e-7, round(h.altitude * 1e-3, 3))
-        fmt.write_plan(path, lists)
+        plan.write_plan(path, lists)
     else:
         fmt.write_waypoints(path, lists.mission)
     print(f"downloaded {', '.join(f'{t} {len(lists.by_type()[t])}' for t in types)} items "

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from gcs_cli import cli
-from gcs_cli import mission_formats as fmt
+from gcs_cli import mission_formats as fmt, mission_plan as plan
 from gcs_cli.args import EXIT_FILES, EXIT_USAGE
 from mavcore.geo import DEFAULT_HOME, Geo
 
@@ -58,7 +58,7 @@ def full_plan() -> dict:
 def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
     src = tmp_path / "full.plan"
     src.write_text(json.dumps(full_plan()))
-    lists = fmt.read_plan(src)
+    lists = plan.read_plan(src)
     assert [it.command for it in lists.mission] == [22, 16, 178, 16, 177, 19, 20]
     jump = lists.mission[4]
     assert (jump.param1, jump.param2) == (1.0, 1.0)   # doJumpId 2 is seq 1 on PX4
@@ -68,8 +68,8 @@ def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
     assert {it.param1 for it in lists.fence[:4]} == {4.0} and lists.fence[4].param1 == 3.5
     assert [it.z for it in lists.rally] == [5.0, 7.5]
     out = tmp_path / "out.plan"
-    fmt.write_plan(out, lists)
-    again = fmt.read_plan(out)
+    plan.write_plan(out, lists)
+    again = plan.read_plan(out)
     for name in ("mission", "fence", "rally"):
         assert [i.key() for i in getattr(again, name)] == \
             [i.key() for i in getattr(lists, name)], name
@@ -77,7 +77,7 @@ def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
     assert doc["mission"]["items"][4]["params"][0] == 2    # back to the doJumpId
     assert doc["mission"]["items"][1]["params"][:4] == [1.5, 0.3, 0, 90]   # float32, shortest
     out2 = tmp_path / "out2.plan"
-    fmt.write_plan(out2, again)
+    plan.write_plan(out2, again)
     assert out2.read_bytes() == out.read_bytes()
 
 
@@ -236,13 +236,13 @@ def qgc_shaped_plan() -> dict:
 def test_a_qgc_shaped_plan_resolves_do_jump_by_do_jump_id(tmp_path):
     src = tmp_path / "qgc.plan"
     src.write_text(json.dumps(qgc_shaped_plan(), indent=4))
-    lists = fmt.read_plan(src)
+    lists = plan.read_plan(src)
     assert [it.command for it in lists.mission] == [22, 16, 16, 177, 21]
     jump = lists.mission[3]
     assert (jump.param1, jump.param2) == (1.0, 1.0), "doJumpId 10 is the item at seq 1"
     assert lists.fence == [] and lists.rally == [], "version 1 sections are ignored, as QGC"
     # QGC saves doJumpId = its sequence number (1.., home is 0), a DO_JUMP's param1 the target's
-    doc = fmt.plan_document(lists)
+    doc = plan.plan_document(lists)
     assert [it["doJumpId"] for it in doc["mission"]["items"]] == [1, 2, 3, 4, 5]
     assert doc["mission"]["items"][3]["params"][:2] == [2, 1]
     assert (doc["fileType"], doc["version"], doc["groundStation"]) == ("Plan", 1,
@@ -250,8 +250,8 @@ def test_a_qgc_shaped_plan_resolves_do_jump_by_do_jump_id(tmp_path):
     assert (doc["mission"]["version"], doc["geoFence"]["version"],
             doc["rallyPoints"]["version"]) == (2, 2, 2)
     again = tmp_path / "again.plan"
-    fmt.write_plan(again, lists)
-    assert fmt.read_plan(again).mission == lists.mission
+    plan.write_plan(again, lists)
+    assert plan.read_plan(again).mission == lists.mission
 
 
 @pytest.mark.parametrize("edit, expected", [
@@ -271,5 +271,5 @@ def test_a_qgc_shaped_plan_refused_as_qgc_refuses_it(tmp_path, edit, expected):
     path = tmp_path / "bad.plan"
     path.write_text(json.dumps(doc))
     with pytest.raises(fmt.MissionFormatError) as exc:
-        fmt.read_plan(path)
+        plan.read_plan(path)
     assert str(exc.value).startswith(f"{path}: ") and expected in str(exc.value), exc.value

@@ -13,7 +13,7 @@ import re
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_cli import cli
-from gcs_cli import mission_formats as fmt
+from gcs_cli import mission_formats as fmt, mission_plan as plan
 from gcs_cli.args import EXIT_OK, EXIT_REFUSED
 from gcs_cli.tlog import read_tlog
 from mavcore.geo import DEFAULT_HOME, Geo
@@ -45,7 +45,7 @@ def test_plan_round_trip_through_the_vehicle_is_exact(sitl_plant, capsys, tmp_pa
     got = tmp_path / "got.plan"
     code, out, err = gcs(capsys, sitl_plant, "download", got)
     assert code == EXIT_OK, err
-    a, b = fmt.read_plan(src), fmt.read_plan(got)
+    a, b = plan.read_plan(src), plan.read_plan(got)
     for name in ("mission", "fence", "rally"):
         assert [i.key() for i in getattr(b, name)] == [i.key() for i in getattr(a, name)], name
     assert b.home is not None and math.dist(b.home[:2], DEFAULT_HOME[:2]) < 1e-6
@@ -81,7 +81,7 @@ def test_qgc_plan_do_jump_uploads_as_the_target_seq_and_downloads_as_its_do_jump
     items = doc["mission"]["items"]
     assert [it["doJumpId"] for it in items] == [1, 2, 3, 4, 5]
     assert items[3]["command"] == 177 and items[3]["params"][:2] == [2, 1]
-    assert fmt.read_plan(got).mission == fmt.read_plan(src).mission
+    assert plan.read_plan(got).mission == plan.read_plan(src).mission
 
 
 def test_waypoints_and_toml_round_trips(sitl_plant, capsys, tmp_path):

@@ -224,7 +224,8 @@ JSONISH = st.recursive(st.one_of(st.none(), st.booleans(), st.integers(-10**6, 1
 @SETTINGS
 @given(JSONISH)
 def test_a_random_plan_file_is_read_or_refused_by_name(tmp_path, doc):
-    from gcs_cli.mission_formats import MissionFormatError, read_plan
+    from gcs_cli.mission_formats import MissionFormatError
+    from gcs_cli.mission_plan import read_plan
     path = tmp_path / "m.plan"
     path.write_text(json.dumps({"fileType": "Plan", "version": 1, "mission": doc}))
     try:
