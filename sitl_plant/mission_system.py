@@ -22,7 +22,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from mavcore.px4_mode import Mode
 from sitl_plant.firmware import commander as C
 from sitl_plant.firmware.geofence import Geofence
-from sitl_plant.firmware.mission import MissionRunner, rtl_plan
+from sitl_plant.firmware.mission import MissionRunner
+from sitl_plant.firmware.rtl import rtl_plan
 from sitl_plant.firmware.mission_protocol import MissionProtocol
 from sitl_plant.firmware.mission_store import FENCE, MISSION, MissionStore
 

@@ -13,7 +13,7 @@ from mavcore.geo import DEFAULT_HOME, Geo
 from mavcore.model.state import VehicleState
 from mavcore.params.store import ParamStore
 from mavcore.px4_mode import Mode
-from sitl_plant.firmware.mission import land_indices, return_altitude_down, rtl_plan
+from sitl_plant.firmware.rtl import land_indices, return_altitude_down, rtl_plan
 from sitl_plant.firmware.mission_store import MISSION, RALLY, Item, MissionStore
 from sitl_plant.firmware.navigator import Navigator
 from sitl_plant.firmware.paramdefs import PLANT_PARAMS

@@ -120,7 +120,7 @@ class Navigator:
     def _rtl_plan(self, pos: Vec3, mission_seq: int | None):
         if self.rtl_destination is not None:
             return self.rtl_destination(pos, mission_seq)
-        from sitl_plant.firmware.mission import RtlPlan, return_altitude_down
+        from sitl_plant.firmware.rtl import RtlPlan, return_altitude_down
         down = return_altitude_down(self.params, (0.0, 0.0, 0.0), pos)   # home, no mission
         return RtlPlan("direct", down, ((0.0, 0.0, down),), 0)
 
