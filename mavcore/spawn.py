@@ -261,12 +261,25 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
                     waiting.discard(s)
 
 
+# A port chosen free and released can be taken by anyone before its owner binds it (any client
+# socket the OS numbers, where the machine's ephemeral range overlaps the chosen one): a start
+# that fails only for that is tried again on fresh ports, this many times in all.
+PORT_ATTEMPTS = 3
+
+
+def _port_taken(exc: PlantStartError) -> bool:
+    """The start failed because a chosen port was in use at its bind (EADDRINUSE)."""
+    first = str(exc).split("\n", 1)[0]
+    return "Address already in use" in first or "taken meanwhile" in first
+
+
 def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
                 scenario: str | None = None, seed: int | None = None,
                 speed_factor: float | str | None = None,
                 extra_args: Sequence[str] = (),
                 on_launched: "Callable[[SitlPlant], None] | None" = None) -> SitlPlant:
-    """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs.
+    """Start one plant on fresh ports and wait for its ready line and first HEARTBEATs; a start
+    that failed only on a port taken meanwhile is tried again on others (PORT_ATTEMPTS).
 
     speed_factor: the plant's --speed-factor (None: its default 1, so a lockstep peer runs at
     real time); FULL_SPEED for lockstep as fast as the peer answers.
@@ -274,6 +287,20 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
     on_launched(plant) runs right after the plant process is started, before the wait: a peer
     on the API link (start_with_offboard) then starts in parallel and binds the API port
     itself, so only the GCS link is checked for a HEARTBEAT here."""
+    for attempt in range(1, PORT_ATTEMPTS + 1):
+        try:
+            return _start_plant_once(log_dir, instance, airframe, scenario, seed, speed_factor,
+                                     extra_args, on_launched)
+        except PlantStartError as exc:
+            if attempt == PORT_ATTEMPTS or not _port_taken(exc):
+                raise
+    raise AssertionError("unreachable")
+
+
+def _start_plant_once(log_dir: Path, instance: int, airframe: str | None, scenario: str | None,
+                      seed: int | None, speed_factor: float | str | None,
+                      extra_args: Sequence[str],
+                      on_launched: "Callable[[SitlPlant], None] | None") -> SitlPlant:
     gcs_bind, gcs_remote, api_bind, api_remote = free_udp_ports(4)
     tag = f"plant{instance}-{api_bind}"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -432,10 +459,24 @@ def start_with_offboard(log_dir: Path, offboard_args: Sequence[str] = (),
     interpreter start-ups overlap, about 0.3 s saved); both ready when this returns.
     plant_kwargs are start_plant's. The offboard finds the plant by its lockstep requests and
     heartbeats, so it may start first."""
+    for attempt in range(1, PORT_ATTEMPTS + 1):
+        try:
+            return _start_with_offboard_once(log_dir, offboard_args, plant_kwargs)
+        except PlantStartError as exc:
+            if attempt == PORT_ATTEMPTS or not _port_taken(exc):
+                raise
+    raise AssertionError("unreachable")
+
+
+def _start_with_offboard_once(log_dir: Path, offboard_args: Sequence[str],
+                              plant_kwargs: dict) -> tuple[SitlPlant, OffboardProcess]:
     started: list[subprocess.Popen] = []
     out = {}
 
     def launch_offboard(plant: SitlPlant) -> None:
+        for proc in started:         # the plant's start is being tried again on other ports
+            _kill(proc)
+        started.clear()
         out["pending"] = _launch_offboard(log_dir, plant, offboard_args)
         started.append(out["pending"][0])
 

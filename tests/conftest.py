@@ -19,10 +19,26 @@ from helpers.process import run_client
 os.environ.setdefault("MAVLINK20", "1")  # before pymavlink picks its dialect: PX4 speaks v2 only
 
 
-def _worker_port_range(lo: int = 10000, hi: int = 32767) -> str:
-    """This pytest-xdist worker's own block of UDP ports, below the OS's ephemeral range
+def _outside_ephemeral(lo: int = 10000, hi: int = 32767) -> tuple[int, int]:
+    """The widest stretch of lo..hi (or, if the OS's ephemeral range covers it, above that
+    range) where the OS numbers no client socket: this machine's ip_local_port_range, not the
+    Linux default 32768-60999 (the CI machine may differ). Falls back to lo..hi."""
+    try:
+        eph_lo, eph_hi = (int(x) for x in
+                          Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split())
+    except (OSError, ValueError):
+        return lo, hi
+    stretches = [(lo, min(hi, eph_lo - 1)), (max(lo, eph_hi + 1), hi), (eph_hi + 1, 65535)]
+    best = max(stretches, key=lambda r: r[1] - r[0])
+    return best if best[1] - best[0] >= 999 else (lo, hi)
+
+
+def _worker_port_range() -> str:
+    """This pytest-xdist worker's own block of UDP ports, outside the OS's ephemeral range
     (mavcore.spawn.PORT_RANGE_ENV; inherited by every process a test starts): no two workers,
-    and no client socket the OS numbers, pick the same port between its choice and its bind."""
+    and no client socket the OS numbers, pick the same port between its choice and its bind.
+    (Should one still be taken meanwhile, mavcore.spawn tries the start again on others.)"""
+    lo, hi = _outside_ephemeral()
     workers = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
     name = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
     index = int(name[2:]) if name[2:].isdigit() else 0
