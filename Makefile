@@ -29,7 +29,7 @@ demo: $(VENV)/.installed-test
 	$(VENV)/bin/gcs demo
 
 test: $(VENV)/.installed-test $(GRPC_VENV)/.installed
-	SITL_REQUIRE_ACCEL=1 SITL_MAVSDK_GRPC_PYTHON=$(GRPC_VENV)/bin/python $(PY) -m pytest -q -n 4
+	SITL_REQUIRE_ACCEL=1 SITL_MAVSDK_GRPC_PYTHON=$(GRPC_VENV)/bin/python $(PY) -m pytest -q -n 4 --dist worksteal
 
 bench: $(VENV)/.installed-bench
 	$(PY) -m benchmarks
