@@ -274,9 +274,20 @@ class Ftc004(PayloadCascade):
             dz = d3[2]
         d_hat = (d3[0], d3[1], dz)
         self._d_prev, self.d_hat_v = self.d_hat_v, d_hat
-        kappa, kd, kdd = self.funnel.at(t)
         ff = self.feedforward(t)
         self.observe(t, e, ev)
+        return self.payload_law(t, e, ev, ref.acc_ned_m_s2, d_hat, ff)
+
+    def payload_law(self, t: float, e: V3, ev: V3, acc_ref: V3, d_hat: V3,
+                    ff: V3 = (0.0, 0.0, 0.0)) -> V3:
+        """004's payload-translation law alone: the payload acceleration a_cmd (m/s^2, NED,
+        without the disturbance) for the error e, e_dot (payload - reference) at t, the
+        reference's acceleration, the estimated disturbance d_hat and a learned feedforward ff
+        (m/s^2). 004's own model
+        takes a_cmd as its input (e_v' = f + g u_p + Delta_v); tests/test_funnel_004_model.py
+        flies it there. Records the sliding variables in last_surface[0:3]."""
+        g = self.gains
+        kappa, kd, kdd = self.funnel.at(t)
         out, s_all = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
         tf = transform_log if g.p_blf_log else transform
         for i in range(3):
@@ -284,10 +295,10 @@ class Ftc004(PayloadCascade):
                 tf(e[i], ev[i], kappa, kd, kdd)
             s, fb = ftntsm(tr.xi, tr.xi_dot, g.p_lambda1, g.p_lambda2, g.p_qp, g.phi_exp,
                            g.p_mu_m, g.p_k1, g.p_k2, g.p_k3, g.p_k1_bl)
-            out[i] = ref.acc_ned_m_s2[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
+            out[i] = acc_ref[i] + (fb - tr.m) / tr.a - d_hat[i] + ff[i]
             s_all[i] = s
         self.last_surface = tuple(s_all) + self.last_surface[3:]
-        return tuple(out)
+        return (out[0], out[1], out[2])
 
     def swing_accel(self, eq, eqd, rdd_d, geo, dt):
         g = self.gains
