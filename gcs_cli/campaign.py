@@ -42,9 +42,10 @@ NOT_ARMED = "vehicle not armed"      # the offboard's refusal of a START (offboa
 SPEED_PARAM = "SIM_SPEED_FAC"     # the plant's lockstep pacing (0: as fast as the peer)
 UNKNOWN = "unknown"               # recorded for a vehicle that does not say what it simulates
 # START again when the offboard has said nothing for this long (wall s; it sends IN_PROGRESS
-# every 0.5 s while it flies), at most MAX_RESTARTS times per iteration
-RESTART_S = 3.0
-MAX_RESTARTS = 5
+# every 0.5 s while it flies), at most MAX_RESTARTS times per iteration (a START answered is
+# idempotent: IN_PROGRESS while it flies, its result again once flown)
+RESTART_S = 1.5
+MAX_RESTARTS = 10
 RECORD_RATE_HZ = 50.0     # LOCAL_POSITION_NED and ATTITUDE on the GCS link, in sim time
 NOT_METRICS = frozenset({"ITER", "T_RUN0"})   # NAMED_VALUE_FLOATs of 191 that are bookkeeping
 # a law's estimate streamed during RUN (DHAT_X, ...: docs/protocol.md): a trace, not a metric
@@ -225,16 +226,18 @@ def _configure_offboard(vehicle: Vehicle, spec: CampaignSpec) -> None:
               **P.trajectory_values(spec.traj, traj.params), **spec.gains}
     for name, value in values.items():
         param.set_(vehicle, name, value, OFFBOARD_COMPID)
-    result = vehicle.command(CMD_TRIAL, ACT_LOAD, compid=OFFBOARD_COMPID)
+    # through the plant to the offboard and back: twice the links a plant command crosses
+    result = vehicle.command(CMD_TRIAL, ACT_LOAD, compid=OFFBOARD_COMPID, retries=10)
     if result != mavlink.MAV_RESULT_ACCEPTED:
         raise GcsError(f"the offboard refused to load the trajectory/controller: "
                        f"{vehicle.last_statustext or result}")
 
 
 def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False,
-             watch=None) -> None:
+             watch=None, then=None) -> None:
     """Arm and take off to altitude_m above home, then wait for Hold. watch(): raises
-    ProcessDied when a spawned process has died (gcs_cli.crash.SpawnWatch).
+    ProcessDied when a spawned process has died (gcs_cli.crash.SpawnWatch). then(): called
+    once the takeoff is accepted (or the vehicle was already flying), before the climb.
 
     Back to back: in lockstep the plant's clock runs many times faster than ours, and PX4
     disarms when no takeoff follows arming within COM_DISARM_PRFLT (sim seconds)."""
@@ -247,10 +250,14 @@ def _takeoff(vehicle: Vehicle, altitude_m: float, stop=None, fresh: bool = False
         vehicle.last_heartbeat or vehicle.recv("HEARTBEAT", 0.2, plant_hb)
     if hb is not None and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and \
             (mode := Mode.from_custom_mode(hb.custom_mode)) is not None and mode.is_auto:
+        if then is not None:
+            then()
         return   # already flying in an auto mode
     param.set_(vehicle, "MIS_TAKEOFF_ALT", altitude_m)
     action.arm(vehicle)
     action.takeoff(vehicle)
+    if then is not None:
+        then()
     t_arm = time.monotonic()
     deadline = t_arm + 60.0
     armed_seen = False   # a heartbeat sent before the arm, still queued, is not a disarm
@@ -301,6 +308,13 @@ def flight_log(vehicle: Vehicle, root: Path | None) -> Path | str | None:
     return None
 
 
+def _results_of(results: dict[int, dict[str, float]], k: int) -> dict[str, float] | None:
+    """The results of iteration k among those heard (grouped by their sim stamp: the offboard
+    sends one iteration's values with one stamp, ITER among them), the newest if several."""
+    mine = [(ms, r) for ms, r in results.items() if r.get("ITER") == k]
+    return max(mine)[1] if mine else None
+
+
 def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Progress,
                   timeout_s: float, stop=None, watch=None) -> tuple[int, dict[str, float], str]:
     """START iteration k and follow it to its final ack; every message goes to tlog.
@@ -318,6 +332,7 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
         watch()
     vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
     metrics: dict[str, float] = {}
+    results: dict[int, dict[str, float]] = {}   # sim stamp (ms) -> the results sent with it
     reason = ""
     now = time.monotonic()
     deadline = now + timeout_s
@@ -347,7 +362,10 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
         if comp == OFFBOARD_COMPID and mtype in ("COMMAND_ACK", "NAMED_VALUE_FLOAT"):
             heard = time.monotonic()   # the trial's own answers (not its 1 Hz heartbeat)
         if mtype == "NAMED_VALUE_FLOAT" and comp == OFFBOARD_COMPID:
-            metrics[m.name] = m.value
+            if m.name == "T_RUN0" or m.name.startswith(STREAMED):
+                metrics[m.name] = m.value
+            else:    # a result: one iteration's values share its sim stamp
+                results.setdefault(m.time_boot_ms, {})[m.name] = m.value
         elif mtype == "STATUSTEXT" and comp == OFFBOARD_COMPID:
             reason = vehicle.text_of(m)     # a long reason comes in chunks
         elif mtype == "COMMAND_ACK" and m.command == CMD_TRIAL and comp == OFFBOARD_COMPID:
@@ -356,11 +374,18 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
                 deadline = time.monotonic() + timeout_s
                 continue
             expected = getattr(m, "result_param2", 0) or 0
-            if m.result == mavlink.MAV_RESULT_ACCEPTED and \
-                    sum(1 for n in metrics if n != "T_RUN0" and not n.startswith(STREAMED)) \
-                    < expected and confirmation < MAX_RESTARTS:
-                again()   # some of the results were lost on the way: ask for them again
-                continue
+            if m.result == mavlink.MAV_RESULT_ACCEPTED:
+                mine = _results_of(results, k)
+                if mine is None or len(mine) < expected:
+                    # some of the results were lost on the way, or this ack answered a late
+                    # retransmission of the previous iteration's START: ask for k's again
+                    if confirmation < MAX_RESTARTS:
+                        again()
+                        continue
+                    if mine is None:
+                        return mavlink.MAV_RESULT_FAILED, metrics, \
+                            f"the results of iteration {k} did not arrive"
+                return m.result, {**metrics, **mine}, reason
             return m.result, metrics, reason
     vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)
     return mavlink.MAV_RESULT_FAILED, metrics, f"no progress from the offboard for {timeout_s:g} s"
@@ -436,11 +461,13 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                        mavlink.MAVLINK_MSG_ID_ATTITUDE):
             vehicle.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / RECORD_RATE_HZ)
         _record_payload(vehicle, spec.controller)
-        if not spawn:   # configured at the plant's own pace (little telemetry to wade through)
-            full_speed(vehicle, info, stack, out)
         start = spec.trajectory().start_sample()
         spawn_watch = watch if isinstance(watch, SpawnWatch) else None
-        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, watch=spawn_watch)
+        # configured, armed and sent off at the plant's own pace (little telemetry to wade
+        # through, and a lost takeoff command's retry comes before PX4's preflight disarm),
+        # then as fast as lockstep goes
+        _takeoff(vehicle, max(1.0, -start.pos_ned_m[2]), stop, watch=spawn_watch,
+                 then=None if spawn else lambda: full_speed(vehicle, info, stack, out))
         ulog = flight_log(vehicle, root)      # armed: the flight's log is open now
         if resume is None:
             cid, first, wall_before, sim_total_s = \

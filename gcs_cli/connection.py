@@ -67,9 +67,12 @@ class Vehicle:
         self.conn.mav.command_long_send(self.sysid, compid, command, confirmation & 0xFF, *p)
 
     def command(self, command: int, *params: float, compid: int = PLANT_COMPID,
-                timeout_s: float = 3.0, retries: int = 3, on_progress=None) -> int:
+                timeout_s: float = 1.5, retries: int = 6, on_progress=None) -> int:
         """Send COMMAND_LONG and wait for its final ack (IN_PROGRESS extends the wait, as
-        MAVSDK does). Returns MAV_RESULT; raises GcsError when nothing answers. The
+        MAVSDK does), sent again after timeout_s without one, retries times in all (9 s
+        before "no COMMAND_ACK", as 3 x 3 s was; a round trip lost at 10 % loss each way on
+        two links, 34 %, fails all six 0.15 % of the time). Returns MAV_RESULT; raises
+        GcsError when nothing answers. The
         STATUSTEXTs that came meanwhile are in last_statustext (the newest, its chunks joined)
         and command_texts ((compid, text) of each whole one)."""
         self.last_statustext = ""

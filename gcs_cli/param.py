@@ -79,9 +79,12 @@ def _unknown(vehicle: Vehicle, name: str, compid: int,
                              f"{did_you_mean(name, known)}")
 
 
-# Requests are sent again when no answer comes (MAVLink's parameter protocol: PARAM_REQUEST_READ
-# and PARAM_SET are idempotent), so a lossy link costs a retry, not the command
-PARAM_ATTEMPTS = 5
+# Requests are sent again when no answer comes within PARAM_WAIT_S (MAVLink's parameter
+# protocol: PARAM_REQUEST_READ and PARAM_SET are idempotent), so a lossy link costs a retry,
+# not the command: 5 s before "no answer", as 5 x 1 s was, and a round trip lost 34 % of the
+# time (10 % each way on the GCS and API links, to the offboard) fails all ten 2e-5 of the time
+PARAM_ATTEMPTS = 10
+PARAM_WAIT_S = 0.5
 
 
 def _read(vehicle: Vehicle, name: str, compid: int):
@@ -89,7 +92,7 @@ def _read(vehicle: Vehicle, name: str, compid: int):
     for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_request_read_send(vehicle.sysid, compid, name.encode(), -1)
         try:
-            m = _wait_value_or_error(vehicle, name, compid, 1.0)
+            m = _wait_value_or_error(vehicle, name, compid, PARAM_WAIT_S)
         except UnknownParamError:
             raise _unknown(vehicle, name, compid) from None
         if m is not None:
@@ -120,6 +123,14 @@ def check_name(vehicle: Vehicle, name: str, compid: int = PLANT_COMPID) -> float
         raise _unknown(vehicle, name, compid, sorted(known)) from None
 
 
+def _same_on_the_wire(a: float, b: float) -> bool:
+    """Two PARAM_VALUE.param_value fields alike bit for bit as float32 (an INT32's bytes too)."""
+    try:
+        return struct.pack("<f", a) == struct.pack("<f", b)
+    except (OverflowError, struct.error):
+        return False
+
+
 def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_COMPID):
     """Set by name; the type comes from the vehicle's current value (as MAVProxy does).
     Both the read and the set are sent again (PARAM_ATTEMPTS times) while nothing answers."""
@@ -135,6 +146,14 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
         raise BadValueError(f"{name} is {'an integer' if ptype == INT32 else 'a number'}; "
                             f"got {value!r}") from None
     wire = struct.unpack("<f", struct.pack("<i", number))[0] if ptype == INT32 else number
+    if _same_on_the_wire(current.param_value, wire):
+        # Nothing to set: the value is there to the wire's float32. Sending it anyway would
+        # store the float32 where the component may keep its own double (a default such as
+        # 2 pi / 10), and whether that happened would depend on the link: a set lost and then
+        # confirmed by a copy of an earlier answer (duplicated, late, or one of two answers to
+        # a read sent twice) carries the very same value. Not sending makes the outcome the
+        # same on every link (docs/reliability.md).
+        return _value(current)
     last = None
     # A copy of the read's answer (a duplicated or late datagram) is not the set's: when the
     # value was already there to float32 precision it would confirm a set that was lost, and the
@@ -144,7 +163,7 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
     read = _frame(current)
     for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)
-        deadline = time.monotonic() + 1.0
+        deadline = time.monotonic() + PARAM_WAIT_S
         while time.monotonic() < deadline:   # a late echo of the earlier read may come first
             m = _wait_value_or_error(vehicle, name, compid, deadline - time.monotonic())
             if m is None:

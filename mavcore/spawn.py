@@ -14,6 +14,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -149,6 +150,7 @@ class PlantStartError(RuntimeError):
 # In a private range below the ephemeral one, only this block's choosers pick.
 PORT_RANGE_ENV = "SITL_PORT_RANGE"
 _next_port: int | None = None    # this process walks its range, so it reuses a port last
+_PORT_LOCK = threading.Lock()
 
 
 def _port_range() -> tuple[int, int] | None:
@@ -168,6 +170,11 @@ def free_udp_ports(count: int) -> list[int]:
     """Distinct free UDP ports on 127.0.0.1 (all held open while choosing): chosen by the OS, or
     in the range ``$SITL_PORT_RANGE`` when it is set, walked from a random start (each
     candidate bound without SO_REUSEADDR, so a port anyone holds is skipped)."""
+    with _PORT_LOCK:          # threads of one process walk the range one at a time
+        return _free_udp_ports(count)
+
+
+def _free_udp_ports(count: int) -> list[int]:
     global _next_port
     socks = []
     try:

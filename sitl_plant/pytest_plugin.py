@@ -55,14 +55,8 @@ def sitl_plant_factory(request: pytest.FixtureRequest,
     plants: list[SitlPlant] = []
 
     def factory(**options) -> SitlPlant:
-        for attempt in range(3):
-            try:
-                plant = start_plant(log_dir, **options)
-                break
-            except PlantStartError as exc:
-                # Another process may take a port between our choosing it and the plant's bind.
-                if "in use" not in str(exc) or attempt == 2:
-                    raise
+        # (a port taken between its choice and the plant's bind: start_plant tries others)
+        plant = start_plant(log_dir, **options)
         plants.append(plant)
         return plant
 

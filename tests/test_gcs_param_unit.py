@@ -1,6 +1,7 @@
 """gcs_cli.param.set_ on its own (a scripted vehicle, no link): a copy of the read's PARAM_VALUE
 (a datagram duplicated or delayed on a lossy link) does not confirm a set; only an answer the
-component sent after it does, so a lost PARAM_SET is sent again (docs/reliability.md)."""
+component sent after it does, so a lost PARAM_SET is sent again; a value already there to the
+wire's float32 is not sent at all (docs/reliability.md)."""
 from __future__ import annotations
 
 import math
@@ -56,15 +57,29 @@ class _Vehicle:
         return None
 
 
+NEW = 0.5                                                  # exact in float32
+
+
 def test_a_copy_of_the_read_does_not_confirm_a_lost_set():
     # the first PARAM_SET is lost and the read's answer arrives again (relay duplicate); the
     # second PARAM_SET is answered
-    vehicle = _Vehicle([[_Msg(7), None], [_Msg(8)]])
-    assert param.set_(vehicle, NAME, DEFAULT, COMPID) == ON_WIRE
+    vehicle = _Vehicle([[_Msg(7), None], [_Msg(8, NEW)]])
+    assert param.set_(vehicle, NAME, NEW, COMPID) == NEW
     assert vehicle.sets == 2
 
 
 def test_the_sets_own_answer_confirms_it_at_once():
-    vehicle = _Vehicle([[_Msg(8)]])
-    assert param.set_(vehicle, NAME, DEFAULT, COMPID) == ON_WIRE
+    vehicle = _Vehicle([[_Msg(8, NEW)]])
+    assert param.set_(vehicle, NAME, NEW, COMPID) == NEW
     assert vehicle.sets == 1
+
+
+def test_a_value_already_there_on_the_wire_is_not_sent():
+    """The component keeps its double default (2 pi / 10): asked for the same number, nothing
+    is sent, so it keeps it on a clean link and on a lossy one alike (a set sent, lost and then
+    confirmed by a second answer to the read would leave it; one that arrived would store the
+    float32)."""
+    vehicle = _Vehicle([])
+    assert param.set_(vehicle, NAME, DEFAULT, COMPID) == ON_WIRE
+    assert vehicle.sets == 0
+    assert param.set_(vehicle, NAME, ON_WIRE, COMPID) == ON_WIRE and vehicle.sets == 0

@@ -7,6 +7,7 @@ all have come), computed from the lockstep exchange, not from the telemetry the 
 from __future__ import annotations
 
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -19,7 +20,7 @@ TRIAL = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
          "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible",
          "--iterations", 2, "--set", "duration_s=4", "--reset", "sim", "--no-plots"]
 LOSSY_API = Impairment(drop=0.1, duplicate=0.05, reorder=0.05)
-LOSSY_GCS = Impairment(drop=0.05, duplicate=0.02, reorder=0.02)
+LOSSY_GCS = Impairment(drop=0.1, duplicate=0.05, reorder=0.05)
 STALL_S = 5.0
 
 
@@ -63,8 +64,13 @@ def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impa
 
 
 def test_a_lossy_lockstep_campaign_equals_the_lossless_one(sitl_plant_factory, tmp_path):
-    clean, _ = _fly(sitl_plant_factory, tmp_path, "clean", Impairment(), Impairment())
-    lossy, stats = _fly(sitl_plant_factory, tmp_path, "lossy", LOSSY_API, LOSSY_GCS)
+    # the two campaigns fly side by side (separate plants, offboards, relays and stores)
+    with ThreadPoolExecutor(2) as pool:
+        clean_job = pool.submit(_fly, sitl_plant_factory, tmp_path, "clean", Impairment(),
+                                Impairment())
+        lossy_job = pool.submit(_fly, sitl_plant_factory, tmp_path, "lossy", LOSSY_API,
+                                LOSSY_GCS)
+        (clean, _), (lossy, stats) = clean_job.result(), lossy_job.result()
     assert len(clean) == 2 and all(m for _, m in clean)
     # the relay did lose, duplicate and reorder datagrams of the lockstep exchange ...
     assert stats["a_to_b"].dropped > 20 and stats["b_to_a"].dropped > 20

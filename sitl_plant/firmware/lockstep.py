@@ -38,10 +38,46 @@ STOP_SLICE_S = 0.02
 # up in a burst.
 RESYNC_S = 0.25
 # Loss tolerance (docs/reliability.md): while the period's setpoint has not come, the period's
-# state is sent again every RESEND_S of wall time (the same stamp and state: the peer answers a
-# repeat with its setpoint for that stamp again, so a lost datagram in either direction costs
-# one resend, never the iteration); the timeout still ends lockstep when the peer is gone.
+# state is sent again (the same stamp and state: the peer answers a repeat with its setpoint for
+# that stamp again, so a lost datagram in either direction costs one resend, never the
+# iteration); the timeout still ends lockstep when the peer is gone. The resend comes after a
+# retransmission timeout learnt from the exchange's own round trips as TCP does (RFC 6298:
+# srtt + 4 rttvar, sampled only on periods answered without a resend, Karn's rule), within
+# RESEND_MIN_S..RESEND_S: a few ms on loopback, where a fixed 50 ms made a 10 % lossy
+# campaign 30x slower than a clean one, and longer for a slow law or a far peer. An early resend
+# costs a duplicate the peer answers from its cache, never a result.
 RESEND_S = 0.05
+RESEND_MIN_S = 0.005
+
+
+class Rto:
+    """Retransmission timeout from measured round trips (RFC 6298, 2.2-2.5): srtt, rttvar with
+    gains 1/8 and 1/4, timeout srtt + 4 rttvar within lo..hi; doubled on each resend of one
+    period (backoff, up to hi) and learnt again at the next clean round trip."""
+
+    def __init__(self, lo: float, hi: float) -> None:
+        self.lo, self.hi = lo, hi
+        self.srtt: float | None = None
+        self.rttvar = 0.0
+        self.timeout_s = hi           # before the first measurement: the conservative bound
+        self._base = hi
+
+    def sample(self, rtt_s: float) -> None:
+        if self.srtt is None:
+            self.srtt, self.rttvar = rtt_s, rtt_s / 2.0
+        else:
+            self.rttvar = 0.75 * self.rttvar + 0.25 * abs(self.srtt - rtt_s)
+            self.srtt = 0.875 * self.srtt + 0.125 * rtt_s
+        self._base = min(self.hi, max(self.lo, self.srtt + 4.0 * self.rttvar))
+        self.timeout_s = self._base
+
+    def backoff(self) -> float:
+        """The timeout for the next resend of the same period (doubled, up to hi)."""
+        self.timeout_s = min(self.hi, 2.0 * self.timeout_s)
+        return self.timeout_s
+
+    def reset_backoff(self) -> None:
+        self.timeout_s = self._base
 
 
 class Lockstep:
@@ -57,6 +93,7 @@ class Lockstep:
         self._anchor: tuple[float, int, float] | None = None   # (wall s, sim µs, factor)
         self._sent = False          # the lockstep ODOMETRY of waiting_for_us has gone out
         self.resends = 0            # periods' states sent again (a lost or late datagram)
+        self.rto = Rto(RESEND_MIN_S, RESEND_S)
 
     def enable(self, link: "Link", period_us: int) -> None:
         if self.active and self.link is link:
@@ -127,8 +164,10 @@ class Lockstep:
             self._send_state()
             self._sent = True
             now = time.monotonic()
+            self._sent_at, self._resent = now, False
+            self.rto.reset_backoff()
             self._deadline = now + self.timeout_s
-            self._resend_at = now + RESEND_S
+            self._resend_at = now + self.rto.timeout_s
         while not self.arrived and self.active and p.running:
             now = time.monotonic()
             remaining = self._deadline - now
@@ -138,10 +177,13 @@ class Lockstep:
             if now >= self._resend_at:
                 self._send_state()
                 self.resends += 1
-                self._resend_at = now + RESEND_S
+                self._resent = True
+                self._resend_at = now + self.rto.backoff()
             p.poll(min(remaining, self._resend_at - now, STOP_SLICE_S))  # SIGINT: no waiting
         if not self.active or not self.arrived:
             return
+        if not self._resent:
+            self.rto.sample(time.monotonic() - self._sent_at)
         p.advance_to(self.waiting_for_us + self.period_us)
         self.periods += 1
         p.send_telemetry()
