@@ -27,7 +27,9 @@ PR_SET_PDEATHSIG = 1
 
 def _die_with_parent() -> None:
     """In the child, before exec: get SIGTERM when the parent dies (Linux prctl), so a killed
-    test runner or GCS does not leave a plant and its lockstep peer driving each other."""
+    test runner or GCS does not leave a plant and its lockstep peer driving each other. Linux
+    sends it when the parent *thread* ends: a child started from a worker thread must be
+    stopped before that thread ends (or be started from the thread that stops it)."""
     try:
         import ctypes
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)

@@ -24,14 +24,17 @@ LOSSY_GCS = Impairment(drop=0.1, duplicate=0.05, reorder=0.05)
 STALL_S = 5.0
 
 
-def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impairment):
-    """A plant and an offboard whose links run through two relays; a campaign over them.
-    Returns ([(k, metrics)], the API relay's counters)."""
+def _plant(sitl_plant_factory):
     # Wall-time watchdogs well above a busy machine's stalls (the suite runs 4 workers on 2
     # cores): a plant that left lockstep after its 1 s default would fly on in real time, and
     # what this test is about is loss, not a starved CPU
-    plant = sitl_plant_factory(airframe="seed000", scenario="seed000_lemniscate_feasible",
-                               extra_args=["--lockstep-timeout", str(STALL_S)])
+    return sitl_plant_factory(airframe="seed000", scenario="seed000_lemniscate_feasible",
+                              extra_args=["--lockstep-timeout", str(STALL_S)])
+
+
+def _fly(plant, tmp_path, name: str, api: Impairment, gcs_imp: Impairment):
+    """An offboard on the plant, whose links run through two relays; a campaign over them.
+    Returns ([(k, metrics)], the API relay's counters)."""
     offboard_port, gcs_port = free_udp_ports(2)
     relays = [ImpairProxy(("127.0.0.1", plant.api_remote_port), ("127.0.0.1", offboard_port),
                           api, api, seed=1),
@@ -64,12 +67,13 @@ def _fly(sitl_plant_factory, tmp_path, name: str, api: Impairment, gcs_imp: Impa
 
 
 def test_a_lossy_lockstep_campaign_equals_the_lossless_one(sitl_plant_factory, tmp_path):
-    # the two campaigns fly side by side (separate plants, offboards, relays and stores)
+    # the two campaigns fly side by side (separate plants, offboards, relays and stores); the
+    # plants start here, in the thread that stops them (mavcore.spawn: a child started by a
+    # thread gets SIGTERM when that thread ends)
+    clean_plant, lossy_plant = _plant(sitl_plant_factory), _plant(sitl_plant_factory)
     with ThreadPoolExecutor(2) as pool:
-        clean_job = pool.submit(_fly, sitl_plant_factory, tmp_path, "clean", Impairment(),
-                                Impairment())
-        lossy_job = pool.submit(_fly, sitl_plant_factory, tmp_path, "lossy", LOSSY_API,
-                                LOSSY_GCS)
+        clean_job = pool.submit(_fly, clean_plant, tmp_path, "clean", Impairment(), Impairment())
+        lossy_job = pool.submit(_fly, lossy_plant, tmp_path, "lossy", LOSSY_API, LOSSY_GCS)
         (clean, _), (lossy, stats) = clean_job.result(), lossy_job.result()
     assert len(clean) == 2 and all(m for _, m in clean)
     # the relay did lose, duplicate and reorder datagrams of the lockstep exchange ...
