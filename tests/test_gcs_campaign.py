@@ -236,7 +236,7 @@ class _Terminal(io.StringIO):
 def test_progress_on_a_terminal_is_one_line_that_moves():
     """On a terminal each iteration is one line, rewritten in place as it flies (carriage
     returns, no newline until its result), then its result over it."""
-    from gcs_cli.campaign import Progress
+    from gcs_cli.trial_client import Progress
     term = _Terminal()
     progress = Progress(8, out=term)
     for percent in (0, 40, 95):

@@ -1,11 +1,11 @@
 """The lockstep resend timer (sitl_plant/firmware/lockstep.py, Rto: RFC 6298's estimator) and
-the ground station's choice of an iteration's results among late copies (gcs_cli.campaign,
+the ground station's choice of an iteration's results among late copies (gcs_cli.trial_client,
 docs/reliability.md), on their own."""
 from __future__ import annotations
 
 import pytest
 
-from gcs_cli.campaign import _results_of
+from gcs_cli.trial_client import _results_of
 from sitl_plant.firmware.lockstep import RESEND_MIN_S, RESEND_S, Rto
 
 
