@@ -113,8 +113,10 @@ def test_a_real_cluster_of_separate_processes_gives_the_same_numbers(tmp_path):
         f = _study(tmp_path, "cluster", "[10, 50]", iterations=1)
         f.write_text(f.read_text().replace('scenario = "seed000_lemniscate_feasible"\n', "")
                      + f'scenario = ["seed000_lemniscate_feasible", "{bad}"]\n')
+        # a bound against a hang, not a timing check: 9 to 27 s here, and past 90 s once when
+        # the suite shared its two cores with a busy loop
         out = gcs("sweep", f, "--scheduler", address, "--store", store, "--no-plots",
-                  timeout_s=90)
+                  timeout_s=240)
         logs = "".join((tmp_path / n).read_text(errors="replace")[-1500:]
                        for n in ("scheduler.log", "worker0.log", "worker1.log"))
         assert out.returncode == 1, out.stderr + logs     # a failed point: exit 1
