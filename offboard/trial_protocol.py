@@ -33,6 +33,9 @@ RESET_EXACT_TRIES = 20
 class TrialProtocol:
     def on_command(self, msg) -> None:
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if msg.command == mavlink.MAV_CMD_PREFLIGHT_STORAGE:
+            self._storage(msg, sender)
+            return
         if msg.command != CMD_TRIAL:
             self.ack(sender, msg.command, MAV_RESULT_UNSUPPORTED)
             return
@@ -68,6 +71,24 @@ class TrialProtocol:
                         + (f" learned={learner.iteration}" if learner is not None else ""))
         else:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
+
+    def _storage(self, msg, sender) -> None:
+        """MAV_CMD_PREFLIGHT_STORAGE with param1 = 2, PX4's "reset to defaults": every
+        parameter back to the value this process started with (its defaults and command-line
+        overrides), so that one ground station's settings do not carry over into the next
+        campaign on a shared offboard. Refused while an iteration flies; the offboard keeps no
+        parameter file, so param1 0 (load) and 1 (save) are UNSUPPORTED."""
+        if msg.param1 != 2:
+            self.ack(sender, msg.command, MAV_RESULT_UNSUPPORTED)
+            return
+        if self.start_request is not None or self.runner.phase in (
+                Phase.RUN, Phase.APPROACH, Phase.SWITCH, Phase.RESET):
+            self.notify("parameter reset refused: an iteration is running", MAV_SEVERITY_WARNING)
+            self.ack(sender, msg.command, MAV_RESULT_TEMPORARILY_REJECTED)
+            return
+        n = self.params.reset_to_start()
+        self.ack(sender, msg.command, MAV_RESULT_ACCEPTED)
+        self.notify(f"parameters reset ({n} changed)")
 
     def _start(self, msg, sender) -> None:
         k, mode = msg.param2, msg.param3

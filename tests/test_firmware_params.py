@@ -191,3 +191,17 @@ def test_plant_and_control_tables_together_declare_each_name_once():
                                            ("COM_FAIL_ACT_T", 5.0)])
 def test_defaults_clients_rely_on_are_px4s(name, default):
     assert ParamStore(ALL_DEFS)[name] == default
+
+
+def test_reset_to_start_restores_defaults_and_the_components_own_overrides():
+    defs = [ParamDef("A_REAL", "REAL32", 0.25, 0.0, 10.0, "m", "a"),
+            ParamDef("B_INT", "INT32", 3, 0, 9, "", "b"),
+            ParamDef("C_REAL", "REAL32", 1.0, 0.0, 10.0, "s", "c")]
+    store = ParamStore(defs, {"C_REAL": 2.5})      # as a command line's --set
+    store.set("A_REAL", 7.0)
+    store.set("B_INT", 8)
+    store.set("C_REAL", 9.0)
+    version = store.version
+    assert store.reset_to_start() == 3 and store.version == version + 1
+    assert (store["A_REAL"], store["B_INT"], store["C_REAL"]) == (0.25, 3.0, 2.5)
+    assert store.reset_to_start() == 0 and store.version == version + 1   # nothing to do

@@ -169,6 +169,19 @@ def test_parameters_of_191_through_the_plant(rig):
     result, texts = trial(gcs, LOAD)
     assert result == ACCEPTED and any("smc_torque" in t for t in texts), texts
 
+    # PREFLIGHT_STORAGE 2 (PX4's reset to defaults): every value as the process started, its
+    # --controller smc included; no parameter file, so load (0) and save (1) are unsupported
+    storage = MAV.MAV_CMD_PREFLIGHT_STORAGE
+    assert trial(gcs, 1, command=storage)[0] == UNSUPPORTED
+    result, texts = trial(gcs, 2, command=storage)
+    assert result == ACCEPTED, texts
+    for name, want in (("SMC_LAM_POS", default), ("OFB_CTRL", P.LAW_VALUES["smc"])):
+        gcs.mav.param_request_read_send(*OFB, name.encode(), -1)
+        m = _param(gcs, name=name)
+        value = m.param_value if name != "OFB_CTRL" else \
+            struct.unpack("<i", struct.pack("<f", m.param_value))[0]
+        assert value == pytest.approx(want), (name, value, want)
+
 
 # ---- (e) protocol errors -------------------------------------------------------------------
 def test_trial_protocol_errors(rig):

@@ -286,9 +286,16 @@ def _only_from(vehicle, plant_port: int) -> None:
 
 
 def _reset_learner(vehicle) -> None:
-    """A fresh learner in the shared offboard (the same law keeps its memory across LOADs)."""
-    from gcs_cli.connection import OFFBOARD_COMPID
+    """A fresh learner and the parameters the shared offboard started with, before each row:
+    the same law keeps its memory across LOADs, and a row sets only the gains it names, so a
+    gain the row before set (001's K_on = 1.5) would otherwise fly in the next row too, and a
+    row's numbers would depend on which rows shared its pair (PREFLIGHT_STORAGE 2: PX4's reset
+    to defaults)."""
+    from gcs_cli.connection import OFFBOARD_COMPID, GcsError, mavlink
     from mavcore.wire import ACT_RESET_LEARNER, CMD_TRIAL
+    result = vehicle.command(mavlink.MAV_CMD_PREFLIGHT_STORAGE, 2, compid=OFFBOARD_COMPID)
+    if result != mavlink.MAV_RESULT_ACCEPTED:
+        raise GcsError(f"the shared offboard did not reset its parameters (MAV_RESULT {result})")
     vehicle.command(CMD_TRIAL, ACT_RESET_LEARNER, compid=OFFBOARD_COMPID)
 
 

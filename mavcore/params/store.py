@@ -66,6 +66,7 @@ class ParamStore:
         self.version = 0  # bumped on every change so consumers can rebuild gains lazily
         for name, value in (overrides or {}).items():
             self.set(name, float(value))
+        self._start = dict(self.values)   # as the component started: defaults and overrides
 
     def __getitem__(self, name: str) -> float:
         return self.values[name]
@@ -87,6 +88,15 @@ class ParamStore:
             self.values[name] = value
             self.version += 1
         return value
+
+    def reset_to_start(self) -> int:
+        """Every value back to what it was when the store was made (the defaults and the
+        component's own overrides); the number of values that changed."""
+        changed = [n for n, v in self._start.items() if self.values[n] != v]
+        if changed:
+            self.values.update({n: self._start[n] for n in changed})
+            self.version += 1
+        return len(changed)
 
     def wire(self, name: str) -> tuple[bytes, float, int, int, int]:
         """(param_id, param_value, param_type, param_count, param_index) for PARAM_VALUE."""
