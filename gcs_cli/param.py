@@ -155,11 +155,9 @@ def set_(vehicle: Vehicle, name: str, value: str | float, compid: int = PLANT_CO
         # same on every link (docs/reliability.md).
         return _value(current)
     last = None
-    # A copy of the read's answer (a duplicated or late datagram) is not the set's: when the
-    # value was already there to float32 precision it would confirm a set that was lost, and the
-    # component would keep its own value (a double default such as 2 pi / 10, not the float32 a
-    # set stores), so a lossy run would fly other numbers than a lossless one
-    # (docs/reliability.md).
+    # A copy of the read's answer (a duplicated or late datagram) is not the set's: it carries
+    # the old value, which the confirmation's tolerance below could still take for the new one
+    # when the two lie within it (docs/reliability.md).
     read = _frame(current)
     for _ in range(PARAM_ATTEMPTS):
         vehicle.conn.mav.param_set_send(vehicle.sysid, compid, name.encode(), wire, ptype)

@@ -19,7 +19,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Sequence, TypeVar
 
 
 PR_SET_PDEATHSIG = 1
@@ -274,6 +274,7 @@ def _wait_heartbeats(socks: Sequence[socket.socket], deadline: float) -> None:
 # socket the OS numbers, where the machine's ephemeral range overlaps the chosen one): a start
 # that fails only for that is tried again on fresh ports, this many times in all.
 PORT_ATTEMPTS = 3
+_T = TypeVar("_T")
 
 
 def _port_taken(exc: PlantStartError) -> bool:
@@ -296,20 +297,26 @@ def start_plant(log_dir: Path, *, instance: int = 0, airframe: str | None = None
     on_launched(plant) runs right after the plant process is started, before the wait: a peer
     on the API link (start_with_offboard) then starts in parallel and binds the API port
     itself, so only the GCS link is checked for a HEARTBEAT here."""
-    for attempt in range(1, PORT_ATTEMPTS + 1):
+    return _on_fresh_ports(lambda: _start_plant_once(
+        log_dir, instance=instance, airframe=airframe, scenario=scenario, seed=seed,
+        speed_factor=speed_factor, extra_args=extra_args, on_launched=on_launched))
+
+
+def _on_fresh_ports(start: Callable[[], _T]) -> _T:
+    """start(), tried again (PORT_ATTEMPTS in all) while it fails only on a taken port."""
+    for _ in range(PORT_ATTEMPTS - 1):
         try:
-            return _start_plant_once(log_dir, instance, airframe, scenario, seed, speed_factor,
-                                     extra_args, on_launched)
+            return start()
         except PlantStartError as exc:
-            if attempt == PORT_ATTEMPTS or not _port_taken(exc):
+            if not _port_taken(exc):
                 raise
-    raise AssertionError("unreachable")
+    return start()
 
 
-def _start_plant_once(log_dir: Path, instance: int, airframe: str | None, scenario: str | None,
-                      seed: int | None, speed_factor: float | str | None,
-                      extra_args: Sequence[str],
-                      on_launched: "Callable[[SitlPlant], None] | None") -> SitlPlant:
+def _start_plant_once(log_dir: Path, *, instance: int = 0, airframe: str | None = None,
+                      scenario: str | None = None, seed: int | None = None,
+                      speed_factor: float | str | None = None, extra_args: Sequence[str] = (),
+                      on_launched: "Callable[[SitlPlant], None] | None" = None) -> SitlPlant:
     gcs_bind, gcs_remote, api_bind, api_remote = free_udp_ports(4)
     tag = f"plant{instance}-{api_bind}"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -468,13 +475,8 @@ def start_with_offboard(log_dir: Path, offboard_args: Sequence[str] = (),
     interpreter start-ups overlap, about 0.3 s saved); both ready when this returns.
     plant_kwargs are start_plant's. The offboard finds the plant by its lockstep requests and
     heartbeats, so it may start first."""
-    for attempt in range(1, PORT_ATTEMPTS + 1):
-        try:
-            return _start_with_offboard_once(log_dir, offboard_args, plant_kwargs)
-        except PlantStartError as exc:
-            if attempt == PORT_ATTEMPTS or not _port_taken(exc):
-                raise
-    raise AssertionError("unreachable")
+    return _on_fresh_ports(lambda: _start_with_offboard_once(log_dir, offboard_args,
+                                                             plant_kwargs))
 
 
 def _start_with_offboard_once(log_dir: Path, offboard_args: Sequence[str],
@@ -483,14 +485,11 @@ def _start_with_offboard_once(log_dir: Path, offboard_args: Sequence[str],
     out = {}
 
     def launch_offboard(plant: SitlPlant) -> None:
-        for proc in started:         # the plant's start is being tried again on other ports
-            _kill(proc)
-        started.clear()
         out["pending"] = _launch_offboard(log_dir, plant, offboard_args)
         started.append(out["pending"][0])
 
-    try:
-        plant = start_plant(log_dir, on_launched=launch_offboard, **plant_kwargs)
+    try:   # one attempt: start_with_offboard tries the pair again on fresh ports
+        plant = _start_plant_once(log_dir, on_launched=launch_offboard, **plant_kwargs)
     except PlantStartError:
         for proc in started:
             _kill(proc)

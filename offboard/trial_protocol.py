@@ -72,6 +72,12 @@ class TrialProtocol:
         else:
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
 
+    def _flying(self) -> bool:
+        """A START is being answered or an iteration is under way (switch, reset, fly-back,
+        run)."""
+        return self.start_request is not None or self.runner.phase in (
+            Phase.RUN, Phase.APPROACH, Phase.SWITCH, Phase.RESET)
+
     def _storage(self, msg, sender) -> None:
         """MAV_CMD_PREFLIGHT_STORAGE with param1 = 2, PX4's "reset to defaults": every
         parameter back to the value this process started with (its defaults and command-line
@@ -81,8 +87,7 @@ class TrialProtocol:
         if msg.param1 != 2:
             self.ack(sender, msg.command, MAV_RESULT_UNSUPPORTED)
             return
-        if self.start_request is not None or self.runner.phase in (
-                Phase.RUN, Phase.APPROACH, Phase.SWITCH, Phase.RESET):
+        if self._flying():
             self.notify("parameter reset refused: an iteration is running", MAV_SEVERITY_WARNING)
             self.ack(sender, msg.command, MAV_RESULT_TEMPORARILY_REJECTED)
             return
@@ -98,8 +103,7 @@ class TrialProtocol:
                         MAV_SEVERITY_ERROR)
             self.ack(sender, CMD_TRIAL, MAV_RESULT_DENIED)
             return
-        flying = self.start_request is not None or self.runner.phase in (
-            Phase.RUN, Phase.APPROACH, Phase.SWITCH, Phase.RESET)
+        flying = self._flying()
         if flying and self.runner.iteration == int(k):
             # the START being flown, again (a duplicated datagram, or the ground station's
             # retransmission after a lost ack; docs/reliability.md): say so and fly on
