@@ -28,6 +28,7 @@ from pathlib import Path
 from gcs_cli import action, param
 from gcs_cli.args import UsageError
 from gcs_cli.crash import LinkWatch, ProcessDied, SpawnWatch
+from gcs_cli.store_schema import ABORTED
 from gcs_cli.connection import (OFFBOARD_COMPID, PLANT_COMPID, GcsError, Vehicle, connect,
                                 mavlink)
 from offboard import params as P
@@ -399,10 +400,10 @@ def run(spec: CampaignSpec, store, connect_url: str | None, spawn: bool,
                 progress.done(k, f"RMSE {metrics.get('RMSE_POS', math.nan):.3f} m, max "
                               f"{metrics.get('EMAX_POS', math.nan):.3f} m")
         except ProcessDied as exc:    # said at once; then the store, then the survivor stops
-            died, status = exc, "aborted"
+            died, status = exc, ABORTED
             progress.done(k, f"ABORTED: {exc.who} died")
             exc.tell()
-            store.fail_iteration(iid, str(exc), status="aborted")
+            store.fail_iteration(iid, str(exc), status=ABORTED)
         except KeyboardInterrupt:
             status = "interrupted"
             vehicle.send_command(CMD_TRIAL, ACT_ABORT, compid=OFFBOARD_COMPID)

@@ -29,16 +29,13 @@ class ProcessDied(GcsError):
         self.who, self.status, self.lines = who, status, list(lines or [])
         super().__init__(f"{who} died: {status}")
 
-    def report(self) -> str:
-        """For a person, at once: the first line says which process and how, then its last
-        lines (indented)."""
+    def tell(self) -> None:
+        """For a person, at once, on stderr: the first line says which process and how, then
+        its last lines (indented)."""
         text = f"{self}"
         if self.lines:
             text += "; its last lines:\n" + "\n".join(f"    | {ln}" for ln in self.lines)
-        return text
-
-    def tell(self, out=None) -> None:
-        print(self.report(), file=out if out is not None else sys.stderr, flush=True)
+        print(text, file=sys.stderr, flush=True)
 
 
 class SpawnWatch:
@@ -49,6 +46,9 @@ class SpawnWatch:
     def __init__(self, spawned):
         self.procs = (("sitl-plant", spawned.plant), ("offboard", spawned.offboard))
         self._next = 0.0
+
+    def restart(self) -> None:
+        """(LinkWatch's interface: a process's exit is polled, not timed, so nothing to do.)"""
 
     def __call__(self, msg=None) -> None:
         now = time.monotonic()

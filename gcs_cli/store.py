@@ -70,7 +70,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Mapping, NamedTuple
 
-from gcs_cli.args import EXIT_USAGE, FilesError
+from gcs_cli.args import EXIT_USAGE
 from gcs_cli.store_schema import SCHEMA_VERSION, STATUSES, StoreError, migrate
 
 __all__ = ["SCHEMA_VERSION", "STATUSES", "Store", "StoreError", "UnknownCampaignError"]
@@ -375,9 +375,10 @@ class Store:
                        status: str = "failed") -> None:
         """Mark the iteration failed (or interrupted, or aborted: a process died) with a reason
         for a person."""
-        if status not in ("failed", "interrupted", "aborted"):
-            raise StoreError(f"fail_iteration status {status!r}: use failed, interrupted or "
-                             "aborted")
+        ended = STATUSES[2:]      # failed, interrupted, aborted
+        if status not in ended:
+            raise StoreError(f"fail_iteration status {status!r}: use {', '.join(ended[:-1])} "
+                             f"or {ended[-1]}")
         with self._write() as db:
             self._require_running(db, iteration_id)
             db.execute("UPDATE iterations SET status = ?, finished_utc = ?, reason = ? "

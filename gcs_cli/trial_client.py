@@ -74,7 +74,7 @@ def fly_iteration(vehicle: Vehicle, k: int, reset_mode: int, tlog, progress: Pro
     is flying with IN_PROGRESS and one of the START it has flown with its result again, so an
     iteration is flown once whatever was lost."""
     if watch is not None:
-        getattr(watch, "restart", lambda: None)()   # silence counts from this START
+        watch.restart()   # silence counts from this START
         watch()
     vehicle.send_command(CMD_TRIAL, ACT_START, k, reset_mode, compid=OFFBOARD_COMPID)
     metrics: dict[str, float] = {}

@@ -20,6 +20,7 @@ import math
 
 import pytest
 
+from helpers.payload_model import delta_v_004
 from mavcore.model.airframe import load_airframe
 from mavcore.model.trajectories import make_trajectory
 from offboard.controllers import make_controller
@@ -29,8 +30,8 @@ E0_M = (0.25, 0.0, 0.0)
 
 
 def _disturbance(t: float) -> tuple[float, float, float]:
-    """004's Delta_v / m_L in NED (m/s^2): the scenario's zup force, north-west-up."""
-    return (0.2 * math.sin(0.8 * t) / ML_KG, -0.1 * math.cos(0.6 * t) / ML_KG, -0.15 / ML_KG)
+    """004's Delta_v / m_L in NED (m/s^2)."""
+    return tuple(f / ML_KG for f in delta_v_004(t))
 
 
 def _fly(name: str, duration_s: float = 25.0, rate_hz: int = 100, first_cmd_periods: int = 1,

@@ -9,7 +9,6 @@ failure is one readable line naming the fix, and a non-zero exit").
 from __future__ import annotations
 
 import io
-import json
 import os
 import re
 import signal
@@ -22,30 +21,13 @@ from pathlib import Path
 
 import pytest
 
-from helpers.campaign import count_iterations, spawned_pids
+from helpers.campaign import (CAMPAIGN, campaign_id, count_iterations, demo_gains, export,
+                              spawned_pids)
 from helpers.process import GCS, gcs, run_client
 from gcs_cli.store import pid_alive
-from offboard import params as P
-from offboard.controllers.sm_ailc import SEED000_AILC
 from mavcore.spawn import free_udp_ports
 
-CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
-            "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible", "--spawn",
-            "--no-plots"]
 CHILD_GRACE_S = 5.0      # plant/offboard of a killed gcs: telemetry timeouts are ~1 s
-
-
-def demo_gains() -> list[str]:
-    """--gain arguments of the seed 000 AILC gains `gcs demo` flies."""
-    names = P.law_param_names("sm_ailc")
-    return [a for k, v in SEED000_AILC.items() if k in names
-            for a in ("--gain", f"{names[k]}={v}")]
-
-
-def export(store: Path, cid: int) -> dict:
-    out = gcs("trial", "export", cid, "--format", "json", "--store", store)
-    assert out.returncode == 0, out.stderr
-    return json.loads(out.stdout)
 
 
 def rmse_by_k(doc: dict) -> dict[int, float]:
@@ -58,12 +40,6 @@ def mavlogdump() -> Path:
         if (d / "mavlogdump.py").is_file():
             return d / "mavlogdump.py"
     pytest.fail("pymavlink's mavlogdump.py is not installed next to this python")
-
-
-def campaign_id(stdout: str) -> int:
-    m = re.search(r"campaign (\d+) done", stdout)
-    assert m, stdout
-    return int(m.group(1))
 
 
 # ---- a campaign end to end -----------------------------------------------------------------

@@ -14,45 +14,11 @@ import pytest
 from gcs_cli import cli
 from gcs_cli import mission_formats as fmt, mission_plan as plan
 from gcs_cli.args import EXIT_FILES, EXIT_USAGE
+from helpers.plans import full_plan, ll, qgc_shaped_plan
 from mavcore.geo import DEFAULT_HOME, Geo
 
 DATA = Path(__file__).parent / "clients" / "data"
 GEO = Geo(*DEFAULT_HOME)
-
-
-def _ll(n: float, e: float) -> list[float]:
-    lat, lon, _ = GEO.to_global((n, e, 0.0))
-    return [lat * 1e-7, lon * 1e-7]
-
-
-def _item(cmd, frame, params, auto=True) -> dict:
-    return {"autoContinue": auto, "command": cmd, "doJumpId": 0, "frame": frame,
-            "params": params, "type": "SimpleItem"}
-
-
-def full_plan() -> dict:
-    """A .plan with every kind of content: takeoff, waypoints with hold and yaw, a DO_JUMP,
-    DO_CHANGE_SPEED, a loiter, RTL; an inclusion polygon, an exclusion circle; two rally
-    points."""
-    doc = json.loads((DATA / "rally_return.plan").read_text())
-    items = [
-        _item(22, 3, [0, 0, 0, None, 0, 0, 4.5]),
-        _item(16, 3, [1.5, 0.3, 0, 90, *_ll(6, 0), 4.25]),
-        _item(178, 2, [1, 2.5, -1, 0, 0, 0, 0]),
-        _item(16, 3, [0, 0, 0, None, *_ll(6, 6), 5.1]),
-        _item(177, 2, [2, 1, 0, 0, 0, 0, 0]),          # jump to doJumpId 2 (seq 1), once
-        _item(19, 3, [2.0, 0, 0, None, *_ll(0, 6), 5.1], auto=False),
-        _item(20, 2, [0, 0, 0, 0, 0, 0, 0]),
-    ]
-    for n, it in enumerate(items):
-        it["doJumpId"] = n + 1          # as QGroundControl saves them (its sequence numbers)
-    doc["mission"]["items"] = items
-    doc["geoFence"]["polygons"] = [{"inclusion": True, "polygon": [
-        _ll(-30, -30), _ll(-30, 30), _ll(30, 30), _ll(30, -30)], "version": 1}]
-    doc["geoFence"]["circles"] = [{"circle": {"center": _ll(10, 10), "radius": 3.5},
-                                   "inclusion": False, "version": 1}]
-    doc["rallyPoints"]["points"] = [[*_ll(12, 0), 5], [*_ll(0, -12), 7.5]]
-    return doc
 
 
 def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
@@ -82,7 +48,7 @@ def test_plan_reads_every_list_and_writes_it_back_exactly(tmp_path):
 
 
 def test_waypoints_read_what_mavproxy_writes_and_round_trip(tmp_path):
-    lat, lon = _ll(6, 6)
+    lat, lon = ll(6, 6)
     src = tmp_path / "m.waypoints"   # pymavlink mavwp.py save(): %f columns, tab-separated
     src.write_text("QGC WPL 110\n"
                    "0\t1\t3\t22\t0.000000\t0.000000\t0.000000\tnan\t0.000000\t0.000000\t"
@@ -123,7 +89,7 @@ PLAN_CASES = [
      "mission item 0: type = 'ComplexItem': only SimpleItem"),
     (lambda d: d["mission"]["items"][5].__setitem__("autoContinue", 1),
      "mission item 5: autoContinue = 1 must be true or false"),
-    (lambda d: d["geoFence"]["polygons"][0].__setitem__("polygon", [_ll(0, 0), _ll(1, 1)]),
+    (lambda d: d["geoFence"]["polygons"][0].__setitem__("polygon", [ll(0, 0), ll(1, 1)]),
      "geoFence polygon 0: polygon must list at least 3"),
     (lambda d: d["geoFence"]["circles"][0]["circle"].__setitem__("radius", -2),
      "geoFence circle 0: radius = -2 must be a number > 0"),
@@ -201,36 +167,6 @@ def test_plot_draws_items_fence_rally_and_a_track(tmp_path):
     shutil.copy(DATA / "rally_return.plan", shipped)
     assert cli.main(["mission", "plot", str(shipped)]) == 0
     assert shipped.with_suffix(".png").is_file()
-
-
-def qgc_shaped_plan() -> dict:
-    """A .plan in the shape QGroundControl's own test plan has (QGC
-    src/MissionManager/UnitTest/SectionTest.plan: plan version 1, mission version 2 with items
-    of the older form, params of 4 and a "coordinate", doJumpIds 1.., a geoFence and
-    rallyPoints of version 1, which QGC ignores), here about the plant's home and with a DO_JUMP
-    back to the second waypoint. The doJumpIds are not the items' positions (QGC matches them
-    by value): 5, 10, 15, ..."""
-    def simple(jump_id, cmd, frame, params, coord):
-        return {"autoContinue": True, "command": cmd, "coordinate": coord,
-                "doJumpId": jump_id, "frame": frame, "params": params, "type": "SimpleItem"}
-    return {
-        "fileType": "Plan",
-        "geoFence": {"polygon": [], "version": 1},
-        "groundStation": "QGroundControl",
-        "mission": {
-            "cruiseSpeed": 15, "firmwareType": 12, "hoverSpeed": 5,
-            "items": [
-                simple(5, 22, 3, [0, 0, 0, None], [*_ll(0, 0), 4]),
-                simple(10, 16, 3, [0, 0, 0, None], [*_ll(6, 0), 4]),
-                simple(15, 16, 3, [0, 0, 0, None], [*_ll(6, 6), 4]),
-                simple(20, 177, 2, [10, 1, 0, 0], [0, 0, 0]),      # to doJumpId 10, once
-                simple(25, 21, 3, [0, 0, 0, None], [*_ll(0, 6), 0]),
-            ],
-            "plannedHomePosition": [*_ll(0, 0), 488],
-            "vehicleType": 2, "version": 2},
-        "rallyPoints": {"points": [], "version": 1},
-        "version": 1,
-    }
 
 
 def test_a_qgc_shaped_plan_resolves_do_jump_by_do_jump_id(tmp_path):

@@ -19,7 +19,7 @@ from gcs_cli.tlog import read_tlog
 from mavcore.geo import DEFAULT_HOME, Geo
 from mavcore.px4_mode import Mode
 from gcs_cli.mission_transfer import download
-from test_gcs_mission_files import _ll, full_plan, qgc_shaped_plan
+from helpers.plans import full_plan, ll, qgc_shaped_plan
 
 GEO = Geo(*DEFAULT_HOME)
 
@@ -85,7 +85,7 @@ def test_qgc_plan_do_jump_uploads_as_the_target_seq_and_downloads_as_its_do_jump
 
 
 def test_waypoints_and_toml_round_trips(sitl_plant, capsys, tmp_path):
-    lat, lon = _ll(6, 6)
+    lat, lon = ll(6, 6)
     src = tmp_path / "m.waypoints"
     src.write_text("QGC WPL 110\n"
                    "0\t1\t3\t22\t0.000000\t0.000000\t0.000000\tnan\t0.000000\t0.000000\t"
@@ -126,9 +126,9 @@ def _square(tmp_path):
     lines = ["QGC WPL 110", "0\t1\t3\t22\t0\t0\t0\tnan\t0\t0\t3\t1"]
     # item 2 is a long leg: the pause (a new connection, up to a heartbeat's second) lands on it
     for k, (n, e) in enumerate([(8, 0), (8, 30), (0, 30)], 1):
-        lat, lon = _ll(n, e)
+        lat, lon = ll(n, e)
         lines.append(f"{k}\t0\t3\t16\t0\t0\t0\tnan\t{lat:.7f}\t{lon:.7f}\t3\t1")
-    lat, lon = _ll(0, 30)
+    lat, lon = ll(0, 30)
     lines.append(f"4\t0\t3\t21\t0\t0\t0\tnan\t{lat:.7f}\t{lon:.7f}\t0\t1")
     path = tmp_path / "square.waypoints"
     path.write_text("\n".join(lines) + "\n")
@@ -180,9 +180,9 @@ def test_a_geofence_hold_ends_the_mission_with_exit_1(sitl_plant_factory, capsys
         {"autoContinue": True, "command": 22, "doJumpId": 1, "frame": 3,
          "params": [0, 0, 0, None, 0, 0, 3], "type": "SimpleItem"},
         {"autoContinue": True, "command": 16, "doJumpId": 2, "frame": 3,
-         "params": [0, 0, 0, None, *_ll(20, 0), 3], "type": "SimpleItem"}]
+         "params": [0, 0, 0, None, *ll(20, 0), 3], "type": "SimpleItem"}]
     doc["geoFence"]["polygons"] = []
-    doc["geoFence"]["circles"] = [{"circle": {"center": _ll(0, 0), "radius": 8},
+    doc["geoFence"]["circles"] = [{"circle": {"center": ll(0, 0), "radius": 8},
                                    "inclusion": True, "version": 1}]
     path = tmp_path / "fenced.plan"
     path.write_text(json.dumps(doc))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.helpers.mavproxy import MAVPROXY, MavProxySession
+from helpers.mavproxy import MAVPROXY, MavProxySession
 
 @pytest.fixture
 def mavproxy(sitl_plant, tmp_path):

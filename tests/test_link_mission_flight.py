@@ -15,7 +15,7 @@ from gcs_cli.mission_transfer import WireItem, download, upload
 from mavcore.px4_mode import Mode
 from mavcore.spawn import FULL_SPEED, stop_plant
 from sitl_plant.testing.lockstep_peer import LockstepPeer
-from tests.helpers.mission_flight import GEO, _command, _reached, _start, land, takeoff, wp
+from helpers.mission_flight import GEO, _command, _reached, _start, land, takeoff, wp
 
 def test_do_set_mission_current_skips_to_that_item(sitl_plant_factory, mavlink_peer):
     plant = sitl_plant_factory(speed_factor=4)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 from mavcore.geo import DEFAULT_HOME, Geo
-from tests.helpers.mavproxy import MAVPROXY, MavProxySession
+from helpers.mavproxy import MAVPROXY, MavProxySession
 
 GEO = Geo(*DEFAULT_HOME)
 

@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_cli.mission_transfer import WireItem, download, upload
 from mavcore.geo import DEFAULT_HOME, Geo
-from tests.helpers.link import request
+from helpers.link import request
 from mavcore.impair import Impairment, ImpairProxy
 
 os.environ.setdefault("MAVLINK20", "1")

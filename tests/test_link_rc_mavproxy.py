@@ -16,7 +16,7 @@ import struct
 from pymavlink.dialects.v20 import common as mavlink
 
 from mavcore.px4_mode import Mode
-from tests.helpers.mavproxy import MAVPROXY, MavProxySession
+from helpers.mavproxy import MAVPROXY, MavProxySession
 
 
 def _int32(param_value: float) -> int:

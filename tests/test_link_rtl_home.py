@@ -11,8 +11,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_cli.mission_transfer import WireItem, upload
 from mavcore.geo import DEFAULT_HOME, Geo
-from tests.helpers.link import set_param
-from tests.helpers.mission_flight import _command, _reached, _start, land, takeoff, wp
+from helpers.link import set_param
+from helpers.mission_flight import _command, _reached, _start, land, takeoff, wp
 
 GEO = Geo(*DEFAULT_HOME)
 NAN = math.nan

@@ -18,8 +18,8 @@ from pymavlink import mavutil
 from helpers.link import MAV, command, heartbeat, result
 from helpers.process import gcs, run_client
 from mavcore import signing
-from test_link_mavproxy import MAVPROXY, MavProxySession
-from test_gcs_campaign import CAMPAIGN, campaign_id, demo_gains, export
+from helpers.mavproxy import MAVPROXY, MavProxySession
+from helpers.campaign import CAMPAIGN, campaign_id, demo_gains, export
 
 KEY = bytes(range(100, 132))
 ARM = MAV.MAV_CMD_COMPONENT_ARM_DISARM

@@ -15,7 +15,7 @@ from sitl_plant.closed_loop import plant_params
 from sitl_plant.firmware import ftp as F
 from sitl_plant.firmware.ftp import FtpServer
 from sitl_plant.firmware.param_pck import ParamPckFile, parse_query
-from tests.helpers.ftp import _Link, _req
+from helpers.ftp import _Link, _req
 
 # non-default values: INT32 and REAL32, so that withdefaults=1 writes defaults of both types
 CHANGED = {"COM_RC_IN_MODE": 2, "NAV_RCL_ACT": 1, "COM_RC_LOSS_T": 3.25, "MPC_XY_VEL_MAX": 7.5}

@@ -12,7 +12,7 @@ import pytest
 
 from sitl_plant.firmware import ftp as F
 from sitl_plant.firmware.ftp import FtpServer, px4_crc32
-from tests.helpers.ftp import _Link, _req
+from helpers.ftp import _Link, _req
 from sitl_plant.closed_loop import plant_params
 from mavcore.model.airframe import load_airframe
 

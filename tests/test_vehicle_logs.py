@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -28,7 +27,7 @@ from helpers.link import MAV, command, result, set_param, take_off
 from mavcore.model.airframe import load_airframe
 from mavcore.model.rotation import q_to_euler
 from sitl_plant.closed_loop import plant_params
-from test_link_mavproxy import MavProxySession
+from helpers.mavproxy import MavProxySession
 
 BIN = Path(sys.executable).parent
 

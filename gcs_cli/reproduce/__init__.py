@@ -27,17 +27,15 @@ def doc_of(paper: str) -> str:
 
 
 def default_jobs() -> int:
-    """Rows flown at a time by default: one per CPU this process may run on. A row's pair
-    waits on each other every lockstep period (one process runs while the other waits), so
-    one pair keeps about half a core busy and two pairs on two cores finish the rows in
-    about half the time of one."""
-    import os
-    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
-    return max(1, len(cpus) if cpus else (os.cpu_count() or 1))
+    """Rows flown at a time by default: one per CPU this process may run on (as a sweep's
+    workers). A row's pair waits on each other every lockstep period (one process runs while
+    the other waits), so one pair keeps about half a core busy and two pairs on two cores
+    finish the rows in about half the time of one."""
+    from gcs_cli.sweep import default_workers
+    return max(1, default_workers())
 
 
 def cmd_reproduce(args) -> int:
-    import dataclasses
     from gcs_cli.reproduce import report
     from gcs_cli.reproduce.core import run_rows
     papers = PAPERS if args.paper == "all" else (args.paper,)

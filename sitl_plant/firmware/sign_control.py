@@ -65,10 +65,6 @@ class SignControl:
         if self.key is not None:
             self._apply(self.key)
 
-    @property
-    def active(self) -> bool:
-        return self.key is not None
-
     def accept_unsigned(self, msg_id: int) -> bool:
         """PX4's MavlinkSignControl::accept_unsigned on a non-USB link."""
         if msg_id in UNSIGNED_ACCEPTED:

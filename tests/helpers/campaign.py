@@ -1,9 +1,39 @@
-"""A campaign process seen from outside: the processes it spawned, its store's progress."""
+"""A campaign process seen from outside: its command, the processes it spawned, its store's
+progress and export."""
 from __future__ import annotations
 
+import json
 import os
+import re
 import sqlite3
 from pathlib import Path
+
+from helpers.process import gcs
+from offboard import params as P
+from offboard.controllers.sm_ailc import SEED000_AILC
+
+CAMPAIGN = ["trial", "run", "--traj", "lemniscate", "--controller", "sm_ailc",
+            "--airframe", "seed000", "--scenario", "seed000_lemniscate_feasible", "--spawn",
+            "--no-plots"]
+
+
+def demo_gains() -> list[str]:
+    """--gain arguments of the seed 000 AILC gains `gcs demo` flies."""
+    names = P.law_param_names("sm_ailc")
+    return [a for k, v in SEED000_AILC.items() if k in names
+            for a in ("--gain", f"{names[k]}={v}")]
+
+
+def export(store: Path, cid: int) -> dict:
+    out = gcs("trial", "export", cid, "--format", "json", "--store", store)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def campaign_id(stdout: str) -> int:
+    m = re.search(r"campaign (\d+) done", stdout)
+    assert m, stdout
+    return int(m.group(1))
 
 
 def spawned_pids(store: Path) -> list[int]:
