@@ -75,7 +75,7 @@ from typing import Any
 
 from mavcore.model.control_math import thrust_vector_attitude
 from mavcore.model.payload import PayloadParams, PayloadState, cable_vector
-from mavcore.model.rotation import (cross, dcm, matmul, matvec, q_from_dcm, transpose,
+from mavcore.model.rotation import (cross, dcm, matmul, matvec, transpose,
                                     vee_skew)
 
 from .abftsmc import CommandFilter
@@ -131,6 +131,10 @@ class PayloadCascade:
         self.funnel = Funnel(gains.kappa0_m, gains.kappa_inf_m, gains.kappa_decay_1_s)
         self.monitor = FunnelMonitor()
         self.rd_filter = CommandFilter(gains.rd_filter_rad_s, 3)
+        # FTC's cascade options (FtcGains; a law without them, BSMC, has them off), read once
+        self._t_vertical = bool(getattr(gains, "t_vertical", 0.0))
+        self._f_vertical = bool(getattr(gains, "f_vertical", 0.0))
+        self._tau_headroom = float(getattr(gains, "tau_headroom", 0.0))
         self.reset()
 
     # -- hooks -----------------------------------------------------------------------------
@@ -225,7 +229,7 @@ class PayloadCascade:
         rdd = self.swing_accel(eq, eqd, a, geo, dt)   # type: ignore[arg-type]
         u_perp = tuple(-mq * l * c for c in _perp(r, rdd))
         t_d = max(0.0, -_dot(f_d, r))
-        if getattr(g, "t_vertical", 0.0) and r[2] > 0.5:   # the tension whose vertical part
+        if self._t_vertical and r[2] > 0.5:   # the tension whose vertical part
             t_d = max(0.0, -f_d[2] / r[2])                  # is F_d's (module doc)
         along = -((mq + ml) / ml * t_d - mq * l * _dot(rdot, rdot))
         d = self.payload_disturbance()   # the compensated force on the payload, per kg of it
@@ -245,7 +249,7 @@ class PayloadCascade:
         q_sp = thrust_vector_attitude(u_q, ref.yaw_rad, self.gains.tilt_max_rad)
         b3 = geo["b3"]
         f = -_dot(u_q, b3)
-        if getattr(self.gains, "f_vertical", 0.0) and b3[2] > 0.5:   # u_Q's vertical part
+        if self._f_vertical and b3[2] > 0.5:   # u_Q's vertical part
             f = -u_q[2] / b3[2]                                       # at any tilt (doc)
         f = clamp(f, 0.0, self.model.max_total_thrust_n)
         self.last_u_q, self.last_thrust_n = u_q, f
@@ -288,7 +292,7 @@ class PayloadCascade:
         """FTC's ``tau_headroom`` h_min > 0: the torques scaled into the rotors' headroom left by
         the collective f (module doc), the collective lowered only so far that h_min of it
         remains; 0: unchanged (the mixer then cuts the collective when the torques saturate)."""
-        h_min = getattr(self.gains, "tau_headroom", 0.0)
+        h_min = self._tau_headroom
         if not h_min > 0.0:
             return f, tau
         fm, tm = self.model.max_total_thrust_n, self.model.max_torque_frd_nm
